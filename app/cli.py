@@ -1,0 +1,90 @@
+"""The `ltsd` command: a thin layer over the Python API.
+
+Exit codes: 0 success, 2 bad input (a clear message, no traceback), 1 internal error.
+`--debug` shows the traceback of any failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+
+
+class UserError(Exception):
+    """Bad input: reported as one clear message with exit code 2."""
+
+
+def cmd_info(args) -> int:
+    import moderngl
+    import numpy
+
+    from . import __version__
+    from .gl import create_context, describe
+
+    print(f"ltsd {__version__}")
+    print(f"python {platform.python_version()} ({sys.executable})")
+    print(f"numpy {numpy.__version__}, moderngl {moderngl.__version__}")
+    ctx = create_context()
+    d = describe(ctx)
+    print(f"GL renderer: {d['renderer']}")
+    print(f"GL vendor: {d['vendor']}")
+    print(f"GL version: {d['version']} (core {d['version_code'] // 100}.{(d['version_code'] // 10) % 10})")
+    print(f"GL max texture size: {d['max_texture_size']}")
+    ctx.release()
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="ltsd", description="LTSD single scattering: fog lit by polygonal area lights.")
+    p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    s = sub.add_parser("info", help="versions of Python, moderngl and the OpenGL renderer in use")
+    s.set_defaults(func=cmd_info)
+    for register in _registrars():
+        register(sub)
+    return p
+
+
+def _registrars():
+    """Subcommands defined in other modules register themselves here (keeps this file thin)."""
+    import importlib
+
+    out = []
+    for mod in ("ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc", "ltsd.commands"):
+        try:
+            m = importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name == mod:
+                continue
+            raise
+        out.append(m.register)
+    return out
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except UserError as exc:
+        if args.debug:
+            raise
+        print(f"ltsd: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    except Exception as exc:  # internal error: one line unless --debug
+        if args.debug:
+            raise
+        from .gl import GLContextError
+
+        if isinstance(exc, GLContextError):
+            print(f"ltsd: error: {exc}", file=sys.stderr)
+            return 1
+        print(f"ltsd: internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

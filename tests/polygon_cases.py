@@ -1,0 +1,102 @@
+"""Random convex polygons for tests: sizes, distances, orientations, horizon cases, degeneracies."""
+
+from __future__ import annotations
+
+import numpy as np
+
+POLY_MAX = 9
+
+
+def _frame(n):
+    n = n / np.linalg.norm(n)
+    t = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    t /= np.linalg.norm(t)
+    return t, np.cross(n, t)
+
+
+def random_convex_polygon(rng, k=None, *, distance=None, size=None, edge_on=False):
+    """A planar convex polygon (k vertices, CCW about its normal) somewhere around the origin."""
+    k = int(rng.integers(3, 9)) if k is None else k
+    d = rng.normal(size=3)
+    d /= np.linalg.norm(d)
+    dist = 10.0 ** rng.uniform(-2, 2) if distance is None else distance
+    rel = 10.0 ** rng.uniform(-2.5, 1.5) if size is None else size  # size relative to distance
+    centre = d * dist
+    normal = rng.normal(size=3)
+    if edge_on:  # normal nearly perpendicular to the viewing direction
+        normal = normal - np.dot(normal, d) * d + rng.normal(scale=1e-3) * d
+    t, b = _frame(normal)
+    ang = np.sort(rng.uniform(0, 2 * np.pi, size=k))
+    # keep the polygon strictly convex and non-degenerate: minimum angular gap
+    ang = np.sort(np.linspace(0, 2 * np.pi, k, endpoint=False) + rng.uniform(0, 2 * np.pi / k * 0.8, size=k)) + rng.uniform(0, 2 * np.pi)
+    ea, eb = rel * dist * rng.uniform(0.3, 1.0, size=2)
+    P = centre + np.outer(ea * np.cos(ang), t) + np.outer(eb * np.sin(ang), b)
+    return P
+
+
+def polygon_family(seed, count):
+    """A mix: generic, tiny, huge, edge-on, straddling, vertex on the horizon, vertex on +-z axis."""
+    rng = np.random.default_rng(seed)
+    polys = []
+    for i in range(count):
+        kind = i % 8
+        if kind == 0:
+            P = random_convex_polygon(rng, size=10.0 ** rng.uniform(-3, -1.5))  # tiny
+        elif kind == 1:
+            P = random_convex_polygon(rng, size=10.0 ** rng.uniform(1, 2.5))  # huge
+        elif kind == 2:
+            P = random_convex_polygon(rng, edge_on=True)
+        elif kind == 3:  # straddling the horizon: centre near z = 0
+            P = random_convex_polygon(rng)
+            P[:, 2] -= P[:, 2].mean()
+        elif kind == 4:  # one vertex exactly on the horizon
+            P = random_convex_polygon(rng)
+            P[:, 2] -= P[int(rng.integers(len(P))), 2]
+        elif kind == 5:  # one vertex exactly on the z axis (direction z = +-1)
+            P = random_convex_polygon(rng)
+            j = int(rng.integers(len(P)))
+            P[:, :2] -= P[j, :2]
+        else:
+            P = random_convex_polygon(rng)
+        polys.append(P)
+    return polys
+
+
+def degenerate_polygons():
+    """Zero-length edges, collinear vertices, on-horizon and on-axis vertices, origin in plane."""
+    base = np.array([[-0.5, -0.5, 1.0], [0.5, -0.5, 1.0], [0.5, 0.5, 1.0], [-0.5, 0.5, 1.0]])
+    out = [
+        np.array([base[0], base[1], base[1], base[2], base[3]]),  # duplicated vertex
+        np.array([base[0], 0.5 * (base[0] + base[1]), base[1], base[2], base[3]]),  # collinear
+        np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0]]),  # vertex on +z
+        np.array([[0.0, 0.0, -1.0], [0.0, 1.0, -1.0], [1.0, 0.0, -1.0]]),  # vertex on -z
+        np.array([[1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [1.0, 1.0, 1.0], [1.0, -1.0, 1.0]]),  # edge on horizon
+        np.array([[1.0, -1.0, -1.0], [1.0, 1.0, -1.0], [1.0, 1.0, 0.0], [1.0, -1.0, 0.0]]),  # below, touching
+        np.array([[1.0, 0.0, -1.0], [1.0, 0.0, 1.0], [2.0, 0.0, 1.0], [2.0, 0.0, -1.0]]),  # plane through origin
+        np.array([[1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]),  # all vertices equal
+        np.array([[1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [3.0, 0.0, 0.0]]),  # collinear through horizon
+    ]
+    return out
+
+
+def pack(polys, dtype=np.float32):
+    """(m, 1 + 3*POLY_MAX) rows: vertex count, then vertices (zero padded)."""
+    out = np.zeros((len(polys), 1 + 3 * POLY_MAX), dtype=dtype)
+    for i, P in enumerate(polys):
+        out[i, 0] = len(P)
+        out[i, 1:1 + 3 * len(P)] = np.asarray(P).reshape(-1)
+    return out
+
+
+def unpack_row(row):
+    n = int(row[0])
+    return np.asarray(row[1:1 + 3 * n], dtype=np.float64).reshape(n, 3)
+
+
+GLSL_READ_POLY = """
+int read_poly(uint i, out vec3 P[POLY_MAX]) {
+    int n = int(IN(poly, i, 0));
+    for (int k = 0; k < POLY_MAX; ++k) P[k] = vec3(IN(poly, i, 1 + 3 * k), IN(poly, i, 2 + 3 * k), IN(poly, i, 3 + 3 * k));
+    return n;
+}
+"""
