@@ -48,12 +48,12 @@ def paper_to_affine(params) -> np.ndarray:
     """Map paper-form rows (alpha, amplitude, tail_scale) to affine rows (alpha, a, b).
 
     The paper (Algorithm 1, Eq. 21) evaluates its tail lobe as amp * (S - c E(M^-1 A)) and its
-    peak lobe as amp * E(M^-1 A). A row with tail_scale c > 0 is a tail lobe; c == 0 marks the
-    peak lobe. Both are special cases of the affine a S + b E.
+    peak lobe as amp * E(M^-1 A). A row with tail_scale c >= 0 is a tail lobe; c < 0 marks the
+    peak lobe. Both are special cases of the affine a S + b E, which is what tables store.
     """
     p = np.asarray(params, dtype=np.float64).reshape(2, 3)
     out = p.copy()
-    tail = p[:, 2] > 0.0
+    tail = p[:, 2] >= 0.0
     out[:, 1] = np.where(tail, p[:, 1], 0.0)
     out[:, 2] = np.where(tail, -p[:, 1] * p[:, 2], p[:, 1])
     return out

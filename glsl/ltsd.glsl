@@ -5,8 +5,8 @@
 // Frame: polygon relative to the medium point, local frame z = wo. Per hemisphere h
 // (upper; lower mirrored into z > 0): integral_{A_h} p ~ a_h S(A_h) + b_h E(M_h^-1 A_h),
 // M_h = diag(alpha_h, alpha_h, 1). params rows are (alpha, a, b) in the affine form, or
-// (alpha, amplitude, tail_scale) in the paper form: tail lobe amp (S - c E), peak lobe
-// (c == 0) amp E — both special cases of a S + b E.
+// (alpha, amplitude, tail_scale) in the paper form: tail lobe amp (S - c E) for c >= 0, peak
+// lobe amp E marked by c < 0 — both special cases of a S + b E, which is what tables store.
 
 #include "phase.glsl"
 
@@ -14,7 +14,7 @@ const int FORM_AFFINE = 0;
 const int FORM_PAPER = 1;
 
 vec3 paper_to_affine(vec3 p) {
-    return p.z > 0.0 ? vec3(p.x, p.y, -p.y * p.z) : vec3(p.x, 0.0, p.y);
+    return p.z >= 0.0 ? vec3(p.x, p.y, -p.y * p.z) : vec3(p.x, 0.0, p.y);
 }
 
 // E(M^-1 P) for a polygon already in the upper hemisphere.

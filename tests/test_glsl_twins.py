@@ -152,14 +152,14 @@ def test_ltsd_integral(ctx, polys):
                               rng.uniform(0, 0.2, (len(P), 1)), rng.uniform(-0.5, 1.0, (len(P), 1)),
                               10 ** rng.uniform(-1.5, 0.3, (len(P), 1)),
                               rng.uniform(0, 0.2, (len(P), 1)), rng.uniform(0, 1.0, (len(P), 1))])
-    params[::2, 5] = 0.0  # paper form: the lower hemisphere is the peak lobe on even rows
+    params[::2, 5] = -1.0  # paper form: the lower hemisphere is the peak lobe on even rows
     body = GLSL_READ_POLY + """
     void kernel(uint i) {
         vec3 P[POLY_MAX]; int n = read_poly(i, P);
         vec3 up = vec3(IN(par, i, 0), IN(par, i, 1), IN(par, i, 2));
         vec3 lo = vec3(IN(par, i, 3), IN(par, i, 4), IN(par, i, 5));
         OUT(y, i, 0) = ltsd_integral(P, n, up, lo, FORM_AFFINE);
-        OUT(y, i, 1) = ltsd_integral(P, n, vec3(up.x, up.y, abs(up.z)), lo, FORM_PAPER);
+        OUT(y, i, 1) = ltsd_integral(P, n, vec3(up.x, up.y, abs(up.z)), lo, FORM_PAPER);  // upper: tail lobe
     }"""
     r = run_kernel(ctx, body, {"poly": packed, "par": params}, {"y": 2}, includes=["ltsd.glsl"])
     p32 = params.astype(np.float32).astype(np.float64)

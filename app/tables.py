@@ -1,0 +1,152 @@
+"""Lookup tables shipped with the package: loading, validation, interpolation, GPU upload.
+
+A table file is a numpy `.npz` holding arrays plus one `meta` entry: a JSON document with
+`format_version`, `kind`, the grid, the fit settings and errors, and the generator version.
+
+LTSD (Henyey-Greenstein) tables, kind "ltsd-hg": `g` (n,) a uniform grid over
+[-g_max, g_max] and `params` (n, 2, 3): per g the rows for the upper (z > 0, z = wo) and the
+mirrored lower hemisphere, each (alpha, a, b) with integral_{A_h} p ~ a S(A_h) + b E(M^-1 A_h).
+Paper-form tables store the same affine-equivalent rows (tail lobe a = amp, b = -c amp; peak
+lobe a = 0, b = amp), so the shader has one evaluation path for both forms.
+
+Interpolation (`LTSDTable.params`) is texel-centre linear on the g grid, clamped at the ends:
+exactly what glsl/ltsd_table.glsl computes from two texelFetch reads. (Hardware linear
+filtering is not used: GPUs interpolate with ~8-bit weights.)
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+FORMAT_VERSION = 1
+LTSD_KIND = "ltsd-hg"
+FORMS = ("affine", "paper")
+
+
+class TableError(RuntimeError):
+    """A table file is missing, truncated or of the wrong version; says how to regenerate it."""
+
+
+def data_dir() -> Path:
+    return Path(str(resources.files("ltsd.data")))
+
+
+def ltsd_table_path(form: str) -> Path:
+    return data_dir() / f"ltsd_hg_{form}.npz"
+
+
+def regenerate_hint(kind: str, form: str | None = None) -> str:
+    if kind == LTSD_KIND:
+        return f"ltsd fit-ltsd --form {form} -o {ltsd_table_path(form)}"
+    return "ltsd fit-ltc"
+
+
+def save_table(path, arrays: dict[str, np.ndarray], meta: dict) -> None:
+    """Write a table file atomically (temporary file, then rename)."""
+    path = Path(path)
+    meta = {"format_version": FORMAT_VERSION, **meta}
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        np.savez_compressed(f, meta=np.array(json.dumps(meta, indent=1)), **arrays)
+    tmp.replace(path)
+
+
+def read_table(path, kind: str, required: tuple[str, ...], hint: str) -> tuple[dict, dict]:
+    """(arrays, meta) of a table file, or a TableError naming the file and the fix."""
+    path = Path(path)
+    if not path.is_file():
+        raise TableError(f"table file {path} is missing; regenerate it with: {hint}")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+        meta = json.loads(str(arrays.pop("meta")))
+    except Exception as exc:  # zip/npy/json errors: truncated or corrupt
+        raise TableError(f"table file {path} is unreadable ({type(exc).__name__}: {exc}); "
+                         f"regenerate it with: {hint}") from None
+    if meta.get("format_version") != FORMAT_VERSION or meta.get("kind") != kind:
+        raise TableError(f"table file {path} has format {meta.get('kind')!r} v{meta.get('format_version')}, "
+                         f"expected {kind!r} v{FORMAT_VERSION}; regenerate it with: {hint}")
+    missing = [k for k in required if k not in arrays]
+    if missing:
+        raise TableError(f"table file {path} lacks arrays {missing}; regenerate it with: {hint}")
+    return arrays, meta
+
+
+def lerp_index(x, lo: float, hi: float, n: int):
+    """Texel-centre linear interpolation on a uniform grid of n samples over [lo, hi]:
+    (i0, t) with value = (1 - t) v[i0] + t v[i0 + 1], clamped to the ends."""
+    u = np.clip((np.asarray(x, dtype=np.float64) - lo) / (hi - lo), 0.0, 1.0) * (n - 1)
+    i0 = np.minimum(np.floor(u).astype(int), n - 2)
+    return i0, u - i0
+
+
+@dataclass
+class LTSDTable:
+    g: np.ndarray
+    rows: np.ndarray  # (n, 2, 3)
+    form: str
+    meta: dict = field(default_factory=dict)
+    path: Path | None = None
+
+    @property
+    def g_max(self) -> float:
+        return float(self.g[-1])
+
+    def params(self, g) -> np.ndarray:
+        """(2, 3) affine rows at g (clamped to [-g_max, g_max]), as the shader interpolates them."""
+        i0, t = lerp_index(g, float(self.g[0]), float(self.g[-1]), len(self.g))
+        return (1.0 - t) * self.rows[i0] + t * self.rows[i0 + 1]
+
+    def texture_data(self) -> np.ndarray:
+        """(2, n, 3) float32: texture rows (row 0 upper, row 1 lower), texels along g."""
+        return np.ascontiguousarray(np.transpose(self.rows, (1, 0, 2)).astype(np.float32))
+
+    def uniforms(self) -> dict:
+        """Non-sampler uniforms of glsl/ltsd_table.glsl."""
+        return {"u_ltsd_grid": (float(self.g[0]), float(self.g[-1]))}
+
+    def textures(self, ctx) -> dict:
+        """Sampler uniform name -> texture, for glsl/ltsd_table.glsl."""
+        return {"u_ltsd_table": self.texture(ctx)}
+
+    def texture(self, ctx):
+        """An RGB32F texture of width n, height 2, nearest filtering (the shader lerps itself)."""
+        import moderngl
+
+        tex = ctx.texture((len(self.g), 2), 3, self.texture_data().tobytes(), dtype="f4")
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        tex.repeat_x = tex.repeat_y = False
+        return tex
+
+
+_cache: dict = {}
+
+
+def load_ltsd(form: str = "affine", path=None) -> LTSDTable:
+    """The shipped LTSD table for `form` ("affine" or "paper"), or the file at `path`."""
+    if form not in FORMS:
+        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+    path = Path(path) if path is not None else ltsd_table_path(form)
+    key = (str(path), path.stat().st_mtime_ns if path.is_file() else None)
+    if key not in _cache:
+        arrays, meta = read_table(path, LTSD_KIND, ("g", "params"), regenerate_hint(LTSD_KIND, form))
+        g, rows = arrays["g"].astype(np.float64), arrays["params"].astype(np.float64)
+        if g.ndim != 1 or len(g) < 2 or rows.shape != (len(g), 2, 3) or not np.all(np.isfinite(rows)):
+            raise TableError(f"table file {path}: arrays have wrong shapes or non-finite values; "
+                             f"regenerate it with: {regenerate_hint(LTSD_KIND, form)}")
+        if meta.get("form") != form:
+            raise TableError(f"table file {path} holds form {meta.get('form')!r}, expected {form!r}")
+        _cache[key] = LTSDTable(g, rows, form, meta, path)
+    return _cache[key]
+
+
+def load_ltc(path=None):
+    """The shipped GGX LTC tables (see ltsd.ltc)."""
+    from .ltc import load_ltc as _load_ltc
+
+    return _load_ltc(path)
