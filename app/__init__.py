@@ -5,3 +5,25 @@ Area Lights" (Aakash KT, Ishaan Shah, P. J. Narayanan, CGF 2025). Conventions: S
 """
 
 __version__ = "0.1.0"
+
+
+def load_scene(path=None):
+    """Read and validate a scene file (path or shipped scene name; None = the default scene)."""
+    from .scene import load_scene as _load
+
+    return _load(path)
+
+
+def render(scene=None, **overrides):
+    """Render a scene (a Scene, a path, or None for the default) -> (H, W, 3) float32 radiance.
+
+    overrides: width, height, N, g, exposure, tone, form, mode, or dotted TOML keys as in
+    `ltsd render --set` (e.g. **{"medium.sigma_s": 0.2})."""
+    from .renderer import default_renderer
+    from .scene import Scene
+
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene)
+    if overrides:
+        scene = scene.with_overrides(**overrides)
+    return default_renderer().render(scene)

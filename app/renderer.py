@@ -1,0 +1,128 @@
+"""The renderer: one object that turns a validated Scene into a linear float image.
+
+The CLI, the viewer and the tests all render through `Renderer.render` (or `ltsd.render`,
+which uses a shared Renderer). The LTSD image is one fullscreen pass (glsl/ltsd_main.frag)
+into a float32 target, drawn in tiles so that no single draw runs for long.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .gl import create_context
+from .scene import MAX_LIGHTS, MAX_OBJECTS, MODES, Scene
+from .scene_pack import camera_uniforms, pack_scene_block
+from .shaders import Source, build_program, compose, read_glsl
+from .tables import load_ltsd
+
+TILE = 512
+
+
+class RenderError(RuntimeError):
+    """The GPU produced an unusable image (e.g. non-finite pixels)."""
+
+
+class Renderer:
+    def __init__(self, ctx=None):
+        self.ctx = ctx or create_context()
+        self._programs: dict = {}
+        self._textures: dict = {}
+        self._targets: dict = {}
+        self._ubo = self.ctx.buffer(reserve=len(pack_scene_block_dummy()))
+        self._vao = None
+
+    # ------------------------------------------------------------------ resources
+    def program(self, frag_name: str, defines: dict | None = None):
+        key = (frag_name, tuple(sorted((defines or {}).items())))
+        if key not in self._programs:
+            d = {"MAX_LIGHTS": MAX_LIGHTS, "MAX_OBJECTS": MAX_OBJECTS, **(defines or {})}
+            vert = Source(compose(read_glsl("fullscreen.vert"), main_name="fullscreen.vert").text, ["fullscreen.vert"])
+            frag = compose(read_glsl(frag_name), defines=d, main_name=frag_name)
+            self._programs[key] = build_program(self.ctx, vertex=vert, fragment=frag)
+        return self._programs[key]
+
+    def table_textures(self, form: str) -> tuple[dict, dict]:
+        """(sampler name -> texture, other uniforms) for the LTSD table of `form` and the LTC tables."""
+        if form not in self._textures:
+            t = load_ltsd(form)
+            self._textures[form] = (t.textures(self.ctx), t.uniforms())
+        return self._textures[form]
+
+    def target(self, width: int, height: int):
+        key = (width, height)
+        if key not in self._targets:
+            for k in list(self._targets):  # keep one target: images are large
+                fbo, tex = self._targets.pop(k)
+                fbo.release()
+                tex.release()
+            tex = self.ctx.texture((width, height), 4, dtype="f4")
+            self._targets[key] = (self.ctx.framebuffer(color_attachments=[tex]), tex)
+        return self._targets[key][0]
+
+    # ------------------------------------------------------------------ drawing
+    def _bind(self, prog, scene: Scene, width: int, height: int, extra: dict):
+        self._ubo.write(pack_scene_block(scene))
+        if "SceneBlock" in prog:
+            prog["SceneBlock"].binding = 0
+        self._ubo.bind_to_uniform_block(0)
+        textures, uniforms = self.table_textures(scene.form)
+        unit = 0
+        for name, tex in textures.items():
+            if name in prog:
+                tex.use(location=unit)
+                prog[name].value = unit
+                unit += 1
+        for name, value in {**uniforms, **camera_uniforms(scene, width, height), **extra}.items():
+            if name in prog:
+                prog[name].value = value
+
+    def draw(self, prog, scene: Scene, width: int, height: int, extra: dict):
+        """Draw the fullscreen pass into the float target, tile by tile (no read-back)."""
+        fbo = self.target(width, height)
+        fbo.use()
+        self.ctx.viewport = (0, 0, width, height)
+        self._bind(prog, scene, width, height, extra)
+        if self._vao is None or self._vao.program is not prog:
+            self._vao = self.ctx.vertex_array(prog, [])
+        self.ctx.scissor = None
+        for y in range(0, height, TILE):
+            for x in range(0, width, TILE):
+                self.ctx.scissor = (x, y, min(TILE, width - x), min(TILE, height - y))
+                self._vao.render(vertices=3)
+                self.ctx.finish() if width * height > TILE * TILE else None
+        self.ctx.scissor = None
+        return fbo
+
+    def read(self, fbo, width: int, height: int) -> np.ndarray:
+        data = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
+        img = data.reshape(height, width, 4)[::-1, :, :3].copy()  # GL rows are bottom-up
+        if not np.all(np.isfinite(img)):
+            bad = int(np.count_nonzero(~np.isfinite(img).all(axis=2)))
+            raise RenderError(f"{bad} pixels came out non-finite; this is a bug — please report the scene")
+        return img
+
+    def ltsd_uniforms(self, scene: Scene) -> dict:
+        return {"u_N": int(scene.N), "u_g": float(scene.g), "u_mode": MODES.index(scene.mode)}
+
+    def render(self, scene: Scene) -> np.ndarray:
+        """(H, W, 3) float32 linear radiance of `scene` by the LTSD method (Algorithm 1)."""
+        w, h = scene.width, scene.height
+        prog = self.program("ltsd_main.frag")
+        fbo = self.draw(prog, scene, w, h, self.ltsd_uniforms(scene))
+        return self.read(fbo, w, h)
+
+
+def pack_scene_block_dummy() -> bytes:
+    from .scene_pack import LAYOUT
+
+    return bytes(16 * sum(c for _, c in LAYOUT))
+
+
+_default: Renderer | None = None
+
+
+def default_renderer() -> Renderer:
+    global _default
+    if _default is None:
+        _default = Renderer()
+    return _default
