@@ -51,7 +51,7 @@ def _registrars():
     import importlib
 
     out = []
-    for mod in ("ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc", "ltsd.commands"):
+    for mod in ("ltsd.commands", "ltsd.mc_commands", "ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc"):
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as exc:
@@ -67,22 +67,23 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except UserError as exc:
-        if args.debug:
-            raise
-        print(f"ltsd: error: {exc}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         return 130
-    except Exception as exc:  # internal error: one line unless --debug
+    except Exception as exc:
         if args.debug:
             raise
         from .gl import GLContextError
+        from .scene import SceneError
+        from .tables import TableError
 
+        if isinstance(exc, (UserError, SceneError, TableError)):  # bad input: exit 2
+            print(f"ltsd: error: {exc}", file=sys.stderr)
+            return 2
         if isinstance(exc, GLContextError):
             print(f"ltsd: error: {exc}", file=sys.stderr)
             return 1
-        print(f"ltsd: internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)", file=sys.stderr)
+        print(f"ltsd: internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)",
+              file=sys.stderr)
         return 1
 
 

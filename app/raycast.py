@@ -114,8 +114,10 @@ def ray_cast(scene: Scene, o, d, t_min=0.0, t_max=1e30) -> Hit:
 
 
 def light_reaches(light, x) -> bool:
+    """One-sided lights emit toward their normal; points within rounding of the plane don't count."""
     n = light.normal
-    return bool(light.two_sided or np.dot(n, x) > np.dot(n, light.vertices.mean(0)))
+    w = np.dot(n, light.vertices.mean(0))
+    return bool(light.two_sided or np.dot(n, x) - w > 1e-5 * (1.0 + abs(w)))
 
 
 def medium_interval(scene: Scene, o, d, t_end):

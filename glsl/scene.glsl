@@ -53,8 +53,11 @@ int light_polygon(int l, vec3 x, out vec3 P[POLY_MAX]) {
 }
 
 // Does light l send light toward x? (One-sided lights emit on the side their normal points to.)
+// Points within float32 rounding of the light's plane (e.g. the last quadrature node of a ray
+// that hits the light) count as behind it, so both twins agree on them.
 bool light_reaches(int l, vec3 x) {
-    return light_two_sided(l) || dot(u_light_normal[l].xyz, x) > u_light_normal[l].w;
+    float w = u_light_normal[l].w;
+    return light_two_sided(l) || dot(u_light_normal[l].xyz, x) - w > 1e-5 * (1.0 + abs(w));
 }
 
 struct Hit {

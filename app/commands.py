@@ -1,0 +1,145 @@
+"""`ltsd render` and `ltsd bench`: thin layers over the Python API (ltsd.render, Renderer)."""
+
+from __future__ import annotations
+
+import json
+import time
+import tomllib
+from pathlib import Path
+
+from .cli import UserError
+
+
+def parse_set(items) -> dict:
+    """--set key.path=value (value parsed as a TOML value, else taken as a string)."""
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise UserError(f"--set {item!r}: expected key.path=value, e.g. --set medium.g=0.8")
+        key, text = item.split("=", 1)
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        out[key.strip()] = value
+    return out
+
+
+def scene_from_args(args):
+    from .scene import SceneError, load_scene
+
+    overrides = parse_set(getattr(args, "set", None))
+    for name in ("width", "height", "N", "g", "exposure", "tone", "form", "mode"):
+        value = getattr(args, name, None)
+        if value is not None:
+            overrides[name] = value
+    try:
+        scene = load_scene(args.scene)
+        return scene.with_overrides(**overrides) if overrides else scene
+    except SceneError as exc:
+        raise UserError(str(exc)) from None
+
+
+def add_scene_options(p):
+    p.add_argument("scene", nargs="?", default=None, help="scene file or shipped scene name (default: the default scene)")
+    p.add_argument("--width", type=int)
+    p.add_argument("--height", type=int)
+    p.add_argument("--N", type=int, help="quadrature intervals along each ray")
+    p.add_argument("--g", type=float, help="Henyey-Greenstein anisotropy")
+    p.add_argument("--form", choices=("affine", "paper"), help="LTSD model form")
+    p.add_argument("--mode", choices=("full", "airlight", "surface"))
+    p.add_argument("--exposure", type=float, help="stops")
+    p.add_argument("--tone", choices=("linear", "reinhard", "aces"))
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override any scene key, e.g. --set medium.sigma_s=0.3")
+
+
+def render_with_method(scene, method: str, spp: int | None, **kw):
+    """The one entry point of the CLI, the viewer and the tests for any method."""
+    from .renderer import default_renderer
+
+    r = default_renderer()
+    if method == "ltsd":
+        return r.render(scene)
+    if method == "mc":
+        from .mc import render_mc
+
+        return render_mc(r, scene, spp=spp, **kw)
+    raise UserError(f"--method {method!r}: choose ltsd or mc")
+
+
+def cmd_render(args) -> int:
+    from .image import save_image
+
+    scene = scene_from_args(args)
+    outs = [p for p in (args.output, args.exr) if p]
+    if not outs:
+        outs = ["render.png"]
+    for p in outs:
+        if Path(p).suffix.lower() not in (".png", ".exr", ".npy"):
+            raise UserError(f"{p}: output must end in .png (tone-mapped), .exr or .npy (linear)")
+    t = time.perf_counter()
+    img = render_with_method(scene, args.method, args.spp)
+    dt = time.perf_counter() - t
+    for p in outs:
+        try:
+            save_image(img, p, exposure=scene.exposure, curve=scene.tone)
+        except RuntimeError as exc:
+            raise UserError(str(exc)) from None
+        print(f"wrote {p} ({scene.width}x{scene.height}, {args.method}, N={scene.N}, g={scene.g:g}, {dt:.2f} s)")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    if getattr(args, "equal_time", None):
+        from .mc_commands import cmd_bench_equal_time
+
+        return cmd_bench_equal_time(args)
+    import numpy as np
+
+    from .gl import describe
+    from .renderer import default_renderer
+
+    scene = scene_from_args(args)
+    r = default_renderer()
+    w, h = args.width or 640, args.height or 360
+    prog = r.program("ltsd_main.frag")
+    results = {"renderer": describe(r.ctx)["renderer"], "width": w, "height": h, "scene": scene.source, "frames": args.frames, "N": {}}
+    print(f"GL renderer: {results['renderer']}; {w}x{h}, {len(scene.lights)} lights, {args.frames} frames after 1 warm-up")
+    for N in args.Ns:
+        s = scene.with_overrides(N=N, width=w, height=h)
+        uni = r.ltsd_uniforms(s)
+        r.draw(prog, s, w, h, uni)
+        r.ctx.finish()  # warm-up (compilation, allocation)
+        times = []
+        for _ in range(args.frames):
+            t = time.perf_counter()
+            r.draw(prog, s, w, h, uni)
+            r.ctx.finish()
+            times.append(1000 * (time.perf_counter() - t))
+        med = float(np.median(times))
+        results["N"][str(N)] = {"median_ms": med, "min_ms": float(np.min(times)), "times_ms": times}
+        print(f"N = {N:3d}: median {med:9.1f} ms/frame (min {np.min(times):.1f})")
+    if args.json:
+        from .image import atomic_write
+
+        atomic_write(args.json, lambda p: Path(p).write_text(json.dumps(results, indent=1)))
+        print(f"wrote {args.json}")
+    return 0
+
+
+def register(sub):
+    p = sub.add_parser("render", help="render a scene to PNG (tone-mapped) and/or EXR/.npy (linear)")
+    add_scene_options(p)
+    p.add_argument("-o", "--output", help="output image (.png, .exr or .npy; default render.png)")
+    p.add_argument("--exr", help="also write linear radiance to this .exr (or .npy)")
+    p.add_argument("--method", default="ltsd", choices=("ltsd", "mc"), help="LTSD (default) or the Monte Carlo reference")
+    p.add_argument("--spp", type=int, help="samples per pixel for --method mc")
+    p.set_defaults(func=cmd_render)
+
+    b = sub.add_parser("bench", help="median frame time of the LTSD pass for several N")
+    add_scene_options(b)
+    b.add_argument("--Ns", type=int, nargs="+", default=[1, 4, 16, 64])
+    b.add_argument("--frames", type=int, default=5)
+    b.add_argument("--json", default="bench.json", help="write the figures here (default bench.json)")
+    b.add_argument("--equal-time", action="store_true", help="equal-time study against Monte Carlo (see ltsd compare)")
+    b.set_defaults(func=cmd_bench)

@@ -1,0 +1,152 @@
+"""The LTSD renderer against independent evaluations (issue 5 acceptance), not golden images.
+
+Pixels are compared with numpy evaluations of the same quadrature; the shader runs float32,
+so agreement is to ~1e-5 relative."""
+
+import copy
+
+import numpy as np
+import pytest
+
+import ltsd
+from ltsd import airlight as al
+from ltsd import raycast as rc
+from ltsd.polygon import solid_angle
+from ltsd.scene import parse_scene
+from ltsd.scene_pack import camera_ray
+
+W, H = 48, 27
+SCENES = ["default", "halo", "backscatter", "coloured_lights", "glossy_floor"]
+
+
+def small(name, **kw):
+    return ltsd.load_scene(name).with_overrides(width=W, height=H, **kw)
+
+
+def _isotropic_airlight(scene, px, py):
+    """Algorithm 1's quadrature with the exact isotropic in-scatter Le T(A) S(A) / (4 pi)."""
+    o, d = camera_ray(scene, W, H, px, py)
+    h = rc.ray_cast(scene, o, d)
+    iv = rc.medium_interval(scene, o, d, scene.medium.max_distance if h.kind == 0 else h.t)
+    if iv[1] <= iv[0]:
+        return np.zeros(3)
+    N = scene.N
+    dt = (iv[1] - iv[0]) / N
+    acc = np.zeros(3)
+    for s in range(N + 1):
+        t = iv[0] + s * dt
+        x = o + t * d
+        w = 0.5 if s in (0, N) else 1.0
+        for L in scene.lights:
+            if rc.light_reaches(L, x):
+                acc += w * L.radiance * rc.transmittance(scene, x, L.centroid) * solid_angle(L.vertices - x) / (4 * np.pi) \
+                    * rc.transmittance_ray(scene, iv, t)
+    return scene.medium.sigma_s * dt * acc
+
+
+@pytest.mark.parametrize("name", ["default", "coloured_lights"])
+def test_isotropic_airlight_matches_exact_in_scatter(name):
+    s = small(name, g=0.0, mode="airlight", N=12)
+    img = ltsd.render(s)
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for _ in range(12):
+        px, py = int(rng.integers(W)), int(rng.integers(H))
+        ref = _isotropic_airlight(s, px, py)
+        if ref.max() > 1e-6:
+            worst = max(worst, float(np.max(np.abs(img[py, px] / ref - 1))))
+    print(f"\n{name}: g = 0 air-light vs exact S/(4 pi) quadrature: max rel. diff {worst:.2e}")
+    assert worst <= 1e-3
+
+
+def test_airlight_matches_numpy_algorithm1_on_many_pixels():
+    rng = np.random.default_rng(2)
+    worst, count = 0.0, 0
+    for name, g in zip(SCENES, [0.5, 0.9, -0.6, 0.4, 0.7]):
+        s = small(name, mode="airlight", N=8, g=g)
+        img = ltsd.render(s)
+        for _ in range(11):
+            px, py = int(rng.integers(W)), int(rng.integers(H))
+            ref = al.pixel(s, px, py)[0]
+            if ref.max() > 1e-7:
+                worst = max(worst, float(np.max(np.abs(img[py, px] - ref) / np.maximum(ref, 1e-3 * ref.max()))))
+                count += 1
+    print(f"\nair-light vs numpy Algorithm 1 on {count} pixels of {len(SCENES)} scenes: max rel. diff {worst:.2e}")
+    assert count >= 50 and worst <= 1e-3
+
+
+def test_no_scattering_no_airlight():
+    img = ltsd.render(small("default", mode="airlight", **{"medium.sigma_s": 0.0}))
+    assert np.all(img == 0.0)
+
+
+def test_radiance_is_linear_in_le():
+    s = small("coloured_lights")
+    raw = copy.deepcopy(s.raw)
+    for L in raw["lights"]:
+        L["intensity"] = L.get("intensity", 1.0) * 3.0
+    a, b = ltsd.render(s), ltsd.render(parse_scene(raw))
+    assert np.allclose(b, 3.0 * a, rtol=2e-5, atol=1e-7)
+
+
+def _mirror_x(raw):
+    """Mirror the scene through x = 0 (and the camera with it): the image mirrors left-right."""
+    raw = copy.deepcopy(raw)
+    flip = lambda v: [-v[0], v[1], v[2]]  # noqa: E731
+    for k in ("position", "look_at", "up"):
+        if k in raw["camera"]:
+            raw["camera"][k] = flip(raw["camera"][k])
+    for L in raw["lights"]:
+        if "vertices" in L:
+            L["vertices"] = [flip(v) for v in reversed(L["vertices"])]  # reflection reverses winding
+        else:
+            r = L["rect"]
+            r["center"], r["normal"] = flip(r["center"]), flip(r["normal"])
+            if "up" in r:
+                r["up"] = flip(r["up"])
+    for o in raw.get("objects", []):
+        for k in ("center", "point", "normal"):
+            if k in o:
+                o[k] = flip(o[k])
+        if "rotation" in o:
+            rx, ry, rz = o["rotation"]
+            o["rotation"] = [rx, -ry, -rz]
+        if "min" in o:
+            o["min"], o["max"] = [-o["max"][0], *o["min"][1:]], [-o["min"][0], *o["max"][1:]]
+    if "box" in raw.get("medium", {}):
+        b = raw["medium"]["box"]
+        b["min"], b["max"] = [-b["max"][0], *b["min"][1:]], [-b["min"][0], *b["max"][1:]]
+    return raw
+
+
+@pytest.mark.parametrize("name", ["default", "coloured_lights"])
+def test_mirrored_scene_renders_mirrored_image(name):
+    s = small(name)
+    a = ltsd.render(s)
+    b = ltsd.render(parse_scene(_mirror_x(s.raw)))
+    # The camera's `up` flips too, so only its left-right handedness changes: mirror columns.
+    err = np.abs(b[:, ::-1] - a).max() / a.max()
+    print(f"\n{name}: mirrored render vs mirrored image: max diff {err:.1e} of the image maximum")
+    assert err < 1e-3
+
+
+def test_point_behind_one_sided_light_receives_nothing():
+    raw = {
+        "camera": {"position": [0, 0, 5], "look_at": [0, 0, 0]},
+        "medium": {"sigma_s": 0.5, "g": 0.3, "box": {"min": [-10, -10, -10], "max": [10, 10, 0]}},
+        # the light at z = 0.5 faces +z, away from the whole medium box (z <= 0)
+        "lights": [{"rect": {"center": [0, 0, 0.5], "size": [2, 2], "normal": [0, 0, 1]}, "intensity": 50}],
+        "objects": [{"type": "plane", "normal": [0, 0, 1], "point": [0, 0, -3]}],
+        "render": {"width": 32, "height": 24, "N": 8},
+    }
+    img = ltsd.render(parse_scene(raw))
+    # every camera ray first crosses the light plane from its emitting side: pixels that see the
+    # light's face see Le (attenuated by nothing); all others get no fog or floor light at all
+    lit = img.max(axis=2) > 0
+    assert lit.any()
+    raw["lights"][0]["two_sided"] = True
+    img2 = ltsd.render(parse_scene(raw))
+    assert (img2.max(axis=2) > 0).sum() > lit.sum()  # now the fog and the floor behind are lit
+    raw["lights"][0]["two_sided"] = False
+    raw["camera"] = {"position": [0, 0, -1], "look_at": [0, 0, -3]}  # inside the fog, behind the light
+    assert np.all(ltsd.render(parse_scene(raw)) == 0.0)
