@@ -11,8 +11,7 @@ import platform
 import sys
 
 
-class UserError(Exception):
-    """Bad input: reported as one clear message with exit code 2."""
+from .errors import UserError  # noqa: F401  (re-exported: subcommand modules raise it)
 
 
 def cmd_info(args) -> int:

@@ -7,7 +7,7 @@ import time
 import tomllib
 from pathlib import Path
 
-from .cli import UserError
+from .errors import UserError
 
 
 def parse_set(items) -> dict:

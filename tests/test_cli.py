@@ -20,3 +20,39 @@ def test_info_reports_gl_version(tmp_path):
 def test_unknown_command_is_usage_error():
     r = run("frobnicate")
     assert r.returncode == 2 and "invalid choice" in r.stderr
+
+
+def test_render_default_scene_png_exr_npy(tmp_path):
+    r = run("render", "--width", "32", "--height", "18", "-o", str(tmp_path / "a.png"), "--exr", str(tmp_path / "a.npy"))
+    assert r.returncode == 0, r.stderr
+    from PIL import Image
+    import numpy as np
+
+    im = Image.open(tmp_path / "a.png")
+    assert im.size == (32, 18) and im.mode == "RGB"
+    lin = np.load(tmp_path / "a.npy")
+    assert lin.shape == (18, 32, 3) and lin.dtype == np.float32 and np.isfinite(lin).all() and lin.max() > 0
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no temp files left
+
+
+def test_render_set_override_and_bad_input_exit_codes(tmp_path):
+    ok = run("render", "halo", "--width", "16", "--height", "9", "--set", "medium.g=0.3", "--set", "render.N=4",
+             "-o", str(tmp_path / "h.png"))
+    assert ok.returncode == 0 and "g=0.3" in ok.stdout and "N=4" in ok.stdout
+    bad = run("render", "--set", "medium.g=1.5", "-o", str(tmp_path / "x.png"))
+    assert bad.returncode == 2 and "medium.g" in bad.stderr and "1.5" in bad.stderr
+    assert not (tmp_path / "x.png").exists()
+    typo = run("render", "--set", "medium.sigma_z=0.1", "-o", str(tmp_path / "x.png"))
+    assert typo.returncode == 2 and "did you mean" in typo.stderr
+    ext = run("render", "--width", "8", "--height", "8", "-o", str(tmp_path / "x.jpg"))
+    assert ext.returncode == 2 and ".png" in ext.stderr
+
+
+def test_bench_writes_json(tmp_path):
+    import json
+
+    out = tmp_path / "b.json"
+    r = run("bench", "--width", "32", "--height", "18", "--Ns", "1", "4", "--frames", "2", "--json", str(out))
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert set(data["N"]) == {"1", "4"} and data["N"]["4"]["median_ms"] > 0 and data["renderer"]

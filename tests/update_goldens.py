@@ -1,0 +1,42 @@
+"""Regenerate the golden images (an explicit step; tests never write them).
+
+    python tests/update_goldens.py            # every shipped scene at 64 x 36, N = 16
+
+Goldens are regression tests only: correctness comes from tests/test_render.py and the Monte
+Carlo reference. Regenerate after an intended change to the shaders, scenes or tables, and say
+why in the commit message.
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+GOLDEN_DIR = Path(__file__).parent / "golden"
+SIZE = (64, 36)
+N = 16
+
+
+def golden_scene(name):
+    import ltsd
+
+    return ltsd.load_scene(name).with_overrides(width=SIZE[0], height=SIZE[1], N=N)
+
+
+def shipped_scenes():
+    from ltsd.scene import scenes_dir
+
+    return sorted(p.stem for p in scenes_dir().glob("*.toml"))
+
+
+def main():
+    import ltsd
+
+    GOLDEN_DIR.mkdir(exist_ok=True)
+    for name in shipped_scenes():
+        img = ltsd.render(golden_scene(name))
+        np.save(GOLDEN_DIR / f"{name}.npy", img.astype(np.float32))
+        print(f"wrote {GOLDEN_DIR / name}.npy  (max {img.max():.4g})")
+
+
+if __name__ == "__main__":
+    main()
