@@ -76,9 +76,10 @@ class Renderer:
             if name in prog:
                 prog[name].value = value
 
-    def draw(self, prog, scene: Scene, width: int, height: int, extra: dict):
-        """Draw the fullscreen pass into the float target, tile by tile (no read-back)."""
-        fbo = self.target(width, height)
+    def draw(self, prog, scene: Scene, width: int, height: int, extra: dict, fbo=None):
+        """Draw the fullscreen pass into the float target (or `fbo`, e.g. the Monte Carlo
+        accumulation target), tile by tile (no read-back)."""
+        fbo = self.target(width, height) if fbo is None else fbo
         fbo.use()
         self.ctx.viewport = (0, 0, width, height)
         self._bind(prog, scene, width, height, extra)
