@@ -17,21 +17,60 @@ vec3 paper_to_affine(vec3 p) {
     return p.z >= 0.0 ? vec3(p.x, p.y, -p.y * p.z) : vec3(p.x, 0.0, p.y);
 }
 
-// E(M^-1 P) for a polygon already in the upper hemisphere.
-float ltc_form_factor(vec3 P[POLY_MAX], int n, float alpha) {
-    if (n < 3) return 0.0;
-    vec3 Q[POLY_MAX];
-    vec3 s = vec3(1.0 / alpha, 1.0 / alpha, 1.0);
-    for (int i = 0; i < POLY_MAX; ++i) Q[i] = P[i] * s;
-    return abs(vector_form_factor(Q, n).z);
+// z component of edge (a, b)'s term of vector_form_factor (unscaled by 1/2pi).
+float edge_term_z(vec3 a, vec3 b) {
+    vec3 c = cross(b - a, a);
+    float s = length(c);
+    return s > 0.0 ? c.z * (atan(s, dot(a, b)) / s) : 0.0;
 }
 
+// (E(M_u^-1 U), E(M_l^-1 L)) for the upper part U and mirrored lower part L of a convex polygon,
+// edge by edge, without building the clipped polygons (the parts split_at_horizon returns:
+// horizon vertices belong to both; X, Y are where the outline leaves and re-enters z >= 0).
+vec2 split_form_factors(vec3 P[POLY_MAX], int n, float alpha_u, float alpha_l) {
+    vec3 su = vec3(1.0 / alpha_u, 1.0 / alpha_u, 1.0);
+    vec3 sl = vec3(1.0 / alpha_l, 1.0 / alpha_l, -1.0);
+    float Fu = 0.0, Fl = 0.0;
+    vec3 X = vec3(0.0), Y = vec3(0.0);
+    bool crossed = false;
+    for (int i = 0; i < POLY_MAX; ++i) {
+        if (i >= n) break;
+        vec3 a = P[i];
+        vec3 b = P[(i + 1 == n) ? 0 : i + 1];
+        if (a.z >= 0.0 && b.z >= 0.0) {
+            Fu += edge_term_z(a * su, b * su);
+        } else if (a.z < 0.0 && b.z < 0.0) {
+            Fl += edge_term_z(a * sl, b * sl);
+        } else {
+            float t = a.z / (a.z - b.z);
+            vec3 q = a + t * (b - a); q.z = 0.0;
+            crossed = true;
+            if (a.z >= 0.0) {  // leaving the upper hemisphere
+                X = a.z > 0.0 ? q : a;
+                Fu += edge_term_z(a * su, X * su);
+                Fl += edge_term_z(X * sl, b * sl);
+            } else {           // entering it
+                Y = b.z > 0.0 ? q : b;
+                Fl += edge_term_z(a * sl, Y * sl);
+                Fu += edge_term_z(Y * su, b * su);
+            }
+        }
+    }
+    if (crossed) {
+        Fu += edge_term_z(X * su, Y * su);
+        Fl += edge_term_z(Y * sl, X * sl);
+    }
+    return abs(vec2(Fu, Fl)) * INV_2PI;
+}
+
+// S(U) from the clipped upper part; S(L) = S(P) - S(U), exact in the solid angle's own
+// arithmetic up to float32 rounding of S(P) (an absolute error of ~1e-7 sr).
 float ltsd_integral(vec3 P[POLY_MAX], int n, vec3 upper, vec3 lower, int form) {
     if (form == FORM_PAPER) { upper = paper_to_affine(upper); lower = paper_to_affine(lower); }
-    vec3 U[POLY_MAX]; vec3 L[POLY_MAX]; int nu; int nl;
-    split_at_horizon(P, n, U, nu, L, nl);
-    float total = 0.0;
-    if (nu >= 3) total += upper.y * solid_angle(U, nu) + upper.z * ltc_form_factor(U, nu, upper.x);
-    if (nl >= 3) total += lower.y * solid_angle(L, nl) + lower.z * ltc_form_factor(L, nl, lower.x);
-    return total;
+    vec3 U[POLY_MAX];
+    int nu = clip_to_upper(P, n, U);
+    float Su = solid_angle(U, nu);
+    float Sl = max(solid_angle(P, n) - Su, 0.0);
+    vec2 E = split_form_factors(P, n, upper.x, lower.x);
+    return upper.y * Su + upper.z * E.x + lower.y * Sl + lower.z * E.y;
 }

@@ -59,3 +59,20 @@ def test_pdfs_integrate_to_one(sampler, pdf):
     f = lambda th: 2 * np.pi * np.sin(th) * pdf(np.stack([np.sin(th), 0 * th, np.cos(th)], -1))  # noqa: E731
     val, _ = integrate.quad(f, 0, np.pi / 2)
     assert val == pytest.approx(1.0, rel=1e-10)
+
+
+def test_split_form_factors_equal_the_clipped_parts():
+    """The shader's edge-by-edge E of both hemispheres equals E of the explicitly split parts."""
+    from ltsd.polygon import solid_angle, split_at_horizon
+    from polygon_cases import degenerate_polygons, polygon_family
+
+    rng = np.random.default_rng(4)
+    for P in polygon_family(seed=9, count=600) + degenerate_polygons():
+        au, al = 10 ** rng.uniform(-1.5, 0.3, 2)
+        up, low = split_at_horizon(P)
+        Eu, El = ph.split_form_factors(P, au, al)
+        assert Eu == pytest.approx(ph.ltc_form_factor(up, au), rel=1e-9, abs=1e-13)
+        assert El == pytest.approx(ph.ltc_form_factor(low, al), rel=1e-9, abs=1e-13)
+        params = np.array([[au, 0.3, 0.5], [al, 0.2, 0.7]])
+        direct = 0.3 * solid_angle(up) + 0.5 * ph.ltc_form_factor(up, au) + 0.2 * solid_angle(low) + 0.7 * ph.ltc_form_factor(low, al)
+        assert ph.ltsd_integral(P, params) == pytest.approx(direct, rel=1e-8, abs=1e-12)
