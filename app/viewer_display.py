@@ -1,0 +1,142 @@
+"""The viewer's GL pieces that need no window: the tone-mapping display blit (the GLSL twin of
+ltsd.image.to_png8, glsl/tonemap.glsl) and the progressive Monte Carlo accumulation.
+
+Both work on any moderngl context, so tests check them headless (EGL) as well as in the window.
+"""
+
+from __future__ import annotations
+
+import inspect
+import time
+
+import numpy as np
+
+from .image import TONE_CURVES
+from .shaders import Source, build_program, compose, read_glsl
+
+
+class Blit:
+    """Draw linear float textures tone-mapped and sRGB-encoded into the bound framebuffer."""
+
+    def __init__(self, ctx):
+        import moderngl
+
+        self.ctx = ctx
+        vert = Source(compose(read_glsl("fullscreen.vert"), main_name="fullscreen.vert").text, ["fullscreen.vert"])
+        frag = compose(read_glsl("viewer_blit.frag"), main_name="viewer_blit.frag")
+        self.prog = build_program(ctx, vertex=vert, fragment=frag)
+        self.vao = ctx.vertex_array(self.prog, [])
+        self._black = ctx.texture((1, 1), 4, np.zeros(4, np.float32).tobytes(), dtype="f4")
+        self._filter = (moderngl.LINEAR, moderngl.LINEAR)
+        self._park_tex = ctx.texture((1, 1), 4)
+        self._park = ctx.framebuffer(color_attachments=[self._park_tex])  # a framebuffer to leave bound
+
+    def draw(self, fbo, rect, left, right=None, split: float = 1.0, exposure: float = 0.0, curve: str = "aces"):
+        """rect: (x, y, w, h) in fbo pixels (y from the bottom). left/right: RGBA32F textures
+        with rows bottom-up (as the renderer draws them); right shown for x > split * w."""
+        x, y, w, h = (int(v) for v in rect)
+        fbo.use()
+        self.ctx.scissor = None
+        self.ctx.viewport = (x, y, w, h)
+        left = left or self._black
+        right = right or left
+        for tex in (left, right):
+            tex.filter = self._filter
+        left.use(location=0)
+        right.use(location=1)
+        p = self.prog
+        p["u_left"].value, p["u_right"].value = 0, 1
+        p["u_rect"].value = (float(x), float(y), float(w), float(h))
+        p["u_split"].value = float(split)
+        p["u_exposure"].value = float(exposure)
+        p["u_curve"].value = TONE_CURVES.index(curve)
+        self.vao.render(vertices=3)
+
+    def to_png8(self, img: np.ndarray, exposure: float = 0.0, curve: str = "aces") -> np.ndarray:
+        """(H, W, 3) linear -> (H, W, 3) uint8 through the GPU blit (the twin of image.to_png8)."""
+        h, w = img.shape[:2]
+        rgba = np.concatenate([img, np.ones((h, w, 1), np.float32)], axis=2)[::-1]
+        tex = self.ctx.texture((w, h), 4, np.ascontiguousarray(rgba, np.float32).tobytes(), dtype="f4")
+        out = self.ctx.texture((w, h), 4)
+        fbo = self.ctx.framebuffer(color_attachments=[out])
+        prev = self.ctx.fbo or self._park
+        try:
+            self.draw(fbo, (0, 0, w, h), tex, exposure=exposure, curve=curve)
+            data = np.frombuffer(fbo.read(components=3), np.uint8).reshape(h, w, 3)[::-1].copy()
+        finally:
+            prev.use()  # never leave a released framebuffer bound (moderngl rebinds it later)
+            fbo.release()
+            out.release()
+            tex.release()
+        return data
+
+    def release(self):
+        self.vao.release()
+        self.prog.release()
+        self._black.release()
+        self._park.release()
+        self._park_tex.release()
+
+
+def upload(ctx, tex, img: np.ndarray):
+    """Write an (H, W, 3) top-to-bottom image into an RGBA32F texture (created or resized)."""
+    h, w = img.shape[:2]
+    if tex is None or tex.size != (w, h):
+        if tex is not None:
+            tex.release()
+        tex = ctx.texture((w, h), 4, dtype="f4")
+    rgba = np.empty((h, w, 4), np.float32)
+    rgba[..., :3] = img[::-1]
+    rgba[..., 3] = 1.0
+    tex.write(rgba.tobytes())
+    return tex
+
+
+def load_mc():
+    """(render_mc, None) or (None, a message saying why the Monte Carlo mode is unavailable)."""
+    try:
+        from .mc import render_mc
+    except Exception as exc:  # ImportError, or a half-written module
+        return None, f"Monte Carlo reference unavailable: ltsd.mc could not be imported ({type(exc).__name__}: {exc})"
+    try:
+        params = inspect.signature(render_mc).parameters
+    except (TypeError, ValueError):
+        params = {}
+    if "seed" not in params and not any(p.kind == p.VAR_KEYWORD for p in params.values()):
+        return None, "Monte Carlo reference unavailable: ltsd.mc.render_mc takes no seed, so batches cannot be accumulated"
+    return render_mc, None
+
+
+class MCProgress:
+    """Progressive Monte Carlo: each step adds one batch `render_mc(renderer, scene, spp=b,
+    seed=k)` (independent seeds) into a running mean; the batch size adapts so that a step
+    takes about `target_ms`. `spp` counts the samples per pixel in the mean."""
+
+    def __init__(self, render_mc, target_ms: float = 120.0, max_batch: int = 256):
+        self.render_mc = render_mc
+        self.target_ms, self.max_batch = target_ms, max_batch
+        self.reset()
+
+    def reset(self):
+        self.sum = None
+        self.spp = 0
+        self.batch = 1
+        self.steps = 0
+        self.last_ms = 0.0
+
+    def step(self, renderer, scene) -> np.ndarray:
+        t = time.perf_counter()
+        self.steps += 1
+        img = self.render_mc(renderer, scene, spp=self.batch, seed=1_000 + self.steps)
+        self.last_ms = 1000 * (time.perf_counter() - t)
+        s = img.astype(np.float64) * self.batch
+        self.sum = s if self.sum is None else self.sum + s
+        self.spp += self.batch
+        if self.last_ms < 0.5 * self.target_ms:
+            self.batch = min(self.max_batch, self.batch * 2)
+        elif self.last_ms > 2.0 * self.target_ms and self.batch > 1:
+            self.batch //= 2
+        return self.mean()
+
+    def mean(self) -> np.ndarray | None:
+        return None if self.sum is None else (self.sum / self.spp).astype(np.float32)
