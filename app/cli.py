@@ -61,11 +61,27 @@ def _registrars():
     return out
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None, _default=None):
+    """Warnings about the user's input (ltsd.scene.GClampWarning, ...) as one plain line."""
+    from .scene import GClampWarning
+
+    if issubclass(category, GClampWarning):
+        print(f"ltsd: warning: {message}", file=sys.stderr if file is None else file)
+    else:
+        _default(message, category, filename, lineno, file, line)
+
+
 def main(argv=None) -> int:
+    import functools
+    import warnings
+
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():  # issue 8: input warnings print as "ltsd: warning: ..."
+            if not args.debug:
+                warnings.showwarning = functools.partial(_show_warning, _default=warnings.showwarning)
+            return int(args.func(args) or 0)
     except KeyboardInterrupt:
         return 130
     except Exception as exc:

@@ -58,6 +58,7 @@ def render_with_method(scene, method: str, spp: int | None, **kw):
     from .renderer import default_renderer
 
     r = default_renderer()
+    r.check_size(scene, scene.width, scene.height)  # issue 8: GL limits, before any allocation
     if method == "ltsd":
         return r.render(scene)
     if method == "mc":
@@ -65,6 +66,26 @@ def render_with_method(scene, method: str, spp: int | None, **kw):
 
         return render_mc(r, scene, spp=spp, **kw)
     raise UserError(f"--method {method!r}: choose ltsd or mc")
+
+
+def check_output_path(p) -> None:
+    """UserError unless image `p` can be written: not a directory, its folder writable (or
+    creatable), and .exr only with the OpenEXR package. Checked before rendering."""
+    import os
+
+    path = Path(p)
+    if path.is_dir():
+        raise UserError(f"{p}: is a directory; give an image file name")
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise UserError(f"{p}: cannot write there ({parent} is not a writable folder)")
+    if path.suffix.lower() == ".exr":
+        try:
+            import OpenEXR  # noqa: F401
+        except ImportError:
+            raise UserError(f"{p}: writing .exr needs the OpenEXR package: pip install 'ltsd[exr]' (or write .npy)") from None
 
 
 def cmd_render(args) -> int:
@@ -77,6 +98,7 @@ def cmd_render(args) -> int:
     for p in outs:
         if Path(p).suffix.lower() not in (".png", ".exr", ".npy"):
             raise UserError(f"{p}: output must end in .png (tone-mapped), .exr or .npy (linear)")
+        check_output_path(p)  # issue 8: fail before rendering, not after
     t = time.perf_counter()
     img = render_with_method(scene, args.method, args.spp)
     dt = time.perf_counter() - t
@@ -85,6 +107,8 @@ def cmd_render(args) -> int:
             save_image(img, p, exposure=scene.exposure, curve=scene.tone)
         except RuntimeError as exc:
             raise UserError(str(exc)) from None
+        except OSError as exc:  # disk full, permissions, ...: atomic_write has left nothing behind
+            raise UserError(f"{p}: cannot write ({exc.strerror or exc})") from None
         print(f"wrote {p} ({scene.width}x{scene.height}, {args.method}, N={scene.N}, g={scene.g:g}, {dt:.2f} s)")
     return 0
 

@@ -44,6 +44,11 @@ def atomic_write(path, write_fn) -> Path:
     os.close(fd)
     try:
         write_fn(tmp)
+        with open(tmp, "rb+") as f:  # the data is on disk before the rename makes it visible
+            os.fsync(f.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600 files; outputs get the usual mode
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -63,10 +68,15 @@ def save_image(img: np.ndarray, path, *, exposure=0.0, curve="aces") -> Path:
         data = to_png8(img, exposure, curve)
         return atomic_write(path, lambda p: Image.fromarray(data, "RGB").save(p, format="PNG"))
     if ext == ".npy":
-        return atomic_write(path, lambda p: np.save(open(p, "wb"), img))
+        return atomic_write(path, lambda p: _write_npy(p, img))
     if ext == ".exr":
         return atomic_write(path, lambda p: _write_exr(p, img))
     raise ValueError(f"{path}: unsupported image type {ext!r}; use .png (tone-mapped), .exr or .npy (linear)")
+
+
+def _write_npy(path, img):
+    with open(path, "wb") as f:
+        np.save(f, img)
 
 
 def _write_exr(path, img):

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .gl import create_context
-from .scene import MAX_LIGHTS, MAX_OBJECTS, MODES, Scene
+from .gl import create_context, describe
+from .scene import MAX_LIGHTS, MAX_OBJECTS, MODES, Scene, check_g_range, check_image_size
 from .scene_pack import camera_uniforms, pack_scene_block
 from .shaders import Source, build_program, compose, read_glsl
 from .tables import load_ltsd
@@ -59,6 +59,14 @@ class Renderer:
             self._targets[key] = (self.ctx.framebuffer(color_attachments=[tex]), tex)
         return self._targets[key][0]
 
+    def check_size(self, scene: Scene, width: int, height: int) -> None:
+        """SceneError (bad input, exit 2) for an image beyond this context's
+        GL_MAX_TEXTURE_SIZE / GL_MAX_VIEWPORT_DIMS: checked before anything is allocated."""
+        if not hasattr(self, "_limits"):
+            d = describe(self.ctx)
+            self._limits = (d["max_texture_size"], d["max_viewport_dims"])
+        check_image_size(scene, *self._limits, width=width, height=height)
+
     # ------------------------------------------------------------------ drawing
     def _bind(self, prog, scene: Scene, width: int, height: int, extra: dict):
         self._ubo.write(pack_scene_block(scene))
@@ -79,6 +87,7 @@ class Renderer:
     def draw(self, prog, scene: Scene, width: int, height: int, extra: dict, fbo=None):
         """Draw the fullscreen pass into the float target (or `fbo`, e.g. the Monte Carlo
         accumulation target), tile by tile (no read-back)."""
+        self.check_size(scene, width, height)  # issue 8: a clear error before allocating
         fbo = self.target(width, height) if fbo is None else fbo
         fbo.use()
         self.ctx.viewport = (0, 0, width, height)
@@ -102,14 +111,24 @@ class Renderer:
             raise RenderError(f"{bad} pixels came out non-finite; this is a bug — please report the scene")
         return img
 
-    def ltsd_uniforms(self, scene: Scene) -> dict:
-        return {"u_N": int(scene.N), "u_g": float(scene.g), "u_mode": MODES.index(scene.mode)}
+    def ltsd_uniforms(self, scene: Scene, nodes: str = "uniform", light_T: str = "centroid") -> dict:
+        from .airlight import LIGHT_TRANSMITTANCE, NODES
 
-    def render(self, scene: Scene) -> np.ndarray:
-        """(H, W, 3) float32 linear radiance of `scene` by the LTSD method (Algorithm 1)."""
+        # issue 8: |g| beyond the table's g_max is clamped by ltsd_fetch; say so (GClampWarning)
+        check_g_range(scene, load_ltsd(scene.form).g_max)
+        if nodes not in NODES or light_T not in LIGHT_TRANSMITTANCE:
+            raise ValueError(f"nodes must be one of {NODES} and light_T one of {LIGHT_TRANSMITTANCE}")
+        return {"u_N": int(scene.N), "u_g": float(scene.g), "u_mode": MODES.index(scene.mode),
+                "u_nodes": NODES.index(nodes), "u_light_T": LIGHT_TRANSMITTANCE.index(light_T)}
+
+    def render(self, scene: Scene, **options) -> np.ndarray:
+        """(H, W, 3) float32 linear radiance of `scene` by the LTSD method (Algorithm 1).
+
+        options: nodes ("uniform" trapezoid | "equiangular"), light_T ("centroid" |
+        "mean-direction"): the accuracy switches of airlight.glsl."""
         w, h = scene.width, scene.height
         prog = self.program("ltsd_main.frag")
-        fbo = self.draw(prog, scene, w, h, self.ltsd_uniforms(scene))
+        fbo = self.draw(prog, scene, w, h, self.ltsd_uniforms(scene, **options))
         return self.read(fbo, w, h)
 
 

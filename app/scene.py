@@ -3,6 +3,21 @@
 Every error names the file, the TOML key path, the bad value and what is allowed
 (`SceneError`). Unknown keys get a "did you mean". Units: scene units for lengths, 1/units
 for sigma, degrees for angles. See scenes/default.toml for a commented example.
+
+Decisions (issue 8):
+- Anything the shader cannot represent is refused here, before a GL call: NaN/Inf (TOML has
+  `nan`/`inf` literals), integers too large for a float, coordinates beyond +-COORD_MAX (float32
+  keeps ~7 digits, and 1e38 overflows), light polygons that are non-planar, non-convex,
+  self-intersecting (a star winds around twice while turning one way), degenerate, or that
+  float32 rounding of their vertices would distort (a tiny light far from the world origin).
+- `|g| >= 1` is refused (HG is singular there). `g` beyond the LTSD table's g_max is accepted
+  and clamped by the shader's table lookup, with a `GClampWarning` (see `check_g_range`,
+  called by the renderer, which knows the loaded table).
+- Image size: [1, MAX_IMAGE_DIM] here; the GL implementation's own limits
+  (GL_MAX_TEXTURE_SIZE, GL_MAX_VIEWPORT_DIMS) are checked by `check_image_size` before the
+  renderer allocates anything.
+- Every failure is a `SceneError`; no other exception type escapes `load_scene`/`parse_scene`
+  for any input (tests/test_scene_fuzz.py).
 """
 
 from __future__ import annotations
@@ -11,6 +26,7 @@ import copy
 import difflib
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -21,6 +37,10 @@ MAX_LIGHTS = 8
 MAX_LIGHT_VERTS = 8  # the shader's POLY_MAX - 1 (clipping adds one vertex)
 MAX_OBJECTS = 32
 N_MAX = 1024
+COORD_MAX = 1e6  # |coordinate| bound for positions and vertices (float32: ~0.06 units of rounding there)
+SIZE_MAX = 1e6   # bound for sizes and radii
+MAX_IMAGE_DIM = 65536  # static bound; the GL implementation's limits are checked by check_image_size
+F32_AREA_TOL = 1e-3  # relative change of a light's area under float32 rounding of its vertices
 MODES = ("full", "airlight", "surface")
 FORMS = ("affine", "paper")
 TONE_CURVES = ("linear", "reinhard", "aces")
@@ -29,6 +49,10 @@ OBJECT_TYPES = ("plane", "rectangle", "box", "sphere")
 
 class SceneError(ValueError):
     """Bad scene input; the message names the file, key path, value and the allowed range."""
+
+
+class GClampWarning(UserWarning):
+    """The scene's g lies beyond the LTSD table's g_max; the table lookup clamps it."""
 
 
 def scenes_dir() -> Path:
@@ -84,14 +108,18 @@ class _V:
         return d
 
     def number(self, x, lo=-math.inf, hi=math.inf, *, lo_open=False, hi_open=False) -> float:
+        rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
         if isinstance(x, bool) or not isinstance(x, (int, float)):
-            self.fail(f"expected a number, got {_show(x)}")
-        x = float(x)
-        if not math.isfinite(x):
-            self.fail(f"must be finite, got {x}")
-        if x < lo or x > hi or (lo_open and x == lo) or (hi_open and x == hi):
-            self.fail(f"{x:g} is out of range; allowed {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}")
-        return x
+            self.fail(f"expected a number, got {_show(x)}; allowed {rng}")
+        try:
+            xf = float(x)
+        except OverflowError:  # TOML integers have no size limit
+            self.fail(f"{_show(x)} is too large for a floating-point number; allowed {rng}")
+        if not math.isfinite(xf):
+            self.fail(f"must be a finite number, got {xf}; allowed {rng}")
+        if xf < lo or xf > hi or (lo_open and xf == lo) or (hi_open and xf == hi):
+            self.fail(f"{xf:g} is out of range; allowed {rng}")
+        return xf
 
     def integer(self, x, lo, hi) -> int:
         if isinstance(x, bool) or not isinstance(x, int):
@@ -107,8 +135,22 @@ class _V:
             self.fail(f"expected a list of 3 numbers{' or one number' if scalar_ok else ''}, got {_show(x)}")
         return np.array([self.at(i).number(v, lo, hi) for i, v in enumerate(x)])
 
+    def point(self, x) -> np.ndarray:
+        """A position: 3 numbers within +-COORD_MAX (float32 keeps them meaningful)."""
+        return self.vec3(x, -COORD_MAX, COORD_MAX)
+
+    def required(self, d: dict, key: str):
+        if key not in d:
+            self.at(key).fail("missing required key")
+        return d[key]
+
+    def string(self, x) -> str:
+        if not isinstance(x, str):
+            self.fail(f"expected a string, got {_show(x)}")
+        return x
+
     def choice(self, x, options) -> str:
-        if x not in options:
+        if not isinstance(x, str) or x not in options:
             close = difflib.get_close_matches(str(x), options, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             self.fail(f"{_show(x)} is not allowed{hint}; choose one of {', '.join(options)}")
@@ -121,10 +163,11 @@ class _V:
 
     def unit(self, x) -> np.ndarray:
         v = self.vec3(x)
-        n = np.linalg.norm(v)
-        if n < 1e-12:
-            self.fail("direction must be non-zero")
-        return v / n
+        m = np.abs(v).max()
+        if m == 0.0:
+            self.fail(f"direction must be non-zero, got {_show(x)}")
+        v = v / m  # scale first: |v| of [1e300, 1e300, 0] would overflow
+        return v / np.linalg.norm(v)
 
 
 def _show(x) -> str:
@@ -245,10 +288,16 @@ def set_dotted(raw: dict, key: str, value, source="<overrides>") -> None:
                 node = node[int(p)]
             except (ValueError, IndexError):
                 raise SceneError(f"{source}: {'.'.join(parts[:i + 1])}: no such list element") from None
-        else:
+        elif isinstance(node, dict):
             if p not in node:
                 node[p] = [] if nxt.isdigit() else {}
             node = node[p]
+        else:
+            raise SceneError(f"{source}: {'.'.join(parts[:i])}: is {_show(node)}, not a table, "
+                             f"so {key!r} cannot be set")
+        if not isinstance(node, (dict, list)):
+            raise SceneError(f"{source}: {'.'.join(parts[:i + 1])}: is {_show(node)}, not a table or array, "
+                             f"so {key!r} cannot be set")
     last = parts[-1]
     if isinstance(node, list):
         try:
@@ -272,13 +321,26 @@ def load_scene(path=None) -> Scene:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{p}: invalid TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses into nested arrays / inline tables
+        raise SceneError(f"{p}: invalid TOML: arrays or inline tables nested too deeply") from None
     return parse_scene(raw, str(p))
 
 
 def parse_scene(raw: dict, source: str = "<scene>") -> Scene:
+    """Validate TOML data (a dict as tomllib returns it) into a Scene, or raise SceneError."""
+    try:
+        return _parse_scene(raw, source)
+    except RecursionError:  # only pathological nesting (deepcopy of the raw data) gets here
+        raise SceneError(f"{source}: data nested too deeply") from None
+
+
+def _parse_scene(raw: dict, source: str) -> Scene:
     v = _V(source)
     v.table(raw, {"camera": True, "medium": False, "lights": True, "objects": False, "materials": False,
                   "render": False, "title": False, "description": False})
+    for k in ("title", "description"):
+        if k in raw:
+            v.at(k).string(raw[k])
     materials = _parse_materials(raw.get("materials", {}), v.at("materials"))
     camera = _parse_camera(raw["camera"], v.at("camera"))
     medium = _parse_medium(raw.get("medium", {}), v.at("medium"))
@@ -300,8 +362,8 @@ def parse_scene(raw: dict, source: str = "<scene>") -> Scene:
                  "form": False, "mode": False})
     return Scene(
         camera=camera, medium=medium, lights=lights, objects=objects,
-        width=rv.at("width").integer(r.get("width", 640), 1, 16384),
-        height=rv.at("height").integer(r.get("height", 360), 1, 16384),
+        width=rv.at("width").integer(r.get("width", 640), 1, MAX_IMAGE_DIM),
+        height=rv.at("height").integer(r.get("height", 360), 1, MAX_IMAGE_DIM),
         N=rv.at("N").integer(r.get("N", 32), 1, N_MAX),
         exposure=rv.at("exposure").number(r.get("exposure", 0.0), -30, 30),
         tone=rv.at("tone").choice(r.get("tone", "aces"), TONE_CURVES),
@@ -313,10 +375,11 @@ def parse_scene(raw: dict, source: str = "<scene>") -> Scene:
 
 def _parse_camera(d, v: _V) -> Camera:
     v.table(d, {"position": True, "look_at": True, "up": False, "fov": False})
-    pos = v.at("position").vec3(d["position"])
-    at = v.at("look_at").vec3(d["look_at"])
-    if np.linalg.norm(at - pos) < 1e-9:
-        v.at("look_at").fail("must differ from camera.position")
+    pos = v.at("position").point(d["position"])
+    at = v.at("look_at").point(d["look_at"])
+    if np.linalg.norm(at - pos) <= 1e-6 * max(1.0, np.abs(pos).max()):
+        v.at("look_at").fail(f"{at.tolist()} must differ from camera.position {pos.tolist()} "
+                             "(by more than 1e-6 of its magnitude)")
     up = v.at("up").unit(d.get("up", [0.0, 1.0, 0.0]))
     f = (at - pos) / np.linalg.norm(at - pos)
     if np.linalg.norm(np.cross(f, up)) < 1e-6:
@@ -341,7 +404,7 @@ def _parse_medium(d, v: _V) -> Medium:
     if "box" in d:
         bv = v.at("box")
         bv.table(d["box"], {"min": True, "max": True})
-        box_min, box_max = bv.at("min").vec3(d["box"]["min"]), bv.at("max").vec3(d["box"]["max"])
+        box_min, box_max = bv.at("min").point(d["box"]["min"]), bv.at("max").point(d["box"]["max"])
         if np.any(box_max <= box_min):
             bv.at("max").fail(f"must exceed box.min in every component ({box_min.tolist()} vs {box_max.tolist()})")
     max_distance = v.at("max_distance").number(d.get("max_distance", 100.0), 0.0, 1e7, lo_open=True)
@@ -361,11 +424,11 @@ def _rect_vertices(center, size, normal, up, v: _V) -> np.ndarray:
 
 
 def _parse_rect(d, v: _V):
-    center = v.at("center").vec3(d["center"])
+    center = v.at("center").point(d["center"])
     size = d["size"]
     if not isinstance(size, list) or len(size) != 2:
         v.at("size").fail(f"expected [width, height], got {_show(size)}")
-    size = np.array([v.at("size").at(i).number(s, 0.0, 1e7, lo_open=True) for i, s in enumerate(size)])
+    size = np.array([v.at("size").at(i).number(s, 0.0, SIZE_MAX, lo_open=True) for i, s in enumerate(size)])
     normal = v.at("normal").unit(d["normal"])
     up = v.at("up").unit(d.get("up", [0.0, 1.0, 0.0]))
     return center, size, normal, up
@@ -379,6 +442,7 @@ def _parse_light(d, v: _V) -> Light:
         rv = v.at("rect")
         rv.table(d["rect"], {"center": True, "size": True, "normal": True, "up": False})
         verts = _rect_vertices(*_parse_rect(d["rect"], rv), rv)
+        _check_float32(verts, rv)
     else:
         verts = _parse_polygon(d["vertices"], v.at("vertices"))
     color = v.at("color").vec3(d.get("color", [1.0, 1.0, 1.0]), 0.0, 1e9, scalar_ok=True)
@@ -389,7 +453,7 @@ def _parse_light(d, v: _V) -> Light:
 def _parse_polygon(x, v: _V) -> np.ndarray:
     if not isinstance(x, list) or not 3 <= len(x) <= MAX_LIGHT_VERTS:
         v.fail(f"expected a list of 3 to {MAX_LIGHT_VERTS} vertices [x, y, z], got {_show(x)}")
-    P = np.array([v.at(i).vec3(p) for i, p in enumerate(x)])
+    P = np.array([v.at(i).point(p) for i, p in enumerate(x)])
     scale = max(np.abs(P - P.mean(0)).max(), 1e-300)
     E = P[1:] - P[0]
     n = np.sum(np.cross(E[:-1], E[1:]), axis=0)
@@ -408,7 +472,36 @@ def _parse_polygon(x, v: _V) -> np.ndarray:
                    "give vertices of a convex polygon in order")
         if np.linalg.norm(e0) <= 1e-9 * scale:
             v.at(i).fail("repeated vertex (zero-length edge)")
+    # Turning one way everywhere does not make a polygon convex: a star (pentagram) does too,
+    # winding around its centre twice. The turning angles of a simple convex polygon sum to 2 pi.
+    E = np.roll(P, -1, axis=0) - P
+    E1 = np.roll(E, -1, axis=0)
+    turn = np.arctan2(np.cross(E, E1) @ n, np.einsum("ij,ij->i", E, E1)).sum()
+    winding = int(round(turn / (2 * np.pi)))
+    if winding != 1:
+        v.fail(f"polygon is self-intersecting (its outline winds around {winding} times; allowed 1): "
+               "give vertices of a convex polygon in order")
+    _check_float32(P, v)
     return P
+
+
+def _area_vector(P) -> np.ndarray:
+    E = P[1:] - P[0]
+    return 0.5 * np.sum(np.cross(E[:-1], E[1:]), axis=0)
+
+
+def _check_float32(P, v: _V) -> None:
+    """The shader stores vertices as float32: refuse a light that this rounding distorts
+    (a tiny light far from the world origin collapses to a sliver or a point)."""
+    a64 = np.linalg.norm(_area_vector(P))
+    a32 = np.linalg.norm(_area_vector(P.astype(np.float32).astype(np.float64)))
+    change = abs(a32 - a64) / a64
+    if change > F32_AREA_TOL:
+        size = np.sqrt(a64)
+        dist = np.abs(P).max()
+        v.fail(f"light of size {size:.3g} at distance {dist:.3g} from the world origin is too small for "
+               f"float32 vertices (its area changes by {100 * change:.2g}% when rounded; allowed "
+               f"{100 * F32_AREA_TOL:g}%): enlarge it or move the scene closer to the origin")
 
 
 def _parse_material(d, v: _V) -> Material:
@@ -438,7 +531,7 @@ def _euler_matrix(deg) -> np.ndarray:
 def _parse_object(d, v: _V, materials: dict) -> Object:
     if not isinstance(d, dict):
         v.fail(f"expected a table, got {_show(d)}")
-    t = v.at("type").choice(d.get("type"), OBJECT_TYPES)
+    t = v.at("type").choice(v.required(d, "type"), OBJECT_TYPES)
     common = {"type": True, "material": False}
     if "material" in d and isinstance(d["material"], str):
         if d["material"] not in materials:
@@ -449,7 +542,7 @@ def _parse_object(d, v: _V, materials: dict) -> Object:
     if t == "plane":
         v.table(d, {**common, "normal": True, "point": False})
         n = v.at("normal").unit(d["normal"])
-        p = v.at("point").vec3(d.get("point", [0.0, 0.0, 0.0]))
+        p = v.at("point").point(d.get("point", [0.0, 0.0, 0.0]))
         params = {"normal": n, "offset": float(np.dot(n, p))}
     elif t == "rectangle":
         v.table(d, {**common, "center": True, "size": True, "normal": True, "up": False})
@@ -460,19 +553,52 @@ def _parse_object(d, v: _V, materials: dict) -> Object:
         if "min" in d or "max" in d:
             if "center" in d or "size" in d or "rotation" in d:
                 v.fail("give either min/max (axis-aligned) or center/size[/rotation], not both")
-            lo, hi = v.at("min").vec3(d.get("min")), v.at("max").vec3(d.get("max"))
+            lo, hi = v.at("min").point(v.required(d, "min")), v.at("max").point(v.required(d, "max"))
             if np.any(hi <= lo):
                 v.at("max").fail("must exceed min in every component")
             center, half, R = 0.5 * (lo + hi), 0.5 * (hi - lo), np.eye(3)
         else:
-            center = v.at("center").vec3(d.get("center", [0.0, 0.0, 0.0]))
-            half = 0.5 * v.at("size").vec3(d.get("size", [1.0, 1.0, 1.0]), 0.0, 1e7)
+            center = v.at("center").point(d.get("center", [0.0, 0.0, 0.0]))
+            half = 0.5 * v.at("size").vec3(d.get("size", [1.0, 1.0, 1.0]), 0.0, SIZE_MAX)
             if np.any(half <= 0):
                 v.at("size").fail("every component must be > 0")
-            R = _euler_matrix(v.at("rotation").vec3(d.get("rotation", [0.0, 0.0, 0.0])))
+            R = _euler_matrix(v.at("rotation").vec3(d.get("rotation", [0.0, 0.0, 0.0]), -3600.0, 3600.0))
         params = {"center": center, "axes": R.T * half[:, None]}  # rows: half-extent vectors
     else:  # sphere
         v.table(d, {**common, "center": True, "radius": True})
-        params = {"center": v.at("center").vec3(d["center"]),
-                  "radius": v.at("radius").number(d["radius"], 0.0, 1e7, lo_open=True)}
+        params = {"center": v.at("center").point(d["center"]),
+                  "radius": v.at("radius").number(d["radius"], 0.0, SIZE_MAX, lo_open=True)}
     return Object(t, params, mat)
+
+
+# --------------------------------------------------------------------------- checks needing the renderer
+
+def check_image_size(scene: Scene, max_texture_size, max_viewport_dims, width=None, height=None) -> None:
+    """Refuse an image the GL implementation cannot hold, before anything is allocated.
+
+    The render target is one float texture of the image size, drawn with a viewport of that
+    size: both GL_MAX_TEXTURE_SIZE and GL_MAX_VIEWPORT_DIMS bound it (see ltsd.gl.describe)."""
+    width = scene.width if width is None else width
+    height = scene.height if height is None else height
+    lim_w = lim_h = int(max_texture_size) if max_texture_size else MAX_IMAGE_DIM
+    if max_viewport_dims:
+        lim_w, lim_h = min(lim_w, int(max_viewport_dims[0])), min(lim_h, int(max_viewport_dims[1]))
+    for key, value, lim in (("render.width", width, lim_w), ("render.height", height, lim_h)):
+        if value > lim:
+            raise SceneError(
+                f"{scene.source}: {key}: {value} exceeds this OpenGL implementation's limit "
+                f"(GL_MAX_TEXTURE_SIZE {max_texture_size}, GL_MAX_VIEWPORT_DIMS "
+                f"{tuple(max_viewport_dims) if max_viewport_dims else '?'}); allowed [1, {lim}]")
+
+
+def check_g_range(scene: Scene, g_max: float) -> bool:
+    """Warn (GClampWarning) if |g| exceeds the LTSD table's g_max: the shader's table lookup
+    clamps g to [-g_max, g_max]. Returns True if it clamps."""
+    g = scene.medium.g
+    if abs(g) <= g_max:
+        return False
+    warnings.warn(GClampWarning(
+        f"{scene.source}: medium.g: {g:g} is beyond the LTSD table's range; allowed without clamping "
+        f"[{-g_max:g}, {g_max:g}]: the LTSD lookup clamps it to {math.copysign(g_max, g):g} "
+        f"(render.form = {scene.form!r})"), stacklevel=3)
+    return True

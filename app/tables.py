@@ -17,6 +17,7 @@ filtering is not used: GPUs interpolate with ~8-bit weights.)
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -36,8 +37,13 @@ def data_dir() -> Path:
     return Path(str(resources.files("ltsd.data")))
 
 
+TABLE_DIR_ENV = "LTSD_TABLE_DIR"  # a folder of LTSD table files to use instead of the shipped ones
+
+
 def ltsd_table_path(form: str) -> Path:
-    return data_dir() / f"ltsd_hg_{form}.npz"
+    """The LTSD table file of `form`: in $LTSD_TABLE_DIR if set, else the shipped one."""
+    folder = os.environ.get(TABLE_DIR_ENV)
+    return (Path(folder) if folder else data_dir()) / f"ltsd_hg_{form}.npz"
 
 
 def regenerate_hint(kind: str, form: str | None = None) -> str:
@@ -68,6 +74,8 @@ def read_table(path, kind: str, required: tuple[str, ...], hint: str) -> tuple[d
     except Exception as exc:  # zip/npy/json errors: truncated or corrupt
         raise TableError(f"table file {path} is unreadable ({type(exc).__name__}: {exc}); "
                          f"regenerate it with: {hint}") from None
+    if not isinstance(meta, dict):
+        raise TableError(f"table file {path} has no metadata table; regenerate it with: {hint}")
     if meta.get("format_version") != FORMAT_VERSION or meta.get("kind") != kind:
         raise TableError(f"table file {path} has format {meta.get('kind')!r} v{meta.get('format_version')}, "
                          f"expected {kind!r} v{FORMAT_VERSION}; regenerate it with: {hint}")
@@ -136,11 +144,14 @@ def load_ltsd(form: str = "affine", path=None) -> LTSDTable:
     if key not in _cache:
         arrays, meta = read_table(path, LTSD_KIND, ("g", "params"), regenerate_hint(LTSD_KIND, form))
         g, rows = arrays["g"].astype(np.float64), arrays["params"].astype(np.float64)
-        if g.ndim != 1 or len(g) < 2 or rows.shape != (len(g), 2, 3) or not np.all(np.isfinite(rows)):
-            raise TableError(f"table file {path}: arrays have wrong shapes or non-finite values; "
+        if (g.ndim != 1 or len(g) < 2 or rows.shape != (len(g), 2, 3) or not np.all(np.isfinite(rows))
+                or not np.all(np.isfinite(g)) or not np.all(np.diff(g) > 0)):
+            raise TableError(f"table file {path}: arrays have wrong shapes, non-finite values or a g grid "
+                             f"that does not increase; "
                              f"regenerate it with: {regenerate_hint(LTSD_KIND, form)}")
         if meta.get("form") != form:
-            raise TableError(f"table file {path} holds form {meta.get('form')!r}, expected {form!r}")
+            raise TableError(f"table file {path} holds form {meta.get('form')!r}, expected {form!r}; "
+                             f"regenerate it with: {regenerate_hint(LTSD_KIND, form)}")
         _cache[key] = LTSDTable(g, rows, form, meta, path)
     return _cache[key]
 
