@@ -50,14 +50,15 @@ def _registrars():
     import importlib
 
     out = []
-    for mod in ("ltsd.commands", "ltsd.mc_commands", "ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc"):
+    for mod in ("ltsd.commands", "ltsd.mc_commands", "ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc", "ltsd.viewer"):
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as exc:
             if exc.name == mod:
                 continue
             raise
-        out.append(m.register)
+        if hasattr(m, "register"):  # a module still without a CLI (e.g. mid-development) adds none
+            out.append(m.register)
     return out
 
 

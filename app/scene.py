@@ -104,7 +104,7 @@ class _V:
                 self.at(k).fail(f"unknown key{hint}; allowed keys: {', '.join(sorted(allowed))}")
         for k, req in allowed.items():
             if req and k not in d:
-                self.at(k).fail("missing required key")
+                self.at(k).fail(f"missing required key; required keys here: {', '.join(sorted(a for a, r in allowed.items() if r))}")
         return d
 
     def number(self, x, lo=-math.inf, hi=math.inf, *, lo_open=False, hi_open=False) -> float:
@@ -454,16 +454,19 @@ def _parse_polygon(x, v: _V) -> np.ndarray:
     if not isinstance(x, list) or not 3 <= len(x) <= MAX_LIGHT_VERTS:
         v.fail(f"expected a list of 3 to {MAX_LIGHT_VERTS} vertices [x, y, z], got {_show(x)}")
     P = np.array([v.at(i).point(p) for i, p in enumerate(x)])
-    scale = max(np.abs(P - P.mean(0)).max(), 1e-300)
-    E = P[1:] - P[0]
-    n = np.sum(np.cross(E[:-1], E[1:]), axis=0)
-    area = 0.5 * np.linalg.norm(n)
-    if area <= 1e-9 * scale * scale:
+    C = P - P.mean(0)
+    scale = max(np.abs(C).max(), 1e-300)
+    sv, basis = np.linalg.svd(C)[1:]  # best-fit plane: normal = basis[2]
+    if sv[1] <= 1e-9 * scale:
         v.fail("polygon has zero area (collinear or repeated vertices)")
-    n = n / np.linalg.norm(n)
-    off = np.abs((P - P[0]) @ n).max()
+    off = np.abs(C @ basis[2]).max()
     if off > 1e-4 * scale:
         v.fail(f"polygon is not planar (a vertex is {off:.3g} off its plane; allowed 1e-4 of its size)")
+    A = _area_vector(P)  # right-hand-rule area vector: the emitting side
+    if abs(A @ basis[2]) <= 1e-9 * scale * scale:  # spans a plane, yet its parts' areas cancel (a bow tie)
+        v.fail("polygon is self-intersecting (the signed areas of its parts cancel): "
+               "give vertices of a convex polygon in order")
+    n = A / np.linalg.norm(A)
     k = len(P)
     for i in range(k):
         e0, e1 = P[(i + 1) % k] - P[i], P[(i + 2) % k] - P[(i + 1) % k]
