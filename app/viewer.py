@@ -58,7 +58,8 @@ Script commands (one per line, # comments):
   set KEY VALUE            scene key or shorthand, VALUE in TOML syntax (set g 0.8; set lights.0.intensity 3)
   light I FIELD X [Y Z]    FIELD: position | rotation | size | color | intensity | two_sided
   scale S | display ltsd|mc|split | panel on|off | help on|off
-  key NAME [shift|ctrl]    press + release a key through the GLFW input path (NAME: glfw KEY_ suffix, e.g. ESCAPE, F1, P)
+  key NAME                 press + release a key through the GLFW input path (NAME: glfw KEY_ suffix, e.g. ESCAPE, F1, P)
+  char TEXT                type characters (e.g. char ?)
   drag BUTTON X0 Y0 X1 Y1 [STEPS]   mouse drag (BUTTON left|right|middle) in window pixels, through the GLFW input path
   scroll DY                mouse wheel at the current cursor position
   frames N                 let N frames pass
@@ -101,6 +102,7 @@ class Viewer:
         self.frame = 0
         self.gl_errors: list[str] = []
         self.render_ms = 0.0
+        self.renders = 0  # LTSD passes drawn (only when something that changes the image changed)
         self.ui_ms = 0.0
         self._rendered_key = None
         self._mc_key = None
@@ -313,6 +315,7 @@ class Viewer:
             self.ctx.copy_framebuffer(self.ltsd_fbo, fbo)
             self.ctx.finish()
             self.render_ms = 1000 * (time.perf_counter() - t)
+            self.renders += 1
             self.ctx.screen.use()
             self._auto_scale()
         if self.mc is None or self.display == "ltsd":
@@ -440,7 +443,7 @@ class Viewer:
             pressed = lambda k: imgui.is_key_pressed(k, False)  # noqa: E731
             if pressed(K.escape):
                 self._should_close = True
-            if pressed(K.f1) or (pressed(K.slash) and io.key_shift):
+            if pressed(K.f1) or "?" in self._typed(io):
                 self.show_help = not self.show_help
             if pressed(K.tab):
                 self.panel = not self.panel
@@ -487,6 +490,18 @@ class Viewer:
                 st.pan(dx / max(h, 1), dy / max(h, 1))
         if io.mouse_wheel and inside and not io.want_capture_mouse:
             st.dolly(io.mouse_wheel)
+
+    @staticmethod
+    def _typed(io) -> str:
+        """Characters typed this frame (layout-aware: '?' is whatever key makes '?')."""
+        q = io.input_queue_characters
+        try:
+            return "".join(chr(q[i]) for i in range(q.size()))
+        except Exception:
+            try:
+                return "".join(chr(c) for c in q)
+            except Exception:
+                return ""
 
     def _image_rect_window(self):
         """The image rectangle in window coordinates (imgui's: points, y from the top)."""
@@ -535,6 +550,7 @@ class Viewer:
         imgui.set_next_window_size(imgui.ImVec2(PANEL_W, wh), imgui.Cond_.always)
         flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.no_saved_settings
         imgui.begin("ltsd view", None, flags)
+        imgui.push_item_width(185)
         imgui.text(f"{st.path.name}: {s.raw.get('title', '')}"[:52])
         imgui.text_disabled("F1 or ? : keys and mouse")
         dw, dh = self.display_size()
@@ -687,6 +703,7 @@ class Viewer:
             imgui.pop_style_color()
         if self.status:
             imgui.text_wrapped(self.status)
+        imgui.pop_item_width()
         imgui.end()
 
 
@@ -736,7 +753,11 @@ class Script:
         v, st = self.v, self.v.state
         cmd, args = a[0], a[1:]
         if cmd == "set":
-            value = tomllib.loads(f"v = {' '.join(args[1:])}")["v"]
+            text = " ".join(args[1:])
+            try:
+                value = tomllib.loads(f"v = {text}")["v"]
+            except tomllib.TOMLDecodeError:
+                value = text  # as `ltsd render --set`: a bare word is a string
             if not st.set(args[0], value):
                 raise UserError(st.error)
         elif cmd == "light":
@@ -769,7 +790,9 @@ class Script:
             else:
                 v.show_help = on
         elif cmd == "key":
-            self.key(args[0], args[1:])
+            self.key(args[0])
+        elif cmd == "char":
+            self.char(args[0])
         elif cmd == "drag":
             self.drag(args[0], *[float(x) for x in args[1:5]], steps=int(args[5]) if len(args) > 5 else 8)
         elif cmd == "scroll":
@@ -791,7 +814,7 @@ class Script:
         elif cmd == "print":
             mc = v.mc.spp if v.mc else None
             info = {"frame": v.frame, "display": v.display, "scale": v.scale, "size": v.display_size(),
-                    "mc_spp": mc, "help": v.show_help, "panel": v.panel, "render_ms": round(v.render_ms, 2),
+                    "mc_spp": mc, "renders": v.renders, "help": v.show_help, "panel": v.panel, "render_ms": round(v.render_ms, 2),
                     "g": st.scene.g, "N": st.scene.N, "camera": [list(map(float, st.scene.camera.position)),
                                                                 list(map(float, st.scene.camera.look_at))],
                     "error": st.error, "mc_error": v.mc_error}
@@ -801,30 +824,22 @@ class Script:
         else:
             raise UserError(f"unknown script command {cmd!r}\n{SCRIPT_HELP}")
 
-    def key(self, name, mods):
+    def key(self, name):
+        """Press and release a key through the GLFW backend's key callback. (No modifiers:
+        imgui's GLFW backend reads Shift/Ctrl from the real keyboard state; tests send real
+        modified keys with XTest instead.)"""
         v = self.v
         glfw, be = v.glfw, v.imgui.backends
         key = getattr(glfw, f"KEY_{name.upper()}", None)
         if key is None:
             raise UserError(f"key {name!r}: not a GLFW key name (e.g. ESCAPE, F1, P, LEFT_BRACKET)")
-        m = 0
-        mod_keys = []
-        for x in mods:
-            m |= {"shift": glfw.MOD_SHIFT, "ctrl": glfw.MOD_CONTROL}[x]
-            mod_keys.append({"shift": glfw.KEY_LEFT_SHIFT, "ctrl": glfw.KEY_LEFT_CONTROL}[x])
         sc = glfw.get_key_scancode(key)
+        self.pending += [lambda: be.glfw_key_callback(v.win_addr, key, sc, glfw.PRESS, 0),
+                         lambda: be.glfw_key_callback(v.win_addr, key, sc, glfw.RELEASE, 0), lambda: None]
 
-        def press():
-            for mk in mod_keys:
-                be.glfw_key_callback(v.win_addr, mk, glfw.get_key_scancode(mk), glfw.PRESS, m)
-            be.glfw_key_callback(v.win_addr, key, sc, glfw.PRESS, m)
-
-        def release():
-            be.glfw_key_callback(v.win_addr, key, sc, glfw.RELEASE, m)
-            for mk in mod_keys:
-                be.glfw_key_callback(v.win_addr, mk, glfw.get_key_scancode(mk), glfw.RELEASE, 0)
-
-        self.pending += [press, release, lambda: None]
+    def char(self, text):
+        v = self.v
+        self.pending += [lambda: [v.imgui.backends.glfw_char_callback(v.win_addr, ord(c)) for c in text], lambda: None]
 
     def drag(self, button, x0, y0, x1, y1, steps=8):
         v = self.v
