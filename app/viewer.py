@@ -125,7 +125,7 @@ class Viewer:
         self.imgui, self.glfw = imgui, glfw
         glfw.set_error_callback(lambda code, msg: print(f"ltsd view: GLFW error {code}: {msg.decode(errors='replace') if isinstance(msg, bytes) else msg}", file=sys.stderr))
         if not glfw.init():
-            raise UserError("ltsd view: could not initialise GLFW (no display? set DISPLAY, or run under xvfb-run)")
+            raise UserError("view: could not initialise GLFW (no display? set DISPLAY, or run under xvfb-run)")
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 4)
         glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
         glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
@@ -141,12 +141,13 @@ class Viewer:
         self.window = glfw.create_window(int(w), int(h), self.title, None, None)
         if not self.window:
             glfw.terminate()
-            raise UserError("ltsd view: could not open a window with an OpenGL 4.3 core context")
+            raise UserError("view: could not open a window with an OpenGL 4.3 core context")
         glfw.make_context_current(self.window)
         glfw.swap_interval(0 if self.script else 1)
         self.ctx = moderngl.create_context(require=430)
         self.renderer = Renderer(ctx=self.ctx)
         self.blit = Blit(self.ctx)
+        self.renderer.program("ltsd_main.frag")  # compile now: the first frame time is then a render time
         if self.auto_scale:
             self.auto_scale = _software(self.ctx)
             self.scale = 0.2 if self.auto_scale else 1.0
@@ -290,8 +291,11 @@ class Viewer:
         r.pop("exposure", None), r.pop("tone", None)  # display-only: no re-render
         return json.dumps(raw, sort_keys=True), self.display_size()
 
+    def _needs_ltsd(self) -> bool:
+        return self.display != "mc" or self.mc is None
+
     def _needs_render(self) -> bool:
-        return self._render_key() != self._rendered_key
+        return self._needs_ltsd() and self._render_key() != self._rendered_key
 
     def _mc_active(self) -> bool:
         return self.mc is not None and self.display != "ltsd" and self.mc.spp < self.mc_max_spp
@@ -300,7 +304,7 @@ class Viewer:
         key = self._render_key()
         dw, dh = key[1]
         scene = dataclasses.replace(self.state.scene, width=dw, height=dh)
-        if key != self._rendered_key:
+        if key != self._rendered_key and self._needs_ltsd():  # (MC-only display: LTSD waits)
             self._rendered_key = key
             r = self.renderer
             t = time.perf_counter()
