@@ -57,7 +57,7 @@ SCRIPT_HELP = """\
 Script commands (one per line, # comments):
   set KEY VALUE            scene key or shorthand, VALUE in TOML syntax (set g 0.8; set lights.0.intensity 3)
   light I FIELD X [Y Z]    FIELD: position | rotation | size | color | intensity | two_sided
-  scale S | display ltsd|mc|split | panel on|off | help on|off
+  scale S | display ltsd|mc|split | panel on|off | help on|off | expand [on|off] (open every panel section)
   key NAME                 press + release a key through the GLFW input path (NAME: glfw KEY_ suffix, e.g. ESCAPE, F1, P)
   char TEXT                type characters (e.g. char ?)
   drag BUTTON X0 Y0 X1 Y1 [STEPS]   mouse drag (BUTTON left|right|middle) in window pixels, through the GLFW input path
@@ -99,6 +99,7 @@ class Viewer:
         self.status = ""
         self.script = Script(script, self) if script else None
         self.mc_max_spp = 4096
+        self.expand_all = False  # script `expand`: open every panel section (tests, docs)
         self.frame = 0
         self.gl_errors: list[str] = []
         self.render_ms = 0.0
@@ -543,6 +544,10 @@ class Viewer:
         if keep is False:
             self.show_help = False
 
+    def _open_next(self):
+        if self.expand_all:
+            self.imgui.set_next_item_open(True, self.imgui.Cond_.always)
+
     def _panel(self):
         imgui = self.imgui
         st = self.state
@@ -580,6 +585,7 @@ class Viewer:
                 if self.display == "split":
                     _, self.split = imgui.slider_float("split", self.split, 0.0, 1.0)
 
+        self._open_next()
         if imgui.collapsing_header("Method", imgui.TreeNodeFlags_.default_open):
             ch, n = imgui.slider_int("N (intervals)", s.N, 1, 256)
             if ch:
@@ -596,6 +602,7 @@ class Viewer:
             if ch:
                 st.set("mode", MODES[i])
 
+        self._open_next()
         if imgui.collapsing_header("Medium", imgui.TreeNodeFlags_.default_open):
             dens_form = st.sigma_s_form == "density"
             ch, dens_form2 = imgui.checkbox("sigma_s as colour x density", dens_form)
@@ -618,9 +625,11 @@ class Viewer:
             if ch:
                 st.set("medium.sigma_a", [max(0.0, x) for x in v])
 
+        self._open_next()
         if imgui.collapsing_header("Lights"):
             for i, e in enumerate(st.lights):
                 raw = st.raw["lights"][i]
+                self._open_next()
                 if imgui.tree_node(f"light {i} ({e.kind})##l{i}"):
                     imgui.push_id(f"light{i}")
                     ch, v = imgui.drag_float3("position", [float(x) for x in e.position], 0.01)
@@ -651,8 +660,10 @@ class Viewer:
                     imgui.pop_id()
                     imgui.tree_pop()
 
+        self._open_next()
         if imgui.collapsing_header("Materials"):
             for label, key in st.materials():
+                self._open_next()
                 if imgui.tree_node(f"{label}##{key}"):
                     imgui.push_id(key)
                     alb, rough = st.material_values(key)
@@ -665,6 +676,7 @@ class Viewer:
                     imgui.pop_id()
                     imgui.tree_pop()
 
+        self._open_next()
         if imgui.collapsing_header("Camera"):
             c = s.camera
             ch, v = imgui.drag_float3("position", [float(x) for x in c.position], 0.02)
@@ -679,6 +691,7 @@ class Viewer:
             if imgui.button("reset view (R)"):
                 st.reset_view()
 
+        self._open_next()
         if imgui.collapsing_header("Image and files", imgui.TreeNodeFlags_.default_open):
             from .image import TONE_CURVES
 
@@ -787,6 +800,8 @@ class Script:
             if args[0] != "ltsd" and v.mc is None:
                 raise UserError(v.mc_error)
             v.display = args[0]
+        elif cmd == "expand":
+            v.expand_all = args[0] in ("on", "1", "true") if args else True
         elif cmd in ("panel", "help"):
             on = args[0] in ("on", "1", "true")
             if cmd == "panel":

@@ -281,6 +281,7 @@ def test_viewer_monte_carlo_screenshot_equals_cli_mc_render(xdisplay, tmp_path):
     if fn is None:
         pytest.skip(why)
     script = """
+        expand
         display mc
         wait-mc 4
         print
@@ -395,7 +396,9 @@ def test_viewer_exits_cleanly_on_esc_and_on_window_close(xdisplay, tmp_path, how
 
 
 def test_viewer_renders_only_when_the_image_changes_and_toggles_help(xdisplay, tmp_path):
+    """Also draws every panel section open (`expand`), so all of the panel's widget code runs."""
     script = """
+        expand
         frames 3
         print
         frames 6
