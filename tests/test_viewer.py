@@ -143,6 +143,22 @@ def test_edits_save_to_toml_that_loads_as_the_same_scene(tmp_path):
     assert tomllib.loads(out.read_text())["medium"]["density"] == 0.3
 
 
+def test_reload_rereads_the_file_and_drops_edits(tmp_path):
+    from ltsd.scene import resolve_scene_path
+    from ltsd.viewer_state import ViewerState
+
+    f = tmp_path / "s.toml"
+    f.write_text(resolve_scene_path("halo").read_text())
+    st = ViewerState(str(f))
+    st.set("N", 5)
+    st.orbit(20.0, 0.0)
+    f.write_text(f.read_text().replace("g = 0.9", "g = 0.45"))
+    v = st.version
+    st.reload()
+    assert st.scene.g == 0.45 and st.scene.N == 32 and st.version > v
+    assert st.raw == st.file_raw and st.scene.camera.position.tolist() == [0.0, 1.2, 5.0]
+
+
 def test_mc_mode_degrades_with_a_message_when_ltsd_mc_is_missing(monkeypatch):
     import ltsd.viewer_display as vd
 
@@ -316,8 +332,14 @@ class _XEvent(ctypes.Union):
     _fields_ = [("xclient", _XClientMessageEvent), ("pad", ctypes.c_long * 24)]
 
 
+_XErrorHandler = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p)
+_ignore_x_errors = _XErrorHandler(lambda d, e: 0)  # Xlib's default handler would exit() pytest
+
+
 def _x11():
     x = ctypes.CDLL("libX11.so.6")
+    x.XSetErrorHandler.argtypes = [_XErrorHandler]
+    x.XSetErrorHandler(_ignore_x_errors)
     x.XOpenDisplay.restype, x.XOpenDisplay.argtypes = ctypes.c_void_p, [ctypes.c_char_p]
     x.XInternAtom.restype, x.XInternAtom.argtypes = ctypes.c_ulong, [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int]
     x.XSendEvent.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_int, ctypes.c_long, ctypes.POINTER(_XEvent)]
@@ -421,17 +443,22 @@ def test_viewer_renders_only_when_the_image_changes_and_toggles_help(xdisplay, t
         print
         key P
         frames 3
+        set N 5
+        key F5
+        frames 2
+        print
         quit
     """
     r = run_viewer(xdisplay, script, tmp_path, "halo", "--width", W, "--height", H, "--scale", 0.5,
                    "--size", f"{W + 360}x{H + 240}")
     assert_clean_exit(r)
-    idle, display_only, g_changed, help_on, help_off, keys = states(r.stdout)
+    idle, display_only, g_changed, help_on, help_off, keys, reloaded = states(r.stdout)
     assert idle["renders"] == 1 and idle["size"] == [W // 2, H // 2]
     assert display_only["renders"] == 1 and display_only["frame"] >= idle["frame"] + 8  # exposure/tone: no re-render
     assert g_changed["renders"] == 2 and g_changed["g"] == 0.3
     assert help_on["help"] and not help_off["help"] and not idle["help"]
     assert keys["panel"] is False and keys["scale"] == pytest.approx(0.625) and keys["renders"] == 3
+    assert (reloaded["N"], reloaded["g"]) == (32, 0.9) and reloaded["renders"] == 5  # N=5 drawn, then F5: the file's values
     assert (tmp_path / "halo-001.png").is_file() and (tmp_path / "halo-001.toml").is_file()  # the P key
     lin = next(p for p in tmp_path.glob("halo-001.*") if p.suffix in (".exr", ".npy"))
     assert lin.stat().st_size > 0
