@@ -12,6 +12,7 @@ LAYOUT = [
     ("light_radiance", MAX_LIGHTS),
     ("light_centroid", MAX_LIGHTS),
     ("light_normal", MAX_LIGHTS),
+    ("light_info", MAX_LIGHTS),
     ("obj", MAX_OBJECTS * 5),
     ("mat", MAX_OBJECTS * 2),
     ("sigma_s", 1),
@@ -31,6 +32,7 @@ def pack_scene_block(scene: Scene) -> bytes:
         parts["light_centroid"][i] = [*light.centroid, 1.0 if light.two_sided else 0.0]
         n = light.normal
         parts["light_normal"][i] = [*n, float(np.dot(n, V.mean(axis=0)))]
+        parts["light_info"][i, 0] = np.linalg.norm(V - V.mean(axis=0), axis=1).max()
     for i, obj in enumerate(scene.objects):
         rows = np.zeros((5, 4))
         rows[0, 0] = OBJECT_TYPES.index(obj.type)

@@ -30,6 +30,7 @@ layout(std140) uniform SceneBlock {
     vec4 u_light_radiance[MAX_LIGHTS];         // rgb radiance, w = vertex count
     vec4 u_light_centroid[MAX_LIGHTS];         // xyz centroid, w = 1 if two-sided
     vec4 u_light_normal[MAX_LIGHTS];           // unit normal (emitting side), w = dot(normal, v0)
+    vec4 u_light_info[MAX_LIGHTS];             // x = radius (largest centroid-vertex distance)
     vec4 u_obj[MAX_OBJECTS * 5];
     vec4 u_mat[MAX_OBJECTS * 2];               // (albedo, roughness), (F0, 0)
     vec4 u_sigma_s;                            // rgb
