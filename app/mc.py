@@ -27,6 +27,10 @@ LIGHT_STRATEGIES = {"area": 0, "solid_angle": 1}
 SURFACE_TECHNIQUES = {"light": 1, "brdf": 2}
 DEFAULT_SPP = 256
 PASS_SAMPLES = 8 * 640 * 360  # pixel-samples per draw call (keeps each draw short)
+# Samples per pixel in one draw, at most. Measured on Mesa llvmpipe: a single draw whose shader
+# loops over more than ~512 samples silently delivers only ~512 of them (the sample-count
+# channel shows it), so passes stay far below that; Accumulator.mean checks the count.
+MAX_PASS_SPP = 32
 
 
 @dataclass(frozen=True)
@@ -110,6 +114,12 @@ class Accumulator:
     def mean(self) -> np.ndarray:
         if self.spp == 0:
             raise ValueError("no samples accumulated")
+        count = np.frombuffer(self.fbo.read(components=4, dtype="f4"), np.float32)[3::4]
+        if not np.all(count == self.spp):
+            from .renderer import RenderError
+
+            raise RenderError(f"Monte Carlo accumulation lost samples: counts {count.min():g}..{count.max():g}, "
+                              f"expected {self.spp} per pixel")
         return self.r.read(self.fbo, self.w, self.h) / np.float32(self.spp)
 
     def release(self):
@@ -123,7 +133,7 @@ def pass_seed(seed: int, batch: int, index: int) -> int:
 
 
 def _passes(spp: int, width: int, height: int) -> list[int]:
-    per = max(1, min(spp, PASS_SAMPLES // max(1, width * height)))
+    per = max(1, min(spp, MAX_PASS_SPP, PASS_SAMPLES // max(1, width * height)))
     out = [per] * (spp // per)
     if spp % per:
         out.append(spp % per)

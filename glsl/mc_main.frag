@@ -200,7 +200,9 @@ vec3 surface_mc(vec3 x, vec3 N, vec3 V, int obj) {
 void main() {
     rng_seed(uvec2(gl_FragCoord.xy), uint(u_seed));
     vec3 acc = vec3(0.0);
+    float count = 0.0;  // samples actually taken (the accumulator checks it against u_spp)
     for (int s = 0; s < u_spp; ++s) {
+        count += 1.0;
         vec2 fc = gl_FragCoord.xy;
         if (u_jitter != 0) fc += rand2() - 0.5;
         vec3 o, d;
@@ -219,5 +221,5 @@ void main() {
         }
         acc += L;
     }
-    frag_color = vec4(acc, float(u_spp));
+    frag_color = vec4(acc, count);
 }
