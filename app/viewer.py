@@ -264,7 +264,11 @@ class Viewer:
         if self._pending_shot is not None and self._pending_shot[1] < self.frame:
             paths = self._pending_shot[0]
             self._pending_shot = None
-            self.screenshot(paths)
+            try:
+                self.screenshot(paths)
+            except UserError as exc:
+                self.status = str(exc)
+                print(f"ltsd view: {exc}", file=sys.stderr, flush=True)
 
     # ================================================================== images
     def display_size(self) -> tuple[int, int]:
@@ -386,10 +390,13 @@ class Viewer:
         self.ctx.screen.use()
         written = []
         for p in paths:
-            if p.suffix.lower() == ".toml":
-                self.state.save(p)
-            else:
-                save_image(img, p, exposure=scene.exposure, curve=scene.tone)
+            try:
+                if p.suffix.lower() == ".toml":
+                    self.state.save(p)
+                else:
+                    save_image(img, p, exposure=scene.exposure, curve=scene.tone)
+            except (RuntimeError, ValueError, OSError) as exc:  # no OpenEXR, bad suffix, unwritable
+                raise UserError(f"screenshot {p}: {exc}") from None
             written.append(p)
         toml = next((p for p in paths if p.suffix.lower() == ".toml"), None)
         imgs = [p for p in paths if p.suffix.lower() != ".toml"]
@@ -399,7 +406,12 @@ class Viewer:
         return written
 
     def save(self, path=None):
-        p = self.state.save(path or self.save_path)
+        try:
+            p = self.state.save(path or self.save_path)
+        except OSError as exc:
+            self.status = f"could not save {path or self.save_path}: {exc}"
+            print(f"ltsd view: {self.status}", file=sys.stderr, flush=True)
+            return
         self.status = f"saved {p} (render it: ltsd render {p})"
         print(f"ltsd view: {self.status}", flush=True)
 
