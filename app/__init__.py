@@ -14,16 +14,17 @@ def load_scene(path=None):
     return _load(path)
 
 
-def render(scene=None, **overrides):
+def render(scene=None, method="ltsd", spp=None, **overrides):
     """Render a scene (a Scene, a path, or None for the default) -> (H, W, 3) float32 radiance.
 
+    method: "ltsd" (Algorithm 1) or "mc" (the Monte Carlo reference, `spp` samples per pixel).
     overrides: width, height, N, g, exposure, tone, form, mode, or dotted TOML keys as in
     `ltsd render --set` (e.g. **{"medium.sigma_s": 0.2})."""
-    from .renderer import default_renderer
+    from .commands import render_with_method
     from .scene import Scene
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     if overrides:
         scene = scene.with_overrides(**overrides)
-    return default_renderer().render(scene)
+    return render_with_method(scene, method, spp)

@@ -42,6 +42,7 @@ class MCSettings:
     dir_sampler: str = "hg"                      # "hg" | "ltsd" (technique "direction")
     surface_techniques: tuple = ("light", "brdf")
     pixel_filter: str = "center"                 # "center" (as LTSD) | "box" (pixel-area average)
+    diffuse_only: bool = False                   # surfaces albedo/pi only (cross-checks with Mitsuba)
 
     def __post_init__(self):
         if self.light_sampling not in LIGHT_STRATEGIES:
@@ -65,6 +66,7 @@ class MCSettings:
             "u_dir_sampler": DIR_SAMPLERS[self.dir_sampler],
             "u_surf_techniques": sum(SURFACE_TECHNIQUES[t] for t in set(self.surface_techniques)),
             "u_jitter": int(self.pixel_filter == "box"),
+            "u_diffuse_only": int(self.diffuse_only),
         }
 
     def key(self) -> dict:

@@ -30,6 +30,7 @@ uniform int u_techniques;      // air-light technique bits: 1 equiangular, 2 tra
 uniform int u_dir_sampler;     // DIR_HG or DIR_LTSD for technique 4
 uniform int u_surf_techniques; // surface technique bits: 1 light sampling, 2 BRDF sampling
 uniform int u_jitter;          // 1: pixel-area (box filter) averaging, 0: pixel centres
+uniform int u_diffuse_only;    // 1: surfaces are albedo/pi only (for cross-checks with other renderers)
 
 out vec4 frag_color;
 
@@ -162,6 +163,8 @@ vec3 surface_mc(vec3 x, vec3 N, vec3 V, int obj) {
     vec4 m0 = u_mat[obj * 2], m1 = u_mat[obj * 2 + 1];
     vec3 albedo = m0.rgb, f0 = m1.rgb;
     float rough = m0.a;
+    bool diffuse = u_diffuse_only != 0;
+    if (diffuse) f0 = vec3(0.0);  // BRDF sampling then picks the cosine lobe 90% of the time
     mat3 Fs = local_frame(N);
     vec3 v = to_local(V, Fs);
     bool use_l = (u_surf_techniques & 1) != 0, use_b = (u_surf_techniques & 2) != 0;
@@ -176,7 +179,7 @@ vec3 surface_mc(vec3 x, vec3 N, vec3 V, int obj) {
             if (ok) {
                 vec3 wl = to_local(normalize(y - x), Fs);
                 float p = pdf_light(l, x, y, u_light_strategy) + (use_b ? pdf_brdf(v, wl, albedo, rough, f0) : 0.0);
-                vec3 f = brdf_cos(v, wl, albedo, rough, f0);
+                vec3 f = diffuse ? albedo * (max(wl.z, 0.0) / PI) : brdf_cos(v, wl, albedo, rough, f0);
                 if (p > 0.0 && f != vec3(0.0) && mc_visible(x, y)) sum += f * light_transmittance(l, x, y) / p;
             }
         }
@@ -187,7 +190,7 @@ vec3 surface_mc(vec3 x, vec3 N, vec3 V, int obj) {
             if (wl.z > 0.0 && hit_light(l, x, w, s) && s > RAY_EPS) {
                 vec3 y = x + s * w;
                 float p = pdf_brdf(v, wl, albedo, rough, f0) + (use_l ? pdf_light(l, x, y, u_light_strategy) : 0.0);
-                vec3 f = brdf_cos(v, wl, albedo, rough, f0);
+                vec3 f = diffuse ? albedo * (max(wl.z, 0.0) / PI) : brdf_cos(v, wl, albedo, rough, f0);
                 if (p > 0.0 && f != vec3(0.0) && mc_visible(x, y)) sum += f * light_transmittance(l, x, y) / p;
             }
         }
