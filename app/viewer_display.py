@@ -58,13 +58,13 @@ class Blit:
         rgba = np.concatenate([img, np.ones((h, w, 1), np.float32)], axis=2)[::-1]
         tex = self.ctx.texture((w, h), 4, np.ascontiguousarray(rgba, np.float32).tobytes(), dtype="f4")
         out = self.ctx.texture((w, h), 4)
+        self._park.use()  # moderngl re-binds the current framebuffer after creating one: keep it valid
         fbo = self.ctx.framebuffer(color_attachments=[out])
-        prev = self.ctx.fbo or self._park
         try:
             self.draw(fbo, (0, 0, w, h), tex, exposure=exposure, curve=curve)
             data = np.frombuffer(fbo.read(components=3), np.uint8).reshape(h, w, 3)[::-1].copy()
         finally:
-            prev.use()  # never leave a released framebuffer bound (moderngl rebinds it later)
+            self._park.use()  # never leave a released framebuffer bound (moderngl rebinds it later)
             fbo.release()
             out.release()
             tex.release()

@@ -46,6 +46,13 @@ def test_display_tone_map_is_the_png_writers(ctx):
     from ltsd.image import TONE_CURVES, to_png8
     from ltsd.viewer_display import Blit
 
+    # the session's shared context may come with an error flag or a released framebuffer still
+    # bound from an earlier test: start from a valid binding and a clear flag
+    scratch = ctx.simple_framebuffer((1, 1))
+    scratch.use()
+    for _ in range(8):
+        if ctx.error == "GL_NO_ERROR":
+            break
     rng = np.random.default_rng(7)
     img = np.exp(rng.uniform(-10.0, 5.0, (96, 160, 3))).astype(np.float32)
     img[0, :4] = [[-1.0, 0.0, 3e38], [0.0, 0.0, 0.0], [1e-7, 0.5, 1.0], [1e6, 2.0, 0.0031308]]
@@ -61,6 +68,7 @@ def test_display_tone_map_is_the_png_writers(ctx):
         assert ctx.error == "GL_NO_ERROR"
     finally:
         blit.release()
+        scratch.release()
 
 
 # ====================================================================== headless: state logic
