@@ -114,16 +114,18 @@ def ray_cast(scene: Scene, o, d, t_min=0.0, t_max=1e30) -> Hit:
 
 
 def light_reaches(light, x) -> bool:
-    """One-sided lights emit toward their normal; points within rounding of the plane don't count."""
+    """One-sided lights emit toward their normal; points within rounding of the plane don't count
+    (for two-sided lights neither: seen edge-on, their measures are 0/0; as glsl/scene.glsl)."""
     n = light.normal
     w = np.dot(n, light.vertices.mean(0))
-    return bool(light.two_sided or np.dot(n, x) - w > 1e-5 * (1.0 + abs(w)))
+    above, tol = np.dot(n, x) - w, 1e-5 * (1.0 + abs(w))
+    return bool(abs(above) > tol if light.two_sided else above > tol)
 
 
 def medium_interval(scene: Scene, o, d, t_end):
     m = scene.medium
     if not m.bounded:
-        return 0.0, t_end
+        return 0.0, min(t_end, m.max_distance)  # the unbounded fog reaches max_distance
     lo, hi = [], []
     for i in range(3):
         if d[i] == 0:

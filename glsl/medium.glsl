@@ -1,7 +1,8 @@
 // medium.glsl — the homogeneous medium: its extent along a ray and transmittances.
 // World space. sigma_t = sigma_s + sigma_a (RGB, 1/units). The medium fills the scene or the
-// axis-aligned box u_box_min..u_box_max (u_box_min.w = 1). A ray that hits nothing ends at
-// u_box_max.w (max_distance), which bounds the air-light integral of an unbounded medium.
+// axis-aligned box u_box_min..u_box_max (u_box_min.w = 1). An unbounded medium reaches
+// u_box_max.w (max_distance) along camera rays: air-light and camera-side attenuation stop
+// there (a ray grazing a floor would otherwise integrate over a near-infinite extent).
 
 #include "scene.glsl"
 
@@ -10,7 +11,7 @@ bool medium_bounded() { return u_box_min.w > 0.5; }
 
 // The part [t0, t1] of the segment o + t d, t in [0, t_end], inside the medium (t1 <= t0: none).
 vec2 medium_interval(vec3 o, vec3 d, float t_end) {
-    if (!medium_bounded()) return vec2(0.0, t_end);
+    if (!medium_bounded()) return vec2(0.0, min(t_end, u_box_max.w));  // fog reaches max_distance
     vec3 inv = 1.0 / d;  // IEEE: +-inf for zero components, handled by min/max below
     vec3 ta = (u_box_min.xyz - o) * inv, tb = (u_box_max.xyz - o) * inv;
     vec3 lo = min(ta, tb), hi = max(ta, tb);
