@@ -51,12 +51,14 @@ class Renderer:
     def target(self, width: int, height: int):
         key = (width, height)
         if key not in self._targets:
-            for k in list(self._targets):  # keep one target: images are large
-                fbo, tex = self._targets.pop(k)
-                fbo.release()
-                tex.release()
+            old = [self._targets.pop(k) for k in list(self._targets)]  # keep one target: images are large
             tex = self.ctx.texture((width, height), 4, dtype="f4")
-            self._targets[key] = (self.ctx.framebuffer(color_attachments=[tex]), tex)
+            fbo = self.ctx.framebuffer(color_attachments=[tex])
+            fbo.use()  # bind the new one first: releasing a bound framebuffer is a GL error
+            for old_fbo, old_tex in old:
+                old_fbo.release()
+                old_tex.release()
+            self._targets[key] = (fbo, tex)
         return self._targets[key][0]
 
     def check_size(self, scene: Scene, width: int, height: int) -> None:
