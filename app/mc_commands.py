@@ -201,7 +201,7 @@ def cmd_compare(args) -> int:
 
 ACCURACY_JSON = Path(__file__).resolve().parent.parent / "docs" / "accuracy.json"
 PIN = dict(width=96, height=54, spp=256, batches=8)     # what tests/test_mc_accuracy.py re-measures
-TABLE = dict(width=160, height=90, spp=1024, batches=8)  # the README table
+TABLE = dict(width=128, height=72, spp=512, batches=8)   # the README table
 
 
 def shipped_scenes() -> list[str]:
@@ -361,7 +361,7 @@ def cmd_bench_equal_time(args) -> int:
     r = default_renderer()
     Ns = args.Ns if args.Ns != [1, 4, 16, 64] else [4, 8, 16, 32, 64]
     res = equal_time_study(r, scene, Ns=Ns, ref_spp=getattr(args, "ref_spp", None) or 2048,
-                           frames=args.frames, progress=True)
+                           frames=args.frames, mc_spp_max=args.mc_spp_max, progress=True)
     res["renderer"] = describe(r.ctx)["renderer"]
     print(f"{Path(scene.source).stem} {scene.width}x{scene.height}; GL renderer {res['renderer']}; reference "
           f"{res['reference']['spp']} spp (noise {res['reference']['noise_rel_rmse']:.2%})")
@@ -414,6 +414,7 @@ def register(sub):
     b = sub.choices.get("bench")  # `ltsd bench --equal-time` (defined in ltsd.commands) takes one more option
     if b is not None:
         b.add_argument("--ref-spp", type=int, help="--equal-time: samples per pixel of the converged reference (default 2048)")
+        b.add_argument("--mc-spp-max", type=int, default=256, help="--equal-time: longest MC run of the error-time curve (spp)")
 
     e = sub.add_parser("export-mitsuba", help="write the scene as a Mitsuba 3 XML scene (single scattering)")
     add_scene_options(e)
