@@ -168,29 +168,43 @@ def render_mc_timed(renderer, scene: Scene, spp: int | None = None, *, seed: int
     w, h = scene.width, scene.height
     prog = renderer.program("mc_main.frag")
     uni = s.uniforms(scene)
-    acc = Accumulator(renderer, w, h)
-    try:
-        passes = _passes(spp, w, h) if time_budget is None else [1] * spp
-        bar = None
-        if progress:
-            from tqdm import tqdm
+    acc = _accumulator(renderer, w, h)
+    passes = _passes(spp, w, h) if time_budget is None else [1] * spp
+    bar = None
+    if progress:
+        from tqdm import tqdm
 
-            bar = tqdm(total=spp, unit="spp", desc="Monte Carlo", leave=False)
-        t0 = time.perf_counter()
-        for i, n in enumerate(passes):
-            acc.add(prog, scene, uni, n, pass_seed(seed, batch, i))
-            if bar is not None:
-                renderer.ctx.finish()
-                bar.update(n)
-            if time_budget is not None:
-                renderer.ctx.finish()
-                if time.perf_counter() - t0 >= time_budget:
-                    break
+        bar = tqdm(total=spp, unit="spp", desc="Monte Carlo", leave=False)
+    t0 = time.perf_counter()
+    for i, n in enumerate(passes):
+        acc.add(prog, scene, uni, n, pass_seed(seed, batch, i))
         if bar is not None:
-            bar.close()
-        return acc.mean(), acc.spp
-    finally:
-        acc.release()
+            renderer.ctx.finish()
+            bar.update(n)
+        if time_budget is not None:
+            renderer.ctx.finish()
+            if time.perf_counter() - t0 >= time_budget:
+                break
+    if bar is not None:
+        bar.close()
+    return acc.mean(), acc.spp
+
+
+def _accumulator(renderer, width: int, height: int) -> Accumulator:
+    """The renderer's accumulation target for this size, cleared (one kept per renderer: the
+    previous one is released only after the new one is bound — releasing a bound framebuffer
+    is a GL error)."""
+    cache = renderer.__dict__.setdefault("_mc_accumulators", {})
+    if (width, height) not in cache:
+        acc = Accumulator(renderer, width, height)
+        acc.fbo.use()
+        for old in cache.values():
+            old.release()
+        cache.clear()
+        cache[(width, height)] = acc
+    acc = cache[(width, height)]
+    acc.clear()
+    return acc
 
 
 def render_mc_batches(renderer, scene: Scene, spp: int, batches: int = 16, seed: int = 0, *,
