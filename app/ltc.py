@@ -1,0 +1,562 @@
+"""GGX surface shading of polygonal lights with Linearly Transformed Cosines (SPEC §5).
+
+numpy twin of glsl/ltc.glsl, plus the brute-force references the fit and the tests use.
+After Heitz, Dupuy, Hill, Neubelt 2016, "Real-Time Polygonal-Light Shading with Linearly
+Transformed Cosines"; this project's own fit (fit_tables/fit_ltc.py) and code.
+
+Conventions (binding for every function here):
+- Tangent frame: normal = +z, the view direction is v = (sin theta_v, 0, cos theta_v); polygons
+  are vertex arrays (n, 3) RELATIVE TO THE SHADING POINT in that frame (`P_local`).
+- `roughness` is perceptual; GGX alpha = roughness^2 (clamped below at ALPHA_MIN).
+- GGX NDF D(h) = alpha^2 / (pi (h_x^2 + h_y^2 + alpha^2 h_z^2)^2) (h unit), Smith
+  height-correlated masking-shadowing G2 = 1 / (1 + Lambda(v) + Lambda(l)),
+  Lambda(w) = (sqrt(1 + alpha^2 tan^2 theta_w) - 1) / 2.
+- f_r(v, l) = F D G2 / (4 cos theta_v cos theta_l); the functions integrate f_r cos theta_l,
+  with F = 1 unless an `f0` (Schlick F = f0 + (1 - f0) (1 - v.h)^5) is given.
+
+The LTC model. For each (roughness, cos theta_v) the table holds M^-1 normalised to
+    M^-1 = [[a, 0, b], [0, 1, 0], [c, 0, d]]     (the x-z plane symmetry of the BRDF)
+and (A, B, h): the directional albedo A = integral_H f_r cos (F = 1), the Schlick split term
+B = integral_H f_r cos (1 - v.h)^5, and h = E(M^-1 H), the share of the LTC lobe that lies above
+the surface's horizon H. The closed form is
+    integral_P f_r cos  ~  (F0 A + (1 - F0) B) * E(M^-1 clip_H(P)) / h
+i.e. the LTC is restricted to the upper hemisphere and renormalised there, so a light covering
+the whole hemisphere returns the exact albedo. The polygon is clipped to the SURFACE horizon
+before the transform (a light below the surface never leaks onto it) and, after the transform,
+to the cosine's horizon (the lobe's own support).
+
+Table lookup: texel-centre bilinear on a uniform grid, x = roughness over [r0, r1], y =
+sqrt(1 - cos theta_v) over [s0, s1] (more texels near grazing incidence), clamped; the shader
+reads texels with texelFetch and interpolates in float, exactly as LTCTable.lookup does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .polygon import clip_to_upper, faces_origin, form_factor, polygon_normal, vector_form_factor
+from .tables import TableError, lerp_index, read_table, save_table  # noqa: F401  (save_table re-exported for the fitter)
+
+LTC_KIND = "ltc-ggx"
+ALPHA_MIN = 1e-4      # GGX alpha used for roughness < 0.01 (a mirror is outside the model)
+COS_MIN = 1e-3        # cos theta_v used for the fit at (and the lookup clamps to) grazing incidence
+HINT = "ltsd fit-ltc"
+
+
+# --------------------------------------------------------------------------------------------
+# GGX microfacet BRDF (F = 1 unless f0 is given)
+
+def ggx_alpha(roughness):
+    r = np.asarray(roughness, dtype=np.float64)
+    return np.maximum(r * r, ALPHA_MIN)
+
+
+def view_vector(cos_theta_v):
+    c = np.clip(np.asarray(cos_theta_v, dtype=np.float64), 0.0, 1.0)
+    return np.stack([np.sqrt(1.0 - c * c), np.zeros_like(c), c], axis=-1)
+
+
+def ggx_d(h, alpha):
+    """GGX normal distribution D(h) for unit half vectors h (..., 3); integral D cos = 1."""
+    h = np.asarray(h, dtype=np.float64)
+    a2 = np.asarray(alpha, dtype=np.float64) ** 2
+    k = h[..., 0] ** 2 + h[..., 1] ** 2 + a2 * h[..., 2] ** 2  # = 1 + h_z^2 (a^2 - 1), no cancellation
+    return np.where(h[..., 2] > 0.0, a2 / (np.pi * k * k), 0.0)
+
+
+def ggx_lambda(cos_theta, alpha):
+    """Smith Lambda for GGX: (sqrt(1 + a^2 tan^2) - 1)/2, in a form exact for small a and tan."""
+    c = np.asarray(cos_theta, dtype=np.float64)
+    a2 = np.asarray(alpha, dtype=np.float64) ** 2
+    s2 = np.maximum(1.0 - c * c, 0.0)
+    root = np.sqrt(c * c + a2 * s2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = a2 * s2 / (2.0 * c * (root + c))
+    return np.where(c > 0.0, lam, np.inf)
+
+
+def ggx_g2(cos_v, cos_l, alpha):
+    """Smith height-correlated masking-shadowing 1 / (1 + Lambda(v) + Lambda(l)); 0 below the horizon."""
+    with np.errstate(invalid="ignore"):
+        g = 1.0 / (1.0 + ggx_lambda(cos_v, alpha) + ggx_lambda(cos_l, alpha))
+    return np.where((np.asarray(cos_v) > 0) & (np.asarray(cos_l) > 0), g, 0.0)
+
+
+def ggx_g1(cos_v, alpha):
+    return np.where(np.asarray(cos_v) > 0, 1.0 / (1.0 + ggx_lambda(cos_v, alpha)), 0.0)
+
+
+def ggx_brdf_cos(l, v, alpha, f0=None):
+    """f_r(v, l) cos theta_l for unit l, v (..., 3), F = 1 (or Schlick with f0); 0 below the horizon."""
+    l = np.asarray(l, dtype=np.float64)
+    v = np.asarray(v, dtype=np.float64)
+    h = l + v
+    hn = np.linalg.norm(h, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        h = h / hn
+    cl, cv = l[..., 2], v[..., 2]
+    ok = (cl > 0.0) & (cv > 0.0) & (hn[..., 0] > 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        val = ggx_d(h, alpha) * ggx_g2(cv, cl, alpha) / (4.0 * cv)
+        if f0 is not None:
+            vh = np.clip(np.sum(v * h, axis=-1), 0.0, 1.0)
+            val = val * (f0 + (1.0 - f0) * (1.0 - vh) ** 5)
+    return np.where(ok, val, 0.0)
+
+
+def sample_vndf(u, v, alpha):
+    """GGX visible-normal sampling (Heitz 2018) -> (l, weight) with weight = f_r cos / pdf = G2/G1(v).
+
+    u (..., 2) in [0,1)^2; v (..., 3) unit view with v_z > 0; alpha (...) broadcast. Directions
+    below the horizon get weight 0."""
+    u = np.asarray(u, dtype=np.float64)
+    v = np.asarray(v, dtype=np.float64)
+    alpha = np.asarray(alpha, dtype=np.float64)
+    vh = np.stack([alpha * v[..., 0], alpha * v[..., 1], v[..., 2]], axis=-1)
+    vh /= np.linalg.norm(vh, axis=-1, keepdims=True)
+    lensq = vh[..., 0] ** 2 + vh[..., 1] ** 2
+    inv = np.where(lensq > 0, 1.0 / np.sqrt(np.where(lensq > 0, lensq, 1.0)), 0.0)
+    t1 = np.where(lensq[..., None] > 0, np.stack([-vh[..., 1] * inv, vh[..., 0] * inv, np.zeros_like(inv)], -1),
+                  np.array([1.0, 0.0, 0.0]))
+    t2 = np.cross(vh, t1)
+    r = np.sqrt(u[..., 0])
+    phi = 2.0 * np.pi * u[..., 1]
+    p1, p2 = r * np.cos(phi), r * np.sin(phi)
+    s = 0.5 * (1.0 + vh[..., 2])
+    p2 = (1.0 - s) * np.sqrt(np.maximum(1.0 - p1 * p1, 0.0)) + s * p2
+    nh = p1[..., None] * t1 + p2[..., None] * t2 + np.sqrt(np.maximum(0.0, 1.0 - p1 * p1 - p2 * p2))[..., None] * vh
+    ne = np.stack([alpha * nh[..., 0], alpha * nh[..., 1], np.maximum(nh[..., 2], 0.0)], axis=-1)
+    ne /= np.linalg.norm(ne, axis=-1, keepdims=True)
+    l = 2.0 * np.sum(v * ne, axis=-1, keepdims=True) * ne - v
+    cl = l[..., 2]
+    lam_v = ggx_lambda(v[..., 2], alpha)
+    with np.errstate(invalid="ignore"):
+        w = (1.0 + lam_v) / (1.0 + lam_v + ggx_lambda(cl, alpha))
+    return l, np.where(cl > 0.0, w, 0.0)
+
+
+def _moment_rule(n_phi=128, order=8):
+    """(u (k, 2), w (k,)) on [0,1)^2 for VNDF-space integrals: midpoint in u2 (periodic) and, in
+    u1, the substitution 1 - u1 = exp(-tau) with composite Gauss-Legendre in tau. GGX's heavy
+    tail lives in a sliver 1 - u1 < ~alpha^2 that a uniform rule would not resolve."""
+    x, w = np.polynomial.legendre.leggauss(order)
+    edges = np.concatenate([np.linspace(0.0, 8.0, 33), np.linspace(8.0, 48.0, 21)[1:]])
+    a, b = edges[:-1, None], edges[1:, None]
+    tau = (0.5 * (b - a) * x + 0.5 * (a + b)).ravel()
+    wt = (0.5 * (b - a) * w).ravel() * np.exp(-tau)
+    u1 = -np.expm1(-tau)
+    u2 = (np.arange(n_phi) + 0.5) / n_phi
+    U1, U2 = np.meshgrid(u1, u2, indexing="ij")
+    W = np.repeat(wt, n_phi) / n_phi
+    return np.stack([U1.ravel(), U2.ravel()], -1), W
+
+
+_MOMENT_RULE = None
+
+
+def directional_moments(cos_theta_v, roughness):
+    """(A, B, mean direction) of f_r cos over the hemisphere, by a quadrature in VNDF space.
+
+    A = integral f_r cos (F = 1), B = integral f_r cos (1 - v.h)^5, mean = integral l f_r cos / A.
+    The VNDF weight G2/G1 is smooth and vanishes at the horizon; see _moment_rule."""
+    global _MOMENT_RULE
+    if _MOMENT_RULE is None:
+        _MOMENT_RULE = _moment_rule()
+    u, wq = _MOMENT_RULE
+    v = view_vector(max(float(cos_theta_v), COS_MIN))
+    alpha = float(ggx_alpha(roughness))
+    l, w = sample_vndf(u, v, alpha)
+    w = w * wq
+    h = l + v
+    h /= np.maximum(np.linalg.norm(h, axis=-1, keepdims=True), 1e-300)
+    vh = np.clip(h @ v, 0.0, 1.0)
+    A = w.sum()
+    B = (w * (1.0 - vh) ** 5).sum()
+    mean = (w[:, None] * l).sum(0) / A
+    return float(A), float(B), mean
+
+
+# --------------------------------------------------------------------------------------------
+# Brute-force polygon integral of f_r cos (the reference)
+
+# collapsed (Duffy) Gauss-Legendre rule on a triangle (p0, p1, p2): points concentrate at p0
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(4)
+_GL_X = 0.5 * (_GL_X + 1.0)
+_GL_W = 0.5 * _GL_W
+_TU, _TW = np.meshgrid(_GL_X, _GL_X, indexing="ij")
+_TU, _TW = _TU.ravel(), _TW.ravel()
+_TWT = np.outer(_GL_W, _GL_W).ravel() * _TU  # includes the Duffy Jacobian u
+
+
+def _unit_tris(T):
+    """Vertices pushed to the unit sphere: the cone (the set of directions) is unchanged, and
+    the plane through unit vertices keeps dw = |h| dA / r^3 mild (r in [~0.5, 1])."""
+    return T / np.linalg.norm(T, axis=-1, keepdims=True)
+
+
+def _tri_rule(T, integrand):
+    """Estimates of integral over the solid angle (cone) of planar triangles T (k, 3, 3), unit
+    vertices, p0 first: on the triangle's plane at distance h, dw = |h| / |y|^3 dA."""
+    p0, p1, p2 = T[:, 0], T[:, 1], T[:, 2]
+    e1, e2 = p1 - p0, p2 - p1
+    cr = np.cross(e1, e2)
+    twice_area = np.linalg.norm(cr, axis=-1)
+    h = np.abs(np.sum(cr * p0, axis=-1))  # = |h| * twice_area
+    y = p0[:, None] + _TU[None, :, None] * e1[:, None] + (_TU * _TW)[None, :, None] * e2[:, None]
+    r = np.linalg.norm(y, axis=-1)
+    l = y / r[..., None]
+    g = integrand(l)  # (k, q)
+    return h * np.sum(g * _TWT / r ** 3, axis=-1)
+
+
+def _bisect(T):
+    """Longest-edge bisection: (k, 2, 3, 3) children with unit vertices, and (k, 2) flags telling
+    which children keep p0 as their first vertex. Unlike a 1 -> 4 midpoint split it does not
+    preserve slivers: their long edges are cut first, so aspect ratios stay bounded."""
+    p0, p1, p2 = T[:, 0], T[:, 1], T[:, 2]
+    L0 = np.sum((p2 - p1) ** 2, -1)  # opposite p0
+    L1 = np.sum((p0 - p2) ** 2, -1)
+    L2 = np.sum((p1 - p0) ** 2, -1)
+    c0 = (L0 >= L1) & (L0 >= L2)
+    c1 = ~c0 & (L1 >= L2)
+    s = lambda m: m[:, None]  # noqa: E731
+    m0, m1, m2 = 0.5 * (p1 + p2), 0.5 * (p2 + p0), 0.5 * (p0 + p1)
+    a = np.where(s(c0)[..., None], np.stack([p0, p1, m0], 1),
+                 np.where(s(c1)[..., None], np.stack([p0, p1, m1], 1), np.stack([p0, m2, p2], 1)))
+    b = np.where(s(c0)[..., None], np.stack([p0, m0, p2], 1),
+                 np.where(s(c1)[..., None], np.stack([m1, p1, p2], 1), np.stack([m2, p1, p2], 1)))
+    C = _unit_tris(np.stack([a, b], 1))
+    keeps = np.stack([np.ones_like(c0), c0], 1)
+    return C, keeps
+
+
+def _closest_point_in_polygon(Q, c, nrm):
+    """Closest point to c (in the polygon's plane) of the convex planar polygon Q."""
+    E = np.roll(Q, -1, axis=0) - Q
+    if np.all(np.cross(E, c - Q) @ nrm >= 0.0):
+        return c
+    best, bd = Q[0], np.inf
+    for a, e in zip(Q, E):
+        ee = e @ e
+        t = 0.0 if ee == 0 else np.clip((c - a) @ e / ee, 0.0, 1.0)
+        q = a + t * e
+        d = np.linalg.norm(q - c)
+        if d < bd:
+            best, bd = q, d
+    return best
+
+
+def _fan(P, peak):
+    """Upper part of P as a fan of triangles (unit vertices, apex first) around the point of P
+    nearest the direction `peak`."""
+    Q = clip_to_upper(P)
+    if len(Q) < 3:
+        return None
+    N = polygon_normal(Q)
+    nn = np.linalg.norm(N)
+    if nn == 0.0:
+        return None
+    nrm = N / nn
+    h = float(nrm @ Q.mean(0))
+    if h == 0.0:
+        return None  # seen edge-on: no solid angle
+    if h < 0.0:
+        nrm, h = -nrm, -h
+    den = float(nrm @ peak)
+    if den > 0.0:
+        apex = _closest_point_in_polygon(Q if N @ nrm > 0 else Q[::-1], (h / den) * peak, nrm)
+    else:
+        apex = Q[int(np.argmax((Q / np.linalg.norm(Q, axis=1, keepdims=True)) @ peak))]
+    apex = apex - (nrm @ apex - h) * nrm  # exactly in the plane
+    tris = []
+    for i in range(len(Q)):
+        a, b = Q[i], Q[(i + 1) % len(Q)]
+        if np.linalg.norm(np.cross(a - apex, b - apex)) > 1e-12 * np.linalg.norm(b - a) * (np.linalg.norm(a - apex) + np.linalg.norm(b - apex)):
+            tris.append([apex, a, b])
+    if not tris:
+        return None
+    T = _unit_tris(np.array(tris))
+    return T[np.linalg.norm(np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 1]), axis=-1) > 0]
+
+
+def integrate_polygons(polys, integrand_factory, peaks, widths=None, *, rtol=1e-7, max_level=120,
+                       max_tris=4_000_000, groups=None):
+    """Adaptive integral over the solid angle of each polygon's upper (z >= 0) part.
+
+    integrand_factory(idx) -> callable(l (k, q, 3)) for triangles of the polygons idx (k,).
+    The polygon is fanned around its point nearest the direction peaks[i] (the integrand's peak);
+    triangles are bisected (longest edge) until the children's sum agrees with the parent's estimate
+    within rtol x the polygon's running total. A triangle touching the peak is refined at least
+    until it is smaller than widths[i] (radians; the peak's width), so a narrow peak cannot be
+    missed by both estimates alike. With `groups` (an int per polygon), the tolerance is relative
+    to the running total of the polygon's group instead (polygons tiling one domain)."""
+    groups = np.arange(len(polys)) if groups is None else np.asarray(groups, dtype=int)
+    tris, owner = [], []
+    for i, P in enumerate(polys):
+        T = _fan(np.asarray(P, dtype=np.float64), np.asarray(peaks[i], dtype=np.float64))
+        if T is None or len(T) == 0:
+            continue
+        tris.append(T)
+        owner.append(np.full(len(T), i))
+    total = np.zeros(len(polys))
+    if not tris:
+        return total
+    widths = np.zeros(len(polys)) if widths is None else np.broadcast_to(np.asarray(widths, dtype=np.float64), (len(polys),))
+    T = np.concatenate(tris)
+    own = np.concatenate(owner)
+    apex = widths[own] > 0  # p0 is the point nearest the peak (refined to the peak width)
+    est = _tri_rule(T, integrand_factory(own))
+    for level in range(max_level):
+        C, keeps = _bisect(T)
+        C = C.reshape(-1, 3, 3)
+        own2 = np.repeat(own, 2)
+        cest = _tri_rule(C, integrand_factory(own2)).reshape(-1, 2)
+        csum = cest.sum(1)
+        running = total + np.bincount(own, weights=csum, minlength=len(polys))
+        running = np.bincount(groups, weights=running, minlength=groups.max() + 1)[groups]
+        err = np.abs(csum - est)
+        size = np.max(np.linalg.norm(T - np.roll(T, 1, axis=1), axis=-1), axis=-1)
+        small = ~apex | (size < widths[own])
+        done = ((err <= rtol * np.abs(running[own])) & small) | (level == max_level - 1) | (len(C) > max_tris)
+        total += np.bincount(own[done], weights=csum[done], minlength=len(polys))
+        keep = np.repeat(~done, 2)
+        if not keep.any():
+            break
+        T, own, est = C[keep], own2[keep], cest.reshape(-1)[keep]
+        apex = (np.repeat(apex, 2) & keeps.reshape(-1))[keep]
+    return total
+
+
+def ggx_polygon_reference(P_local, cos_theta_v, roughness, f0=None, *, two_sided=True, rtol=1e-7, groups=None):
+    """Brute-force integral over the polygon's directions of f_r cos (F = 1, or Schlick f0).
+
+    Adaptive cubature over the light's own plane (dw = |h| dA / r^3): the clipped polygon is
+    fanned around the point where the mirror direction meets it (or the nearest point of it),
+    and each triangle is bisected, with a collapsed 4x4 Gauss-Legendre rule, until the parent and
+    children estimates agree within rtol of the running total. Measured accuracy (tests): a
+    relative error below 1e-6 against the analytic E for a cosine integrand, and below 1e-6
+    between rtol = 1e-7 and 1e-9 for GGX down to roughness 0.01.
+
+    cos theta_v below COS_MIN is taken as COS_MIN (as in the fit and the table lookup).
+    P_local, cos_theta_v and roughness may also be a list of polygons and arrays (vectorised).
+    One-sided (two_sided=False): 0 when the polygon does not face the point. `groups`: see
+    integrate_polygons (tolerance relative to a group's total, for polygons tiling a domain)."""
+    single = isinstance(P_local, np.ndarray) and P_local.ndim == 2
+    polys = [P_local] if single else list(P_local)
+    m = len(polys)
+    ct = np.maximum(np.broadcast_to(np.asarray(cos_theta_v, dtype=np.float64), (m,)), COS_MIN)
+    al = np.broadcast_to(ggx_alpha(roughness), (m,))
+    v = view_vector(ct)
+    peaks = v * np.array([-1.0, -1.0, 1.0])  # mirror direction
+    fac = None if f0 is None else np.broadcast_to(np.asarray(f0, dtype=np.float64), (m,))
+    # Near grazing the lobe is anisotropic: a half-vector tilt d maps to 2 d in elevation but
+    # to 2 cos(theta_v) d in azimuth. Integrating over K P, K = diag(1, k, 1) with
+    # k = min(1/cos, 1/alpha), makes it round again; dl = |det K^-1| / |K^-1 y|^3 dy.
+    k = 1.0 / np.maximum(np.maximum(ct, al), 1e-12)
+    k = np.minimum(k, 1.0 / np.maximum(ct, 1e-12))
+    width = 0.125 * np.minimum(al, np.maximum(ct, 1e-12) * al * k)
+
+    def factory(idx):
+        vv, aa, kk = v[idx][:, None, :], al[idx][:, None], k[idx][:, None]
+        ff = None if fac is None else fac[idx][:, None]
+
+        def integrand(y):
+            x = y * np.stack([np.ones_like(kk), 1.0 / kk, np.ones_like(kk)], -1)
+            r = np.linalg.norm(x, axis=-1)
+            return ggx_brdf_cos(x / r[..., None], vv, aa, ff) / (kk * r ** 3)
+        return integrand
+
+    Pk = [np.asarray(P, dtype=np.float64) * np.array([1.0, k[i], 1.0]) for i, P in enumerate(polys)]
+    out = integrate_polygons(Pk, factory, peaks, width, rtol=rtol, groups=groups)
+    if not two_sided:
+        out = out * np.array([faces_origin(P) for P in polys], dtype=np.float64)
+    return float(out[0]) if single else out
+
+
+# --------------------------------------------------------------------------------------------
+# The LTC closed form (numpy twin of glsl/ltc.glsl)
+
+def minv_matrix(minv_params) -> np.ndarray:
+    """M^-1 = [[a, 0, b], [0, 1, 0], [c, 0, d]] from (..., 4) parameters (a, b, c, d)."""
+    p = np.asarray(minv_params, dtype=np.float64)
+    m = np.zeros(p.shape[:-1] + (3, 3))
+    m[..., 0, 0], m[..., 0, 2], m[..., 2, 0], m[..., 2, 2] = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
+    m[..., 1, 1] = 1.0
+    return m
+
+
+def minv_params_of(Minv) -> np.ndarray:
+    """(a, b, c, d) of a matrix with the x-z plane symmetry, normalised so that entry (1,1) = 1."""
+    Minv = np.asarray(Minv, dtype=np.float64)
+    Minv = Minv / Minv[..., 1:2, 1:2]
+    return np.stack([Minv[..., 0, 0], Minv[..., 0, 2], Minv[..., 2, 0], Minv[..., 2, 2]], -1)
+
+
+def horizon_share(minv_params):
+    """h = E(M^-1 H): the part of the LTC lobe above the surface's horizon H = {z >= 0}.
+
+    M^-1 H is the half-space {y : n.y >= 0} with n ~ row 2 of M ~ sign(det) (-c, 0, a), and
+    E of a half-space with unit normal n is (1 + n_z) / 2."""
+    p = np.asarray(minv_params, dtype=np.float64)
+    a, b, c, d = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
+    det = a * d - b * c
+    return 0.5 * (1.0 + np.sign(det) * a / np.sqrt(a * a + c * c))
+
+
+def ltc_evaluate(P_local, minv_params, two_sided=True) -> float:
+    """E(M^-1 clip_H(P)) clipped again to the cosine's horizon: the integral over the light's
+    directions of the LTC D_M (the full-sphere normalised lobe), restricted to the surface's
+    upper hemisphere. 0 for a one-sided light the point is behind (decided from P's plane).
+
+    The order matters: clipping P at the SURFACE horizon first is what keeps a light below the
+    surface dark; the second clip (after M^-1) is the clamped cosine's own support."""
+    P = np.asarray(P_local, dtype=np.float64)
+    if len(P) < 3 or (not two_sided and not faces_origin(P)):
+        return 0.0
+    Q = clip_to_upper(P)
+    if len(Q) < 3:
+        return 0.0
+    Q = clip_to_upper(Q @ minv_matrix(minv_params).T)
+    if len(Q) < 3:
+        return 0.0
+    return float(abs(vector_form_factor(Q)[2]))
+
+
+def diffuse_evaluate(P_local, two_sided=True) -> float:
+    """E(clip_H(P)), the LTC with M = I: a Lambertian surface reflects albedo * E * Le."""
+    P = np.asarray(P_local, dtype=np.float64)
+    if len(P) < 3 or (not two_sided and not faces_origin(P)):
+        return 0.0
+    return float(form_factor(P))
+
+
+# --------------------------------------------------------------------------------------------
+# The shipped table
+
+def ltc_table_path() -> Path:
+    from .tables import data_dir
+
+    return data_dir() / "ltc_ggx.npz"
+
+
+@dataclass
+class LTCTable:
+    """GGX LTC table: minv (n_r, n_s, 4) = (a, b, c, d) of M^-1, amp (n_r, n_s, 2) = (A, B), on a
+    uniform grid of roughness (axis 0, texture x) and s = sqrt(1 - cos theta_v) (axis 1, y)."""
+
+    roughness: np.ndarray
+    s: np.ndarray
+    minv: np.ndarray
+    amp: np.ndarray
+    meta: dict = field(default_factory=dict)
+    path: Path | None = None
+
+    @property
+    def grid(self) -> tuple[float, float, float, float]:
+        return (float(self.roughness[0]), float(self.roughness[-1]), float(self.s[0]), float(self.s[-1]))
+
+    def lookup(self, cos_theta_v, roughness):
+        """(minv params (4,), A, B) at one (cos theta_v, roughness), exactly as glsl/ltc.glsl
+        interpolates: texel-centre bilinear on the grid, clamped, in float."""
+        r0, r1, s0, s1 = self.grid
+        c = min(max(float(cos_theta_v), 0.0), 1.0)
+        i0, tu = lerp_index(float(roughness), r0, r1, len(self.roughness))
+        j0, tw = lerp_index(np.sqrt(1.0 - c), s0, s1, len(self.s))
+        i0, j0, tu, tw = int(i0), int(j0), float(tu), float(tw)
+
+        def bil(T):
+            lo = (1.0 - tu) * T[i0, j0] + tu * T[i0 + 1, j0]
+            hi = (1.0 - tu) * T[i0, j0 + 1] + tu * T[i0 + 1, j0 + 1]
+            return (1.0 - tw) * lo + tw * hi
+
+        amp = bil(self.amp)
+        return bil(self.minv), float(amp[0]), float(amp[1])
+
+    def uniforms(self) -> dict:
+        """Non-sampler uniforms of glsl/ltc.glsl."""
+        return {"u_ltc_grid": self.grid}
+
+    def textures(self, ctx) -> dict:
+        """Sampler uniform name -> texture, for glsl/ltc.glsl (nearest filtering; the shader
+        reads texels with texelFetch and interpolates in float)."""
+        import moderngl
+
+        out = {}
+        for name, data in (("u_ltc_minv", self.minv), ("u_ltc_amp", self.amp)):
+            k = data.shape[2]
+            texels = np.ascontiguousarray(np.transpose(data, (1, 0, 2)).astype(np.float32))  # rows = s
+            tex = ctx.texture((data.shape[0], data.shape[1]), k, texels.tobytes(), dtype="f4")
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            tex.repeat_x = tex.repeat_y = False
+            out[name] = tex
+        return out
+
+
+_cache: dict = {}
+
+
+def load_ltc(path=None) -> LTCTable:
+    """The shipped GGX LTC table (app/data/ltc_ggx.npz), or the file at `path`; validated."""
+    path = Path(path) if path is not None else ltc_table_path()
+    key = (str(path), path.stat().st_mtime_ns if path.is_file() else None)
+    if key not in _cache:
+        arrays, meta = read_table(path, LTC_KIND, ("roughness", "s", "minv", "amp"), HINT)
+        r, s = arrays["roughness"].astype(np.float64), arrays["s"].astype(np.float64)
+        minv, amp = arrays["minv"].astype(np.float64), arrays["amp"].astype(np.float64)
+        ok = (r.ndim == 1 and s.ndim == 1 and len(r) >= 2 and len(s) >= 2
+              and minv.shape == (len(r), len(s), 4) and amp.shape == (len(r), len(s), 2)
+              and np.all(np.isfinite(minv)) and np.all(np.isfinite(amp))
+              and np.all(np.diff(r) > 0) and np.all(np.diff(s) > 0))
+        if not ok:
+            raise TableError(f"table file {path}: arrays have wrong shapes or non-finite values; "
+                             f"regenerate it with: {HINT}")
+        _cache[key] = LTCTable(r, s, minv, amp, meta, path)
+    return _cache[key]
+
+
+def ggx_polygon_integral(P_local, cos_theta_v, roughness, *, table=None, two_sided=True) -> float:
+    """Closed-form integral over the polygon of f_r cos (F = 1), from the shipped table:
+    A E(M^-1 clip_H(P)) / h. Same conventions as ggx_polygon_reference."""
+    table = load_ltc() if table is None else table
+    minv, A, _ = table.lookup(cos_theta_v, roughness)
+    return A * ltc_evaluate(P_local, minv, two_sided) / float(horizon_share(minv))
+
+
+def shading_frame(N, V) -> np.ndarray:
+    """Rows (T, B, N): N the unit normal, T the unit projection of V on the tangent plane (any
+    tangent when V is along N), B = N x T. In it V = (sin theta_v, 0, cos theta_v)."""
+    N = np.asarray(N, dtype=np.float64)
+    V = np.asarray(V, dtype=np.float64)
+    T = V - N * np.dot(N, V)
+    lt = np.linalg.norm(T)
+    if lt > 1e-6:
+        T = T / lt
+    else:
+        from .polygon import local_frame
+
+        T = local_frame(N)[0]
+    return np.stack([T, np.cross(N, T), N])
+
+
+def ltc_shade(P_world, N, V, albedo, roughness, F0, two_sided=False, *, table=None) -> np.ndarray:
+    """Reflected radiance per unit emitted radiance Le of a light polygon (numpy twin of GLSL ltc_shade).
+
+    P_world: (n, 3) light vertices relative to the shading point, world orientation; N unit
+    normal; V unit direction toward the viewer; albedo, F0 RGB. Returns (3,):
+        albedo * E(P) + (F0 A + (1 - F0) B) * E(M^-1 clip_H(P)) / h
+    i.e. Lambertian albedo/pi plus GGX with Schlick Fresnel, each integrated with the cosine:
+    a Lambertian surface under a hemisphere of radiance 1 returns albedo, and the GGX term under
+    it returns the directional albedo F0 A + (1 - F0) B. cos theta_v = clamp(N.V, 0, 1)."""
+    table = load_ltc() if table is None else table
+    F = shading_frame(N, V)
+    P = np.asarray(P_world, dtype=np.float64) @ F.T
+    cv = min(max(float(np.dot(N, V)), 0.0), 1.0)
+    minv, A, B = table.lookup(cv, roughness)
+    E_d = diffuse_evaluate(P, two_sided)
+    E_s = ltc_evaluate(P, minv, two_sided) / float(horizon_share(minv))
+    albedo = np.asarray(albedo, dtype=np.float64)
+    F0 = np.asarray(F0, dtype=np.float64)
+    return albedo * E_d + (F0 * A + (1.0 - F0) * B) * E_s
