@@ -115,7 +115,8 @@ def ltsd_integral_local(P_local, params, form: str = "affine") -> float:
     S_u = solid_angle(clip_to_upper(P))
     S_l = max(solid_angle(P) - S_u, 0.0)
     E_u, E_l = split_form_factors(P, p[0, 0], p[1, 0])
-    return p[0, 1] * S_u + p[0, 2] * E_u + p[1, 1] * S_l + p[1, 2] * E_l
+    # each hemisphere's part approximates an integral of p >= 0: clamped at 0, as in the shader
+    return max(p[0, 1] * S_u + p[0, 2] * E_u, 0.0) + max(p[1, 1] * S_l + p[1, 2] * E_l, 0.0)
 
 
 def ltsd_integral(P, params_or_wo, g=None, form: str = "affine") -> float:
@@ -132,7 +133,8 @@ def ltsd_integral(P, params_or_wo, g=None, form: str = "affine") -> float:
     from .tables import load_ltsd
 
     params = load_ltsd(form).params(g)
-    return ltsd_integral_local(to_local(P, params_or_wo), params, form)
+    # table rows are affine (paper-form tables store their affine equivalents), as in the shader
+    return ltsd_integral_local(to_local(P, params_or_wo), params, "affine")
 
 
 def _spherical(phi, cos_theta):
@@ -216,7 +218,7 @@ def _polar_extent(Q, n_phi):
     return t0[m], t1[m], wphi[m]
 
 
-def hg_integral_reference(P_world, wo, g, *, n_phi: int = 12, n_theta: int = 64):
+def hg_integral_reference(P_world, wo, g, *, n_phi: int = 16, n_theta: int = 64):
     """Brute-force numerical integral of HG over a light polygon: integral_A p(wo, wi) dwi.
 
     P_world: (n, 3) convex planar polygon relative to the medium point, world orientation; wo the
@@ -228,10 +230,11 @@ def hg_integral_reference(P_world, wo, g, *, n_phi: int = 12, n_theta: int = 64)
     t = w sinh(u), w = max(1 - |g|, 1e-12), n_theta nodes in u — which resolves the peak (half-
     width ~ (1 - |g|)) at any |g| < 1. Nothing of the LTSD machinery is used.
 
-    Accuracy (tests/test_ltsd_table.py and the fit report measure it): relative error <= 1e-7
-    against a run with twice the azimuth and 2.5x the polar nodes on random polygons (tiny,
-    huge, edge-on, straddling, vertex on the axis) for |g| <= 0.999, and at g = 0 it reproduces
-    the exact S/4pi to ~1e-12.
+    Accuracy (measured; tests/test_ltsd_table.py and the fit report re-measure it): relative
+    error <= 1e-9 against a run with 2x the azimuth and 2.5x the polar nodes on 700 random
+    polygons (tiny, huge, edge-on, straddling, vertex on the axis, the report's quads) at
+    g in {0, 0.5, 0.9, 0.99, -0.999}; at g = 0 it equals the exact S/4pi to ~1e-9. Stated
+    bound: 1e-8 relative for non-degenerate polygons and |g| <= 0.999.
     """
     from .polygon import to_local
 

@@ -1,0 +1,394 @@
+"""Fit report of the LTSD (HG) tables, both forms side by side: `ltsd fit-ltsd --report`.
+
+Writes fit_tables/reports/ltsd_hg.md and PNG plots. Every number in it is measured here, on
+the tables as shipped (through LTSDTable.params, i.e. as the shader interpolates them):
+- pointwise errors per g at the grid points and between them (grid midpoints);
+- the relative error of integral_A p over a fixed random family of quads against the brute-force
+  reference (ltsd.phase.hg_integral_reference), at g values between grid points;
+- curves of HG and both fits along a great circle through wo;
+- the norm study and the paper tail-scale study behind the fit's decisions;
+- the accuracy of the reference and of the fit's quadrature.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from ..phase import hg, hg_integral_reference, ltsd_integral
+from ..polygon import solid_angle
+from ..tables import load_ltsd
+from . import ltsd_model as M
+from . import ltsd_validate as V
+
+REPORT_G = [-0.95, -0.9, -0.7, -0.5, -0.3, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 0.99]
+CURVE_G = [-0.9, -0.5, 0.0, 0.3, 0.7, 0.9, 0.95]
+NORM_STUDY_G = [0.7, 0.9, 0.95]
+TAIL_STUDY_G = [0.3, 0.6, 0.9]
+REPORT_SEED = 2025
+FORMS = ("affine", "paper")
+
+
+def default_report_dir() -> Path:
+    return Path(str(resources.files("ltsd.fit_tables"))) / "reports"
+
+
+def _tables(tables_dir):
+    out = {}
+    for form in FORMS:
+        path = Path(tables_dir) / f"ltsd_hg_{form}.npz" if tables_dir else None
+        out[form] = load_ltsd(form, path)
+    return out
+
+
+def peak_tail(g: float, e: dict) -> tuple[dict, dict]:
+    """(peak hemisphere, tail hemisphere) errors: for g >= 0 the peak is the lower hemisphere."""
+    return (e["lower"], e["upper"]) if g >= 0 else (e["upper"], e["lower"])
+
+
+def pointwise_sweep(table) -> dict:
+    """Pointwise errors at all grid points and all grid midpoints, through table.params."""
+    g = table.g
+    mids = 0.5 * (g[1:] + g[:-1])
+    out = {}
+    for name, gs in (("grid", g), ("mid", mids)):
+        rows = []
+        for x in gs:
+            e = M.row_errors(float(x), table.params(float(x)))
+            pk, tl = peak_tail(float(x), e)
+            rows.append([x, pk["rel_rms"], tl["rel_rms"], e["sphere"]["rel_rms"], pk["l2_rel"], tl["l2_rel"],
+                         e["sphere"]["l2_rel"], pk["max_rel"], tl["max_rel"]])
+        out[name] = np.array(rows)
+    return out
+
+
+COLS = {"g": 0, "peak_rel_rms": 1, "tail_rel_rms": 2, "sphere_rel_rms": 3, "peak_l2": 4, "tail_l2": 5,
+        "sphere_l2": 6, "peak_max": 7, "tail_max": 8}
+
+
+def _fmt(x, pct=True):
+    return f"{100 * x:.2f}%" if pct else f"{x:.4g}"
+
+
+def write_report(tables_dir=None, out_dir=None, count: int = 1200, progress: bool = True) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t_start = time.perf_counter()
+    cpu_start = time.process_time()
+    out_dir = Path(out_dir) if out_dir else default_report_dir()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tabs = _tables(tables_dir)
+    timings = {}
+
+    # ---------------------------------------------------------------- pointwise
+    t0 = time.perf_counter()
+    sweeps = {f: pointwise_sweep(t) for f, t in tabs.items()}
+    timings["pointwise sweep (both forms, 513 g each)"] = time.perf_counter() - t0
+
+    # ---------------------------------------------------------------- quads
+    t0 = time.perf_counter()
+    quads, kinds = V.quad_family(REPORT_SEED, count)
+    S = np.array([solid_angle(P) for P in quads])
+    prep = V.Prepared(quads)
+    timings[f"quad family ({count} quads)"] = time.perf_counter() - t0
+    extra_g = sorted(set(NORM_STUDY_G + TAIL_STUDY_G) - set(REPORT_G))
+    all_g = REPORT_G + extra_g
+    t0 = time.perf_counter()
+    ref = V.references(quads, all_g, progress=progress, desc="HG reference (report)")
+    timings[f"brute-force reference ({count} quads x {len(all_g)} g)"] = time.perf_counter() - t0
+    col = {g: j for j, g in enumerate(all_g)}
+    quad_stats = {f: {} for f in FORMS}
+    for f, t in tabs.items():
+        for g in REPORT_G:
+            quad_stats[f][g] = V.summarize(V.quad_errors(prep, ref[:, col[g]], t.params(g)), kinds)
+
+    # consistency of the batched closed form with the shipped ltsd_integral (first 100 quads)
+    cons = 0.0
+    for f, t in tabs.items():
+        for g in (0.3, 0.9, -0.7):
+            batch = V.ltsd_batch(prep, t.params(g))[:100]
+            direct = np.array([ltsd_integral(P, V.Z, g, form=f) for P in quads[:100]])
+            cons = max(cons, float(np.max(np.abs(batch - direct) / np.abs(direct))))
+
+    # ---------------------------------------------------------------- norm study (affine)
+    norm_rows = []
+    for beta, name in ((0.0, "relative, uniform in solid angle (shipped)"), (1.0, "relative, energy-weighted (p dw)"),
+                       (2.0, "absolute L2 (p^2-weighted relative)")):
+        for g in NORM_STUDY_G:
+            rows, _, _ = M.fit_g(g, "affine", beta=beta)
+            s = V.summarize(V.quad_errors(prep, ref[:, col[g]], rows))
+            e = M.row_errors(g, rows)
+            norm_rows.append((name, g, s["median"], s["p95"], e["lower"]["rel_rms"], e["lower"]["l2_rel"]))
+
+    # ---------------------------------------------------------------- tail-scale study (paper)
+    tail_rows = []
+    for name in M.TAIL_SCALES:
+        for g in TAIL_STUDY_G:
+            rows, paper, _ = M.fit_g(g, "paper", tail_scale=name)
+            s = V.summarize(V.quad_errors(prep, ref[:, col[g]], rows), kinds)
+            e = M.row_errors(g, rows)
+            tail_rows.append((name, g, float(paper[0, 2]), s["median"], s["p95"], s["upper"]["median"],
+                              e["upper"]["rel_rms"]))
+
+    # ---------------------------------------------------------------- reference accuracy
+    t0 = time.perf_counter()
+    sub = list(range(0, len(quads), max(1, len(quads) // 60)))[:60]
+    acc_g = [0.0, 0.9, 0.99, -0.99]
+    ref_fine = np.array([hg_integral_reference(quads[i], V.Z, acc_g, n_phi=32, n_theta=160) for i in sub])
+    ref_std = np.array([hg_integral_reference(quads[i], V.Z, acc_g) for i in sub])
+    ref_acc = np.max(np.abs(ref_std - ref_fine) / ref_fine, axis=0)
+    g0_acc = float(np.max(np.abs(ref[:, col[0.0]] * 4 * np.pi - S) / S))
+    timings["reference accuracy check"] = time.perf_counter() - t0
+
+    # ---------------------------------------------------------------- fit quadrature accuracy
+    quad_acc = []
+    for g in (0.5, 0.9, 0.99):
+        r = tabs["affine"].params(g)
+        e1 = M.row_errors(g, r)
+        e4 = M.row_errors(g, r, M.quadrature(g, 4 * M.N_THETA))
+        quad_acc.append((g, abs(e1["lower"]["rel_rms"] - e4["lower"]["rel_rms"]) / e4["lower"]["rel_rms"],
+                         abs(e1["upper"]["rel_rms"] - e4["upper"]["rel_rms"]) / e4["upper"]["rel_rms"]))
+
+    # ---------------------------------------------------------------- re-run of the full fit
+    from . import fit_ltsd as F
+
+    refit = {}
+    for f, t in tabs.items():
+        t0 = time.perf_counter()
+        choice = "fitted"
+        if f == "paper":
+            choice, _ = F.decide_tail_scale(progress)
+        g, rows, _, _ = F.fit_table(f, len(t.g), t.g_max, choice, progress=progress)
+        refit[f] = (time.perf_counter() - t0, float(np.max(np.abs(rows - t.rows))), choice)
+
+    # ---------------------------------------------------------------- plots
+    colors = {"affine": "C0", "paper": "C3"}
+    fig, axs = plt.subplots(1, 2, figsize=(13, 4.6))
+    for f in FORMS:
+        m = sweeps[f]["mid"]
+        for ax, keys, title in ((axs[0], ("peak_rel_rms", "tail_rel_rms", "sphere_rel_rms"), "relative pointwise RMS (the fitted norm)"),
+                                (axs[1], ("peak_l2", "tail_l2", "sphere_l2"), "||q - p||_2 / ||p||_2")):
+            for key, ls in zip(keys, ("-", "--", ":")):
+                ax.plot(m[:, 0], 100 * m[:, COLS[key]], ls, color=colors[f], label=f"{f}: {key.split('_')[0]}")
+            ax.set_title(title + " — at grid midpoints")
+    for ax in axs:
+        ax.set_xlabel("g")
+        ax.set_ylabel("error [%]")
+        ax.set_yscale("log")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.axhline(2, color="k", lw=0.6)
+        ax.axhline(7, color="k", lw=0.6)
+        ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(out_dir / "ltsd_hg_pointwise.png", dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 4.6))
+    for f in FORMS:
+        gs = np.array(REPORT_G)
+        ax.plot(gs, [100 * quad_stats[f][g]["median"] for g in REPORT_G], "o-", color=colors[f], label=f"{f}: median")
+        ax.plot(gs, [100 * quad_stats[f][g]["p95"] for g in REPORT_G], "s--", color=colors[f], label=f"{f}: 95th pct")
+    ax.set_yscale("log")
+    ax.set_xlabel("g")
+    ax.set_ylabel("relative error of the polygon integral [%]")
+    ax.set_title(f"{count} random quads (0.01-6 sr), brute-force reference")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out_dir / "ltsd_hg_quads.png", dpi=110)
+    plt.close(fig)
+
+    fig, axs = plt.subplots(2, 4, figsize=(16, 7.5))
+    psi = np.linspace(-np.pi, np.pi, 2001)  # signed angle from wo along the great circle y = 0
+    w = np.stack([np.sin(psi), np.zeros_like(psi), np.cos(psi)], -1)
+    for ax, g in zip(axs.ravel(), CURVE_G):
+        ax.semilogy(np.degrees(psi), hg(-w[:, 2], g), "k", lw=2, label="HG")
+        for f in FORMS:
+            r = tabs[f].params(g)
+            up = w[:, 2] >= 0
+            wl = w * np.array([1, 1, -1])
+            q = np.where(up, r[0, 1] + r[0, 2] * _lobe(w, r[0, 0]), r[1, 1] + r[1, 2] * _lobe(wl, r[1, 0]))
+            ax.semilogy(np.degrees(psi), np.maximum(q, 1e-8), color=colors[f], lw=1, label=f)
+        ax.set_ylim(hg(-1.0, abs(g)) / 30, None)
+        ax.set_title(f"g = {g:+.2f}")
+        ax.set_xlabel("angle from wo [deg] (|angle| > 90: lower hemisphere)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    ax = axs.ravel()[-1]
+    for f in FORMS:
+        t = tabs[f]
+        ax.plot(t.g, t.rows[:, 1, 0], color=colors[f], label=f"{f}: alpha lower")
+        ax.plot(t.g, t.rows[:, 0, 0], "--", color=colors[f], label=f"{f}: alpha upper")
+    ax.set_yscale("log")
+    ax.set_xlabel("g")
+    ax.set_title("table alpha per hemisphere")
+    ax.legend(fontsize=7)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out_dir / "ltsd_hg_curves.png", dpi=100)
+    plt.close(fig)
+
+    # ---------------------------------------------------------------- acceptance figures
+    acc = {}
+    for f in FORMS:
+        m = sweeps[f]["mid"]
+        sel = np.abs(m[:, 0]) <= 0.95
+        acc[f] = {k: float(np.max(m[sel, COLS[k]])) for k in ("peak_rel_rms", "tail_rel_rms", "peak_l2", "tail_l2")}
+        mm = m[sel]
+        for k in ("peak_rel_rms", "peak_l2"):
+            over = mm[mm[:, COLS[k]] > 0.07]
+            acc[f][k + "_exceeds_7pct_from"] = float(np.min(np.abs(over[:, 0]))) if len(over) else None
+        acc[f]["g0_max_rel"] = float(np.max(np.abs(V.ltsd_batch(prep, tabs[f].params(0.0)) * 4 * np.pi / S - 1)))
+    t_total = time.perf_counter() - t_start
+    cpu_total = time.process_time() - cpu_start
+
+    # ---------------------------------------------------------------- markdown
+    A, P = tabs["affine"], tabs["paper"]
+    lines = []
+    add = lines.append
+    add("# LTSD tables for the Henyey–Greenstein phase function: fit report")
+    add("")
+    add("Generated by `ltsd fit-ltsd --report` (ltsd.fit_tables.ltsd_report) from the tables as shipped "
+        f"(`{os.path.basename(str(A.path))}`, `{os.path.basename(str(P.path))}`); every figure below is measured "
+        "through `LTSDTable.params`, i.e. interpolated exactly as the shader does. "
+        f"Report run time {t_total:.0f} s on this machine.")
+    add("")
+    add("## Decisions")
+    add("")
+    add(f"- **Grid**: {len(A.g)} samples, uniform over [-g_max, g_max], **g_max = {A.g_max}** (|g| beyond is "
+        f"clamped by the lookup); spacing {A.g[1] - A.g[0]:.5f}; g = 0 is a grid point.")
+    add(f"- **Model**: affine `a S + b E(M^-1 A)` per hemisphere; paper: {P.meta['model']}.")
+    add("- **Energy**: each hemisphere carries exactly its HG energy share, `2 pi a + b = W_h` (closed-form HG CDF).")
+    add(f"- **Norm**: {A.meta['norm']}. Chosen by the norm study below: it gives the lowest polygon-integral errors at "
+        "high g; energy weighting (and the absolute L2 that SPEC's quick experiment used) lowers the peak's "
+        "`||q-p||/||p||` but multiplies the polygon errors.")
+    add(f"- **Integration scheme**: {A.meta['integration']}. Changing to 4x the nodes moves the fitted norm by "
+        + ", ".join(f"{r[1]:.1e} (peak) / {r[2]:.1e} (tail) at g = {r[0]}" for r in quad_acc) + " (relative).")
+    add(f"- **Optimizer**: {A.meta['fit_settings']['optimizer']}; global restarts needed: "
+        f"{A.meta['fit_settings']['global_restarts']} (affine), {P.meta['fit_settings']['global_restarts']} (paper).")
+    ts = P.meta.get("tail_scale", {})
+    add(f"- **Paper tail scale**: **{ts.get('choice')}** — decided by measurement "
+        f"({ts.get('decision', {}).get('rule') if isinstance(ts.get('decision'), dict) else ts.get('decision')}); "
+        "the fit's measurement (its own quad family, seed "
+        f"{ts.get('decision', {}).get('seed') if isinstance(ts.get('decision'), dict) else '-'}):")
+    add("")
+    if ts.get("measured"):
+        add("  | tail scale | mean median | mean 95th pct |")
+        add("  |---|---|---|")
+        for n, m in ts["measured"].items():
+            add(f"  | {n} | {_fmt(m['mean_median'])} | {_fmt(m['mean_p95'])} |")
+    add("")
+    add(f"  A fitted `c` makes the paper tail the same function as the affine tail (the affine fit has b < 0 there), "
+        "so the two forms differ only on the peak side, where the paper form is a pure LTC (a = 0).")
+    add("")
+    add("## Errors per g (between grid points), both forms")
+    add("")
+    add(f"Quad family: {count} rectangles (seed {REPORT_SEED}), solid angle log-uniform in 0.01–6 sr (planar "
+        "polygons subtend < 2 pi sr, so 10 sr is unreachable), distance 0.1–10, tilt 0–75°, a third each entirely "
+        "above the horizon, entirely below it, straddling it. Reference: `hg_integral_reference` (accuracy below). "
+        "Pointwise: `rel` = relative pointwise RMS over the hemisphere (the fitted norm), "
+        "`L2` = `||q - p||_2 / ||p||_2`; peak = the hemisphere holding the HG peak (lower for g > 0).")
+    add("")
+    add("| g | affine quad median | affine quad 95th | paper quad median | paper quad 95th | affine peak rel / L2 | affine tail rel / L2 | paper peak rel / L2 | paper tail rel / L2 |")
+    add("|---|---|---|---|---|---|---|---|---|")
+    for g in REPORT_G:
+        ea, ep = M.row_errors(g, A.params(g)), M.row_errors(g, P.params(g))
+        pa, ta = peak_tail(g, ea)
+        pp, tp = peak_tail(g, ep)
+        qa, qp = quad_stats["affine"][g], quad_stats["paper"][g]
+        add(f"| {g:+.2f} | {_fmt(qa['median'])} | {_fmt(qa['p95'])} | {_fmt(qp['median'])} | {_fmt(qp['p95'])} | "
+            f"{_fmt(pa['rel_rms'])} / {_fmt(pa['l2_rel'])} | {_fmt(ta['rel_rms'])} / {_fmt(ta['l2_rel'])} | "
+            f"{_fmt(pp['rel_rms'])} / {_fmt(pp['l2_rel'])} | {_fmt(tp['rel_rms'])} / {_fmt(tp['l2_rel'])} |")
+    add("")
+    add("Quad errors by position (affine median / 95th pct): ")
+    add("")
+    add("| g | above horizon | below horizon | straddling |")
+    add("|---|---|---|---|")
+    for g in REPORT_G:
+        q = quad_stats["affine"][g]
+        add(f"| {g:+.2f} | " + " | ".join(f"{_fmt(q[k]['median'])} / {_fmt(q[k]['p95'])}" for k in V.KIND_NAMES) + " |")
+    add("")
+    add("![pointwise errors](ltsd_hg_pointwise.png)")
+    add("")
+    add("![quad errors](ltsd_hg_quads.png)")
+    add("")
+    add("HG against both fits along the great circle through wo (y = 0 plane of the local frame), and the "
+        "tables' alpha:")
+    add("")
+    add("![curves](ltsd_hg_curves.png)")
+    add("")
+    add("## Acceptance figures (affine form; paper beside it)")
+    add("")
+    add("Maxima over all grid midpoints with |g| <= 0.95 (256 midpoints in all):")
+    add("")
+    add("| | affine | paper | target (affine) |")
+    add("|---|---|---|---|")
+    for k, lab, tgt in (("tail_rel_rms", "tail, relative pointwise RMS", "<= 2%"), ("tail_l2", "tail, ||q-p||/||p||", "<= 2%"),
+                        ("peak_rel_rms", "peak, relative pointwise RMS", "<= 7%"), ("peak_l2", "peak, ||q-p||/||p||", "<= 7%")):
+        add(f"| {lab} | {_fmt(acc['affine'][k])} | {_fmt(acc['paper'][k])} | {tgt} |")
+    for k, lab in (("peak_rel_rms_exceeds_7pct_from", "peak relative RMS above 7% from |g| ="),
+                   ("peak_l2_exceeds_7pct_from", "peak ||q-p||/||p|| above 7% from |g| =")):
+        add(f"| {lab} | " + " | ".join("never" if acc[f][k] is None else f"{acc[f][k]:.4f}" for f in FORMS) + " | — |")
+    add(f"| g = 0: max over quads of abs(integral / (S/4pi) - 1) | {acc['affine']['g0_max_rel']:.1e} | "
+        f"{acc['paper']['g0_max_rel']:.1e} | <= 1e-3 |")
+    add("")
+    add("The paper form's g = 0 row follows Algorithm 1's `g >= 0` branch (tail lobe above, pure-LTC peak lobe "
+        "below), which cannot represent the isotropic HG; between g = -dg and g = 0 the interpolated rows mix the two "
+        "branches (the spike at g = 0 in the pointwise plot).")
+    add("")
+    add("The peak-side pointwise target is **not met** for the larger |g| (first |g| above 7% in the table above). "
+        "Within this table format (one LTC lobe plus a constant per hemisphere) the norm study shows the trade: "
+        "a fit that brings `||q-p||/||p||` on the peak to about 7% (the absolute-L2 fit) multiplies the "
+        "polygon-integral errors; the shipped relative norm keeps the polygon integrals, which the renderer uses, "
+        "accurate. The remaining error sits at the peak, where the LTC falls off as theta^-4 and HG as theta^-3.")
+    add("")
+    add("## Norm study (affine form, on the report's quad family)")
+    add("")
+    add("| norm | g | quad median | quad 95th | peak rel RMS | peak L2 |")
+    add("|---|---|---|---|---|---|")
+    for name, g, med, p95, rr, l2 in norm_rows:
+        add(f"| {name} | {g} | {_fmt(med)} | {_fmt(p95)} | {_fmt(rr)} | {_fmt(l2)} |")
+    add("")
+    add("## Paper tail-scale study (on the report's quad family)")
+    add("")
+    add("| tail scale | g | fitted c | quad median (all) | quad 95th (all) | median, quads above horizon | tail rel RMS |")
+    add("|---|---|---|---|---|---|---|")
+    for name, g, c, med, p95, med_up, rr in tail_rows:
+        add(f"| {name} | {g} | {c:.4f} | {_fmt(med)} | {_fmt(p95)} | {_fmt(med_up)} | {_fmt(rr)} |")
+    add("")
+    add("## Accuracy of the references")
+    add("")
+    add(f"- `hg_integral_reference` (defaults n_phi = 16 per panel, n_theta = 64) against n_phi = 32, n_theta = 160 on "
+        f"{len(sub)} quads of the family: max relative difference "
+        + ", ".join(f"{v:.1e} at g = {g}" for g, v in zip(acc_g, ref_acc)) + ".")
+    add(f"- At g = 0 it equals S/4pi (exact solid angle, ltsd.polygon) to {g0_acc:.1e} (max relative, all {count} quads).")
+    add(f"- Batched closed form used here vs the shipped `ltsd.phase.ltsd_integral`: max relative difference {cons:.1e}.")
+    add("")
+    add("## Timings")
+    add("")
+    for f, (dt, d, choice) in refit.items():
+        add(f"- full fit re-run here, `ltsd fit-ltsd --form {f}` ({len(tabs[f].g)} g"
+            + (f", tail-scale measurement included, choice {choice}" if f == "paper" else "")
+            + f"): {dt:.1f} s; max |difference| from the shipped parameters {d:.1e}")
+    for k, v in timings.items():
+        add(f"- {k}: {v:.1f} s")
+    add(f"- whole report: {t_total:.1f} s wall, {cpu_total:.1f} s CPU (this 2-core machine is shared; wall times "
+        "vary with its load)")
+    add("")
+    (out_dir / "ltsd_hg.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    print(f"wrote {out_dir / 'ltsd_hg.md'} and 3 PNGs in {t_total:.0f} s")
+    return 0
+
+
+def _lobe(w, alpha):
+    from ..phase import ltc_eval
+
+    return ltc_eval(w, alpha)
