@@ -114,12 +114,10 @@ def ray_cast(scene: Scene, o, d, t_min=0.0, t_max=1e30) -> Hit:
 
 
 def light_reaches(light, x) -> bool:
-    """One-sided lights emit toward their normal; points within rounding of the plane don't count
-    (for two-sided lights neither: seen edge-on, their measures are 0/0; as glsl/scene.glsl)."""
+    """One-sided lights emit toward their normal; points within rounding of the plane don't count."""
     n = light.normal
     w = np.dot(n, light.vertices.mean(0))
-    above, tol = np.dot(n, x) - w, 1e-5 * (1.0 + abs(w))
-    return bool(abs(above) > tol if light.two_sided else above > tol)
+    return bool(light.two_sided or np.dot(n, x) - w > 1e-5 * (1.0 + abs(w)))
 
 
 def medium_interval(scene: Scene, o, d, t_end):
