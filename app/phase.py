@@ -94,7 +94,7 @@ def split_form_factors(P_local, alpha_u, alpha_l) -> tuple[float, float]:
     if X is not None:
         Fu += _edge_term_z(X * su, Y * su)
         Fl += _edge_term_z(Y * sl, X * sl)
-    return abs(Fu) / (2 * np.pi), abs(Fl) / (2 * np.pi)
+    return min(abs(Fu) / (2 * np.pi), 1.0), min(abs(Fl) / (2 * np.pi), 1.0)  # at most the hemisphere, as in GLSL
 
 
 def ltsd_integral_local(P_local, params, form: str = "affine") -> float:

@@ -76,6 +76,12 @@ def split_at_horizon(P) -> tuple[np.ndarray, np.ndarray]:
     return clip_to_upper(P), clip_to_upper(mirror_z(P))
 
 
+def atan2_safe(y, x):
+    """atan2 with atan2(0, +-0) = 0, as glsl/polygon.glsl's atan2_safe (numpy gives pi for (0, -0))."""
+    y, x = np.asarray(y, dtype=np.float64), np.asarray(x, dtype=np.float64)
+    return np.where((y == 0.0) & (x == 0.0), 0.0, np.arctan2(y, x))
+
+
 def solid_angle(P) -> float:
     """Exact solid angle of a convex polygon seen from the origin.
 
@@ -85,7 +91,10 @@ def solid_angle(P) -> float:
       fan diagonals through that projection make det and denominator both ~0; the fan is then
       taken from the foot point p itself, where the formula divides through by |p| exactly;
     - all fan triangles of a convex polygon share one side of the origin, so their sign is
-      taken once from their sum and a determinant that rounding flipped is clamped.
+      taken once from their sum and a determinant that rounding flipped is clamped;
+    - a point within rounding of the plane and on the outline (a camera on a light's edge or
+      vertex) makes terms 0/0: atan2_safe gives 0 there, as in GLSL, and the sum is clamped to
+      2 pi, the largest solid angle of a planar polygon (unclamped it reached 3 pi; issue 8).
     """
     P = _as_poly(P)
     n = len(P)
@@ -110,7 +119,7 @@ def solid_angle(P) -> float:
             b, c = P[i], P[j]
             num.append(np.dot(nhat, np.cross(b - foot, c - foot)))
             den.append(L[i] * L[j] + np.dot(b, c) + abs(h) * (L[i] + L[j]))
-        return float(np.sum(2.0 * np.arctan2(np.maximum(num, 0.0), den)))
+        return float(min(np.sum(2.0 * atan2_safe(np.maximum(num, 0.0), den)), 2.0 * np.pi))
     a, la = P[0], L[0]
     num = np.empty(n - 2)
     den = np.empty(n - 2)
@@ -119,7 +128,7 @@ def solid_angle(P) -> float:
         num[i - 1] = np.dot(a, np.cross(b - a, c - a))
         den[i - 1] = la * lb * lc + np.dot(a, b) * lc + np.dot(a, c) * lb + np.dot(b, c) * la
     sign = 1.0 if h > 0.0 else -1.0  # det[a,b,c] = 2 h * area for a polygon wound about N
-    return float(np.sum(2.0 * np.arctan2(np.maximum(sign * num, 0.0), den)))
+    return float(min(np.sum(2.0 * atan2_safe(np.maximum(sign * num, 0.0), den)), 2.0 * np.pi))
 
 
 def vector_form_factor(P) -> np.ndarray:
@@ -148,7 +157,7 @@ def form_factor(P) -> float:
     Q = clip_to_upper(P)
     if len(Q) < 3:
         return 0.0
-    return abs(vector_form_factor(Q)[2])
+    return min(abs(vector_form_factor(Q)[2]), 1.0)  # at most the hemisphere, as in GLSL
 
 
 def faces_origin(P) -> bool:

@@ -60,7 +60,7 @@ vec2 split_form_factors(vec3 P[POLY_MAX], int n, float alpha_u, float alpha_l) {
         Fu += edge_term_z(X * su, Y * su);
         Fl += edge_term_z(Y * sl, X * sl);
     }
-    return abs(vec2(Fu, Fl)) * INV_2PI;
+    return min(abs(vec2(Fu, Fl)) * INV_2PI, vec2(1.0));  // at most the hemisphere (issue 8)
 }
 
 // S(U) from the clipped upper part; S(L) = S(P) - S(U), exact in the solid angle's own
@@ -72,5 +72,7 @@ float ltsd_integral(vec3 P[POLY_MAX], int n, vec3 upper, vec3 lower, int form) {
     float Su = solid_angle(U, nu);
     float Sl = max(solid_angle(P, n) - Su, 0.0);
     vec2 E = split_form_factors(P, n, upper.x, lower.x);
-    return upper.y * Su + upper.z * E.x + lower.y * Sl + lower.z * E.y;
+    // Each hemisphere's part approximates an integral of p >= 0: clamp it at 0 (a S + b E with
+    // b < 0 cancels; rounding, or a point on the light's plane, made it negative; issue 8).
+    return max(upper.y * Su + upper.z * E.x, 0.0) + max(lower.y * Sl + lower.z * E.y, 0.0);
 }

@@ -74,7 +74,10 @@ vec3 polygon_normal(vec3 P[POLY_MAX], int n) {
 // big light's plane), fan diagonals through that projection make det and denominator both ~0,
 // so the fan is taken from the foot point p, where the formula divides through by |p|
 // exactly; (2) all fan triangles share one side of the origin, so the sign is taken once from
-// the plane and a determinant that rounding flipped is clamped.
+// the plane and a determinant that rounding flipped is clamped; (3) a point within rounding of
+// the light's plane and on its outline (a camera on a light's edge or vertex) makes terms 0/0:
+// atan2_safe gives 0 there (Mesa's atan(0, 0) is 3pi/4), and the sum is clamped to 2pi, the
+// largest solid angle of a planar polygon (unclamped it reached 3pi; issue 8).
 float solid_angle(vec3 P[POLY_MAX], int n) {
     if (n < 3) return 0.0;
     vec3 N = polygon_normal(P, n);
@@ -99,9 +102,9 @@ float solid_angle(vec3 P[POLY_MAX], int n) {
             vec3 b = P[i], c = P[(i + 1 == n) ? 0 : i + 1];
             float lb = length(b), lc = length(c);
             float num = dot(nhat, cross(b - foot, c - foot));
-            omega += 2.0 * atan(max(num, 0.0), lb * lc + dot(b, c) + abs(h) * (lb + lc));
+            omega += 2.0 * atan2_safe(max(num, 0.0), lb * lc + dot(b, c) + abs(h) * (lb + lc));
         }
-        return omega;
+        return min(omega, 2.0 * PI);
     }
     vec3 a = P[0];
     float la = length(a);
@@ -112,9 +115,9 @@ float solid_angle(vec3 P[POLY_MAX], int n) {
         float lb = length(b), lc = length(c);
         float num = dot(a, cross(b - a, c - a));
         float den = la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la;
-        omega += 2.0 * atan(max(sgn * num, 0.0), den);
+        omega += 2.0 * atan2_safe(max(sgn * num, 0.0), den);
     }
-    return omega;
+    return min(omega, 2.0 * PI);
 }
 
 // Vector form factor (1/2pi) sum_edges theta_e unit(v_{i+1} x v_i): unclipped, signed,
@@ -136,7 +139,9 @@ vec3 vector_form_factor(vec3 P[POLY_MAX], int n) {
 float form_factor(vec3 P[POLY_MAX], int n) {
     vec3 Q[POLY_MAX];
     int m = clip_to_upper(P, n, Q);
-    return m < 3 ? 0.0 : abs(vector_form_factor(Q, m).z);
+    // at most 1 (the whole hemisphere): float32 rounding gave 1 + 1e-6 for a polygon around the
+    // point in its horizon plane (issue 8)
+    return m < 3 ? 0.0 : min(abs(vector_form_factor(Q, m).z), 1.0);
 }
 
 // True if the origin is on the emitting side (vertices counter-clockwise seen from it).

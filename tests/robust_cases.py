@@ -1,0 +1,131 @@
+"""Helpers for the robustness tests (issue 8): a synthetic anisotropic LTSD table, edge-case
+polygons built from a few parameters, and the numpy twin of a pixel's air-light for a given ray.
+
+The shipped tables may be isotropic placeholders (b = 0) while the fits are being made; the
+synthetic table exercises what real fits have: alpha < 1 peak lobes and negative b tails.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ltsd import airlight as al
+from ltsd import phase as ph
+from ltsd import raycast as rc
+from ltsd.tables import LTSD_KIND, save_table
+
+SYNTH_G_MAX = 0.99
+
+
+def synthetic_rows(g: float) -> np.ndarray:
+    """(2, 3) affine rows (alpha, a, b) for HG(g): a crude but valid LTSD, positive pointwise.
+
+    For g >= 0 the upper (tail) hemisphere is p(0) + (p(-1) - p(0)) z = a + b D_1 (b <= 0, so
+    a S + b E is a difference of two terms), and the mirrored lower (peak) hemisphere is a pure
+    LTC b D_alpha carrying its exact energy share b, alpha matching the peak value. g < 0 mirrors."""
+    ag = abs(g)
+    p = lambda mu: float(ph.hg(mu, ag))  # noqa: E731
+    tail = [1.0, p(0.0), np.pi * (p(-1.0) - p(0.0))]
+    share_lower = (1.0 - ag) * (1.0 + ag) / (2 * ag) * (1 / (1 - ag) - 1 / np.sqrt(1 + ag * ag)) if ag > 0 else 0.5
+    alpha = min(1.0, np.sqrt(share_lower / (np.pi * p(1.0))))
+    peak = [alpha, 0.0, share_lower]
+    rows = np.array([tail, peak])
+    return rows if g >= 0 else rows[::-1].copy()
+
+
+def write_synthetic_tables(folder, n=67) -> None:
+    g = np.linspace(-SYNTH_G_MAX, SYNTH_G_MAX, n)
+    rows = np.array([synthetic_rows(x) for x in g])
+    for form in ("affine", "paper"):  # paper-form files store affine-equivalent rows too
+        save_table(folder / f"ltsd_hg_{form}.npz", {"g": g, "params": rows},
+                   {"kind": LTSD_KIND, "form": form, "model": "synthetic test table (tests/robust_cases.py)"})
+
+
+# --------------------------------------------------------------------------- polygons
+
+POLY_KINDS = ("generic", "tiny", "huge", "horizon_vertex", "horizon_edge", "straddle", "on_axis",
+              "plane_through_point", "point_on_edge", "point_at_vertex", "point_inside")
+
+
+def _frame(n):
+    n = n / np.linalg.norm(n)
+    t = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    t /= np.linalg.norm(t)
+    return t, np.cross(n, t)
+
+
+def _unit(a, b):
+    """A unit vector from two numbers in [0, 1) (area-uniform on the sphere)."""
+    z = 2 * a - 1
+    r = np.sqrt(max(0.0, 1 - z * z))
+    return np.array([r * np.cos(2 * np.pi * b), r * np.sin(2 * np.pi * b), z])
+
+
+def make_polygon(kind, k, u, jitter, dist_exp, size_exp, j):
+    """Convex k-gon for `kind`, relative to the shading point, from hypothesis-drawn numbers:
+    u: 6 numbers in [0, 1) (centre direction, normal, start angle, aspect), jitter: k numbers
+    in [0, 1), dist_exp / size_exp: log10 of distance and of size relative to distance, j: a
+    vertex index."""
+    j = j % k
+    dist = 10.0 ** dist_exp
+    rel = 10.0 ** {"tiny": min(size_exp, -2.0) - 1.0, "huge": max(size_exp, 1.0) + 1.0}.get(kind, size_exp)
+    centre = _unit(u[0], u[1]) * dist
+    normal = _unit(u[2], u[3])
+    t, b = _frame(normal)
+    if kind == "horizon_edge":  # an in-plane axis with zero z: an edge of equal-v vertices lies flat
+        t = np.cross(normal, [0.0, 0.0, 1.0])
+        if np.linalg.norm(t) < 1e-3:
+            t = np.array([1.0, 0.0, 0.0])
+        t /= np.linalg.norm(t)
+        b = np.cross(normal, t)
+    ang = np.linspace(0, 2 * np.pi, k, endpoint=False) + np.asarray(jitter[:k]) * (2 * np.pi / k) * 0.8 + 2 * np.pi * u[4]
+    ea, eb = rel * dist, rel * dist * (0.3 + 0.7 * u[5])
+    Q = np.column_stack([ea * np.cos(ang), eb * np.sin(ang)])
+    if kind == "horizon_edge":  # rotate in 2-D so edge (j, j+1) runs along t, then make it exact
+        e = Q[(j + 1) % k] - Q[j]
+        c, s = np.cos(-np.arctan2(e[1], e[0])), np.sin(-np.arctan2(e[1], e[0]))
+        Q = Q @ np.array([[c, s], [-s, c]])
+        Q[(j + 1) % k, 1] = Q[j, 1]
+    if kind == "plane_through_point":
+        centre = centre - np.dot(centre, normal) * normal  # the point lies in the light's plane
+        if np.linalg.norm(centre) == 0:
+            centre = t * dist
+    P = centre + Q[:, :1] * t + Q[:, 1:] * b
+    if kind == "horizon_vertex":
+        P[:, 2] -= P[j, 2]
+    elif kind == "horizon_edge":
+        P[:, 2] -= P[j, 2]  # vertices j and j+1 both exactly at z = 0
+    elif kind == "straddle":
+        P[:, 2] -= P[:, 2].mean()
+    elif kind == "on_axis":
+        P[:, :2] -= P[j, :2]
+    elif kind == "point_on_edge":
+        P -= 0.5 * (P[j] + P[(j + 1) % k])
+    elif kind == "point_at_vertex":
+        P -= P[j]
+    elif kind == "point_inside":
+        P -= P.mean(axis=0)  # the point on the light itself
+    return P
+
+
+# --------------------------------------------------------------------------- numpy twin of a pixel
+
+def airlight_for_ray(scene, o, d):
+    """numpy twin of the shader's air-light for the ray (o, d) (ltsd.airlight.pixel without the camera)."""
+    h = rc.ray_cast(scene, o, d)
+    t_end = scene.medium.max_distance if h.kind == 0 else h.t
+    iv = rc.medium_interval(scene, o, d, t_end)
+    return al.airlight(scene, o, d, iv, scene.N, scene.g)
+
+
+def perturbed(scene, rng, eps):
+    """The scene with every light vertex moved by up to eps x its magnitude (float32-rounding
+    sized): a pixel whose value this changes by more than the test tolerance is ill-conditioned."""
+    import dataclasses
+
+    lights = []
+    for L in scene.lights:
+        V = L.vertices
+        mag = np.abs(V).max(axis=1, keepdims=True) + 1e-30
+        lights.append(dataclasses.replace(L, vertices=V + eps * mag * rng.uniform(-1, 1, V.shape)))
+    return dataclasses.replace(scene, lights=tuple(lights))
