@@ -8,7 +8,7 @@ import numpy as np
 
 from . import raycast as rc
 from .phase import ltsd_integral_local
-from .polygon import form_factor, local_frame, to_local, vector_form_factor
+from .polygon import local_frame, vector_form_factor
 from .scene import Scene
 from .scene_pack import camera_ray
 from .tables import load_ltsd
@@ -73,16 +73,28 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes="un
     return scene.medium.sigma_s * total
 
 
-def surface_radiance_diffuse(scene: Scene, x, n, obj_id: int) -> np.ndarray:
-    """Diffuse part of the surface term: albedo E(P) Le T(A) per light (SPEC §5)."""
-    albedo = scene.objects[obj_id].material.albedo
+def surface_radiance(scene: Scene, x, n, v, obj_id: int) -> np.ndarray:
+    """Surface term of Algorithm 1: sum_l Le T(A) ltc_shade (diffuse + GGX LTC), surface.glsl's twin."""
+    from .ltc import ltc_shade
+
+    m = scene.objects[obj_id].material
     L = np.zeros(3)
     for light in scene.lights:
         if not rc.light_reaches(light, x):
             continue
-        E = form_factor(to_local(light.vertices - x, n))
-        L += light.radiance * albedo * E * rc.transmittance(scene, x, light.centroid)
+        f = ltc_shade(light.vertices - x, n, v, m.albedo, m.roughness, m.f0, True)
+        L += light.radiance * f * rc.transmittance(scene, x, light.centroid)
     return L
+
+
+def pixel_total(scene: Scene, px: int, py: int) -> np.ndarray:
+    """The whole LTSD pixel as ltsd_main.frag computes it (mode full)."""
+    A, h, o, d, iv = pixel(scene, px, py)
+    if h.kind == 1:
+        A = A + rc.transmittance_ray(scene, iv, h.t) * surface_radiance(scene, o + h.t * d, h.n, -d, h.id)
+    elif h.kind == 2 and rc.light_reaches(scene.lights[h.id], o):
+        A = A + rc.transmittance_ray(scene, iv, h.t) * scene.lights[h.id].radiance
+    return A
 
 
 def pixel(scene: Scene, px: int, py: int, *, width=None, height=None, nodes="uniform", light_T="centroid"):

@@ -13,7 +13,7 @@ from .gl import create_context, describe
 from .scene import MAX_LIGHTS, MAX_OBJECTS, MODES, Scene, check_g_range, check_image_size
 from .scene_pack import camera_uniforms, pack_scene_block
 from .shaders import Source, build_program, compose, read_glsl
-from .tables import load_ltsd
+from .tables import load_ltc, load_ltsd
 
 TILE = 512
 
@@ -44,8 +44,8 @@ class Renderer:
     def table_textures(self, form: str) -> tuple[dict, dict]:
         """(sampler name -> texture, other uniforms) for the LTSD table of `form` and the LTC tables."""
         if form not in self._textures:
-            t = load_ltsd(form)
-            self._textures[form] = (t.textures(self.ctx), t.uniforms())
+            t, ltc = load_ltsd(form), load_ltc()
+            self._textures[form] = ({**t.textures(self.ctx), **ltc.textures(self.ctx)}, {**t.uniforms(), **ltc.uniforms()})
         return self._textures[form]
 
     def target(self, width: int, height: int):

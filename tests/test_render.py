@@ -99,6 +99,23 @@ def test_accuracy_switches_match_numpy(nodes, light_T, tol):
     assert count >= 40 and worst <= tol
 
 
+def test_full_pixels_match_numpy_twin_with_ltc_surfaces():
+    """Air-light + T(0, t_s) x LTC surface shading (diffuse + GGX) against the numpy twins."""
+    rng = np.random.default_rng(5)
+    worst, count = 0.0, 0
+    for name in ["default", "glossy_floor", "coloured_lights"]:
+        s = small(name, N=6)
+        img = ltsd.render(s)
+        for _ in range(14):
+            px, py = int(rng.integers(W)), int(rng.integers(H))
+            ref = al.pixel_total(s, px, py)
+            if ref.max() > 1e-7:
+                worst = max(worst, float(np.max(np.abs(img[py, px] - ref) / np.maximum(ref, 1e-3 * ref.max()))))
+                count += 1
+    print(f"\nfull pixels vs numpy twins on {count} pixels: max rel. diff {worst:.2e}")
+    assert count >= 30 and worst <= 1e-3
+
+
 def test_no_scattering_no_airlight():
     img = ltsd.render(small("default", mode="airlight", **{"medium.sigma_s": 0.0}))
     assert np.all(img == 0.0)
