@@ -193,8 +193,7 @@ def run_fit(args) -> int:
     e = meta["fit_errors"]
     gi = np.array(e["g"])
     print(f"wrote {out}: form {form}, {k} g samples over [-{args.g_max}, {args.g_max}], {dt:.1f} s")
-    for gv in (0.0, 0.5, 0.9, 0.95, args.g_max):
-        i = int(np.argmin(np.abs(gi - gv)))
+    for i in sorted({int(np.argmin(np.abs(gi - gv))) for gv in (0.0, 0.5, 0.9, 0.95, args.g_max)}):
         print(f"  g = {gi[i]:+.4f}: rel_rms upper {e['upper']['rel_rms'][i]:.4f} lower {e['lower']['rel_rms'][i]:.4f}"
               f" | l2_rel upper {e['upper']['l2_rel'][i]:.4f} lower {e['lower']['l2_rel'][i]:.4f}")
     return 0
