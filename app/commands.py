@@ -99,8 +99,24 @@ def cmd_render(args) -> int:
         if Path(p).suffix.lower() not in (".png", ".exr", ".npy"):
             raise UserError(f"{p}: output must end in .png (tone-mapped), .exr or .npy (linear)")
         check_output_path(p)  # issue 8: fail before rendering, not after
+    if args.method == "ltsd":  # issue 8: a missing or broken table fails here, before any GL work
+        from .tables import load_ltsd
+
+        load_ltsd(scene.form)
     t = time.perf_counter()
-    img = render_with_method(scene, args.method, args.spp)
+    shadows = getattr(args, "shadows", "none")
+    if shadows == "ratio" and args.method != "ltsd":
+        raise UserError("--shadows ratio works with --method ltsd (it corrects the LTSD image); for shadowed Monte Carlo use --method mc --shadows rays")
+    if shadows == "rays" and args.method != "mc":
+        raise UserError("--shadows rays works with --method mc; for LTSD use --shadows ratio")
+    if shadows == "ratio":  # issue 9: LTSD x (MC shadowed / MC unshadowed), see ltsd.shadows
+        from .renderer import default_renderer
+        from .shadows import render_shadowed
+
+        default_renderer().check_size(scene, scene.width, scene.height)
+        img = render_shadowed(default_renderer(), scene, spp=args.spp or 16, denoise=not args.no_denoise)
+    else:
+        img = render_with_method(scene, args.method, args.spp, **({"shadows": True} if shadows == "rays" else {}))
     dt = time.perf_counter() - t
     for p in outs:
         try:
@@ -157,7 +173,10 @@ def register(sub):
     p.add_argument("-o", "--output", help="output image (.png, .exr or .npy; default render.png)")
     p.add_argument("--exr", help="also write linear radiance to this .exr (or .npy)")
     p.add_argument("--method", default="ltsd", choices=("ltsd", "mc"), help="LTSD (default) or the Monte Carlo reference")
-    p.add_argument("--spp", type=int, help="samples per pixel for --method mc")
+    p.add_argument("--spp", type=int, help="samples per pixel for --method mc (and for --shadows ratio, default 16)")
+    p.add_argument("--shadows", default="none", choices=("none", "ratio", "rays"),
+                   help="volumetric shadows: ratio (LTSD x MC shadowed/unshadowed ratio) or rays (--method mc with shadow rays)")
+    p.add_argument("--no-denoise", action="store_true", help="--shadows ratio: no joint-bilateral filtering of the ratio")
     p.set_defaults(func=cmd_render)
 
     b = sub.add_parser("bench", help="median frame time of the LTSD pass for several N")
