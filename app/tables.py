@@ -145,9 +145,9 @@ def load_ltsd(form: str = "affine", path=None) -> LTSDTable:
         arrays, meta = read_table(path, LTSD_KIND, ("g", "params"), regenerate_hint(LTSD_KIND, form))
         g, rows = arrays["g"].astype(np.float64), arrays["params"].astype(np.float64)
         if (g.ndim != 1 or len(g) < 2 or rows.shape != (len(g), 2, 3) or not np.all(np.isfinite(rows))
-                or not np.all(np.isfinite(g)) or not np.all(np.diff(g) > 0)):
-            raise TableError(f"table file {path}: arrays have wrong shapes, non-finite values or a g grid "
-                             f"that does not increase; "
+                or not np.all(np.isfinite(g)) or not np.all(np.diff(g) > 0) or not np.all(rows[:, :, 0] > 0)):
+            raise TableError(f"table file {path}: arrays have wrong shapes, non-finite values, alpha <= 0 or "
+                             f"a g grid that does not increase; "
                              f"regenerate it with: {regenerate_hint(LTSD_KIND, form)}")
         if meta.get("form") != form:
             raise TableError(f"table file {path} holds form {meta.get('form')!r}, expected {form!r}; "

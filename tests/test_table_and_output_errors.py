@@ -60,6 +60,10 @@ def _write_broken(folder, case, form="affine"):
         rows = t.rows.copy()
         rows[len(rows) // 2, 0, 1] = np.nan
         save_table(path, {"g": t.g, "params": rows}, t.meta)
+    elif case == "alpha_zero":  # M = diag(alpha, alpha, 1) would not be invertible
+        rows = t.rows.copy()
+        rows[0, 1, 0] = 0.0
+        save_table(path, {"g": t.g, "params": rows}, t.meta)
     elif case == "no_params":
         save_table(path, {"g": t.g}, t.meta)
     elif case == "meta_not_a_table":
@@ -75,7 +79,7 @@ def _write_broken(folder, case, form="affine"):
 CASES = {  # case: words the message must hold besides the file and the regeneration command
     "missing": "is missing", "empty": "unreadable", "truncated": "unreadable", "not_a_zip": "unreadable",
     "version": f"v{FORMAT_VERSION + 1}, expected '{LTSD_KIND}' v{FORMAT_VERSION}", "kind": "'ltc-ggx'",
-    "form": "holds form 'paper', expected 'affine'", "nan": "non-finite", "no_params": "lacks arrays ['params']",
+    "form": "holds form 'paper', expected 'affine'", "nan": "non-finite", "alpha_zero": "alpha <= 0", "no_params": "lacks arrays ['params']",
     "meta_not_a_table": "no metadata table",
 }
 
