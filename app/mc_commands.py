@@ -166,6 +166,11 @@ def _table_meta() -> dict:
 def cmd_compare(args) -> int:
     from .renderer import default_renderer
 
+    if getattr(args, "shadows", "none") == "ratio":  # issue 9: the ratio estimator vs shadowed MC
+        from .shadows import cmd_compare_shadows
+
+        return cmd_compare_shadows(args)
+
     scene = _sized_scene(args)
     r = default_renderer()
     res = compare_scene(r, scene, spp=args.spp, batches=args.batches, use_cache=not args.no_cache, progress=True)
@@ -402,6 +407,9 @@ def register(sub):
     c.add_argument("--batches", type=int, default=8, help="independent reference batches (standard errors)")
     c.add_argument("--out", help="output folder (default compare_<scene>)")
     c.add_argument("--no-cache", action="store_true", help="re-render the references even if cached")
+    c.add_argument("--shadows", default="none", choices=("none", "ratio"),
+                   help="ratio: the shadow ratio estimator (ltsd.shadows) against the shadowed MC reference")
+    c.add_argument("--ratio-spp", type=int, default=16, help="--shadows ratio: MC samples per pixel of the ratio estimator")
     c.set_defaults(func=cmd_compare)
 
     a = sub.add_parser("accuracy", help="the README accuracy table: LTSD (N=32) vs the MC reference on every shipped scene")

@@ -312,3 +312,45 @@ def main(argv=None):
 
 if __name__ == "__main__":
     main()
+
+
+def cmd_compare_shadows(args) -> int:
+    """`ltsd compare SCENE --shadows ratio`: the ratio estimator (raw and denoised, --ratio-spp) and
+    the unshadowed LTSD against the converged shadowed MC reference (cached like `ltsd compare`)."""
+    import json
+    from pathlib import Path
+
+    from .image import atomic_write, save_image
+    from .mc_commands import _sized_scene, converged_reference, error_metrics, relative_error_map, save_comparison_png
+    from .renderer import default_renderer
+
+    scene = _sized_scene(args)
+    r = default_renderer()
+    ref, se_y, info = converged_reference(r, scene, MCSettings(shadows=True), args.spp, args.batches,
+                                          use_cache=not args.no_cache, progress=True)
+    spp = int(getattr(args, "ratio_spp", None) or 16)
+    est = RatioEstimator(r, scene, depth=False)
+    est.add(spp)
+    imgs = {"ltsd_unshadowed": est.ltsd["airlight"] + est.ltsd["surface"], "ratio": est.image(),
+            "ratio_denoised": est.image(denoise=True), "mc_shadowed_reference": ref}
+    fig = {"scene": scene.source, "width": scene.width, "height": scene.height, "N": scene.N, "ref_spp": args.spp,
+           "batches": args.batches, "ratio_spp": spp, "ratio_seconds": est.elapsed, "reference": info, "errors": {}}
+    print(f"{Path(scene.source).name}: {scene.width}x{scene.height}, against shadowed MC ({args.spp} spp, {args.batches} batches)")
+    print(f"{'':32s} {'rel.RMSE':>9s} {'debiased':>9s} {'mean rel':>9s} {'p99 rel':>9s} {'ref noise':>9s}")
+    for k in ("ltsd_unshadowed", "ratio", "ratio_denoised"):
+        e = fig["errors"][k] = error_metrics(imgs[k], ref, se_y)
+        label = k if k == "ltsd_unshadowed" else f"{k} ({spp} spp)"
+        print(f"{label:32s} {e['rel_rmse']:9.2%} {e['rel_rmse_debiased']:9.2%} {e['mean_rel_error']:9.2%} "
+              f"{e['p99_rel_error']:9.2%} {e['reference_noise_rel_rmse']:9.2%}")
+    out = Path(args.out or f"compare_{Path(scene.source).stem}_shadows")
+    out.mkdir(parents=True, exist_ok=True)
+    e = fig["errors"]["ratio_denoised"]
+    save_comparison_png(out / "compare.png", [("LTSD, no shadows", imgs["ltsd_unshadowed"]), (f"ratio, {spp} spp", imgs["ratio"]),
+                                              ("ratio + denoiser", imgs["ratio_denoised"]), ("MC shadowed", ref)],
+                        relative_error_map(imgs["ratio_denoised"], ref), exposure=scene.exposure, tone=scene.tone,
+                        title=f"{Path(scene.source).stem}: ratio + denoiser rel. RMSE {e['rel_rmse']:.2%} (vs shadowed MC)")
+    for k, img in imgs.items():
+        save_image(img, out / f"{k}.npy")
+    atomic_write(out / "compare.json", lambda p: Path(p).write_text(json.dumps(fig, indent=1, default=str)))
+    print(f"wrote {out}/compare.png, compare.json and the linear images (.npy)")
+    return 0

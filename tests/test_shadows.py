@@ -114,3 +114,19 @@ def test_cli_render_shadows_ratio(tmp_path):
     assert img.shape == (18, 32, 3) and np.all(np.isfinite(img)) and img.max() > 0
     bad = subprocess.run(cmd[:-2] + ["--method", "mc", "-o", str(out)], capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "--shadows" in bad.stderr
+
+
+def test_cli_compare_shadows_ratio(tmp_path):
+    import json
+    import os
+
+    out = tmp_path / "cmp"
+    cmd = [sys.executable, "-m", "ltsd.cli", "compare", "shafts", "--shadows", "ratio", "--width", "32", "--height", "18",
+           "--spp", "32", "--batches", "2", "--ratio-spp", "4", "--out", str(out)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env={**os.environ, "LTSD_CACHE": str(tmp_path / "c")})
+    assert p.returncode == 0, p.stderr
+    fig = json.loads((out / "compare.json").read_text())
+    e = fig["errors"]
+    # the shaft scene is mostly shadow: the unshadowed LTSD is far off, the ratio estimate much closer
+    assert e["ltsd_unshadowed"]["rel_rmse"] > 2.0 and e["ratio"]["rel_rmse"] < 0.5 * e["ltsd_unshadowed"]["rel_rmse"]
+    assert (out / "compare.png").is_file() and (out / "ratio_denoised.npy").is_file()
