@@ -354,3 +354,40 @@ def cmd_compare_shadows(args) -> int:
     atomic_write(out / "compare.json", lambda p: Path(p).write_text(json.dumps(fig, indent=1, default=str)))
     print(f"wrote {out}/compare.png, compare.json and the linear images (.npy)")
     return 0
+
+
+class ShadowProgress:
+    """The viewer's progressive channel with shadows (`ltsd view --shadows ratio`): the same
+    interface as viewer_display.MCProgress (reset, step, mean, spp, batch, steps, last_ms), but each
+    step adds `batch` spp to a RatioEstimator (numerator and denominator accumulate; the LTSD
+    terms are rendered once per scene state) and returns the ratio-estimated shadowed image."""
+
+    def __init__(self, target_ms: float = 120.0, max_batch: int = 64, denoise: bool = True):
+        self.target_ms, self.max_batch, self.denoise = target_ms, max_batch, denoise
+        self.reset()
+
+    def reset(self):
+        self.est = None
+        self.spp = 0
+        self.batch = 1
+        self.steps = 0
+        self.last_ms = 0.0
+        self._img = None
+
+    def step(self, renderer, scene) -> np.ndarray:
+        t = time.perf_counter()
+        self.steps += 1
+        if self.est is None:
+            self.est = RatioEstimator(renderer, scene, seed=1_000, depth=False)
+        self.est.add(self.batch)
+        self.spp = self.est.spp
+        self._img = self.est.image(denoise=self.denoise)
+        self.last_ms = 1000 * (time.perf_counter() - t)
+        if self.last_ms < 0.5 * self.target_ms:
+            self.batch = min(self.max_batch, self.batch * 2)
+        elif self.last_ms > 2.0 * self.target_ms and self.batch > 1:
+            self.batch //= 2
+        return self._img
+
+    def mean(self) -> np.ndarray | None:
+        return self._img

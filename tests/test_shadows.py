@@ -130,3 +130,17 @@ def test_cli_compare_shadows_ratio(tmp_path):
     # the shaft scene is mostly shadow: the unshadowed LTSD is far off, the ratio estimate much closer
     assert e["ltsd_unshadowed"]["rel_rmse"] > 2.0 and e["ratio"]["rel_rmse"] < 0.5 * e["ltsd_unshadowed"]["rel_rmse"]
     assert (out / "compare.png").is_file() and (out / "ratio_denoised.npy").is_file()
+
+
+def test_viewer_progress_channel_accumulates(r):
+    from ltsd.shadows import ShadowProgress
+
+    s = load_scene("shafts").with_overrides(width=32, height=18)
+    p = ShadowProgress(denoise=False)
+    assert p.mean() is None
+    p.step(r, s)
+    img = p.step(r, s)
+    assert p.spp == p.est.spp >= 2 and p.steps == 2
+    assert np.array_equal(img, p.est.image()) and np.array_equal(p.mean(), img)
+    p.reset()
+    assert p.spp == 0 and p.est is None and p.mean() is None
