@@ -78,7 +78,7 @@ def _software(ctx) -> bool:
 
 class Viewer:
     def __init__(self, scene=None, *, overrides=None, size=None, scale=None, panel=True, display="ltsd",
-                 script=None, out_dir=".", save_path=None, title="ltsd view"):
+                 script=None, out_dir=".", save_path=None, title="ltsd view", shadows="none"):
         from .viewer_state import ViewerState
 
         self.state = ViewerState(scene)
@@ -90,6 +90,7 @@ class Viewer:
         self.auto_scale = scale is None  # decided once the GL renderer is known
         self.target_ms = 250.0
         self.display = display
+        self.shadows = shadows  # "ratio": the progressive channel is the shadow ratio estimator (issue 9)
         self.split = 0.5
         self.show_help = False
         self.out_dir = Path(out_dir)
@@ -154,6 +155,10 @@ class Viewer:
             self.scale = 0.2 if self.auto_scale else 1.0
         self.render_mc, self.mc_error = load_mc()
         self.mc = MCProgress(self.render_mc) if self.render_mc else None
+        if self.mc is not None and self.shadows == "ratio":
+            from .shadows import ShadowProgress
+
+            self.mc = ShadowProgress()
         if self.mc is None and self.display != "ltsd":
             print(f"ltsd view: {self.mc_error}; showing LTSD", file=sys.stderr)
             self.display = "ltsd"
@@ -380,7 +385,13 @@ class Viewer:
         scene = self.state.scene
         paths = [Path(p) for p in paths]
         t = time.perf_counter()
-        if self.display == "mc" and self.mc is not None:
+        if self.display == "mc" and self.mc is not None and self.shadows == "ratio":
+            from .shadows import render_shadowed
+
+            spp = max(1, self.mc.spp)
+            img = render_shadowed(self.renderer, scene, spp=spp, denoise=True)
+            how = f"--shadows ratio --spp {spp}"
+        elif self.display == "mc" and self.mc is not None:
             spp = max(1, self.mc.spp)
             img = self.render_mc(self.renderer, scene, spp=spp)
             how = f"--method mc --spp {spp}"
@@ -911,7 +922,8 @@ def cmd_view(args) -> int:
 
     try:
         v = Viewer(args.scene, overrides=overrides, size=size, scale=args.scale, panel=not args.no_panel,
-                   display=args.display, script=args.script, out_dir=args.out_dir, save_path=args.save_to)
+                   display=args.display, script=args.script, out_dir=args.out_dir, save_path=args.save_to,
+                   shadows=args.shadows)
     except SceneError as exc:
         raise UserError(str(exc)) from None
     return v.run()
@@ -928,6 +940,8 @@ def register(sub):
     p.add_argument("--scale", type=float, help="render scale (default: 1, or automatic on a software rasterizer)")
     p.add_argument("--display", choices=DISPLAY_MODES, default="ltsd", help="start in LTSD, Monte Carlo or split view")
     p.add_argument("--no-panel", action="store_true", help="start with the panel hidden (Tab shows it)")
+    p.add_argument("--shadows", default="none", choices=("none", "ratio"),
+                   help="ratio: the Monte Carlo display shows the shadow ratio estimator (LTSD x MC shadowed/unshadowed)")
     p.add_argument("--out-dir", default=".", help="where screenshots go (default: the current directory)")
     p.add_argument("--save-to", help="TOML path for Ctrl+S (default OUT_DIR/SCENE-view.toml)")
     p.add_argument("--script", help="run viewer commands from this file ('-' = stdin), see below")

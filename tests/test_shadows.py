@@ -144,3 +144,29 @@ def test_viewer_progress_channel_accumulates(r):
     assert np.array_equal(img, p.est.image()) and np.array_equal(p.mean(), img)
     p.reset()
     assert p.spp == 0 and p.est is None and p.mean() is None
+
+
+def test_viewer_shadows_ratio_screenshot_equals_cli(xdisplay, tmp_path):
+    import test_viewer as tv
+    W, H = tv.W, tv.H
+    script = """
+        display mc
+        wait-mc 4
+        print
+        screenshot m.npy
+        quit
+    """
+    r = tv.run_viewer(xdisplay, script, tmp_path, "shafts", "--width", W, "--height", H, "--scale", 1,
+                      "--size", f"{W}x{H}", "--no-panel", "--shadows", "ratio")
+    tv.assert_clean_exit(r)
+    (s1,) = tv.states(r.stdout)
+    spp = s1["mc_spp"]
+    assert spp >= 4
+    c = subprocess.run([sys.executable, "-m", "ltsd.cli", "render", "shafts", "--width", str(W), "--height", str(H),
+                        "--shadows", "ratio", "--spp", str(spp), "-o", "c.npy"], capture_output=True, text=True,
+                       cwd=tmp_path, timeout=300)
+    assert c.returncode == 0, c.stderr
+    assert np.array_equal(np.load(tmp_path / "m.npy"), np.load(tmp_path / "c.npy"))
+
+
+from test_viewer import xdisplay  # noqa: E402,F401  (the Xvfb fixture)
