@@ -17,9 +17,10 @@ unshadowed MC is 0 the ratio is taken as 1 (the numerator is then 0 as well).
     img = est.image(denoise=True)              # joint-bilateral filter of numerator/denominator
 
 The denoiser filters numerator and denominator sums with the same joint-bilateral weights (a
-spatial Gaussian times a range Gaussian on the log of the guide: the LTSD term's luminance and the
-camera-ray depth, both noise-free), then divides: edges of the unshadowed image are kept, and the
-ratio (smooth within a shaft) is averaged over neighbours.
+spatial Gaussian times a range Gaussian on the log of the guide: the LTSD term's luminance, noise-
+free; optionally also the camera-ray depth from the numpy ray caster, depth=True, slow and on the
+shaft scene measured worse: 36% vs 29% rel. RMSE at 16 spp, 96x54), then divides: edges of the
+unshadowed image are kept, and the ratio (smooth within a shaft) is averaged over neighbours.
 """
 
 from __future__ import annotations
@@ -92,7 +93,7 @@ def _log_luma(img: np.ndarray) -> np.ndarray:
 class RatioEstimator:
     """Progressive ratio estimator of the shadowed image (see the module docstring)."""
 
-    def __init__(self, renderer, scene, *, seed: int = 0, settings: MCSettings | None = None, depth: bool = True):
+    def __init__(self, renderer, scene, *, seed: int = 0, settings: MCSettings | None = None, depth: bool = False):
         self.r, self.scene, self.seed = renderer, scene, int(seed)
         base = settings or MCSettings()
         from dataclasses import replace
