@@ -159,8 +159,18 @@ def _table_meta() -> dict:
 
     t = load_ltsd("affine")
     raw = t.path.read_bytes() if t.path else b""
+    import subprocess
+
+    from .shaders import read_glsl
+
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10,
+                              cwd=Path(__file__).resolve().parent).stdout.strip() or None
+    except OSError:
+        head = None
     return {"ltsd_table": str(t.path.name if t.path else None), "ltsd_table_sha256": hashlib.sha256(raw).hexdigest()[:16],
-            "ltsd_table_placeholder": bool(t.meta.get("placeholder", False))}
+            "ltsd_table_placeholder": bool(t.meta.get("placeholder", False)),
+            "surface_ltc": '#include "ltc.glsl"' in read_glsl("surface.glsl"), "git_head": head}
 
 
 def cmd_compare(args) -> int:
@@ -238,7 +248,7 @@ def cmd_accuracy(args) -> int:
                                          not args.no_cache)}
         if not args.pin_only:
             entry["table"] = measure_accuracy(r, name, TABLE["width"], TABLE["height"], TABLE["spp"], TABLE["batches"],
-                                              True, not args.no_cache)
+                                              not args.no_decomposition, not args.no_cache)
         doc["scenes"][name] = entry
         e = entry.get("table", entry["pin"])["errors"]["plus_centroid_transmittance"]
         print(f"{name:20s} rel.RMSE {e['rel_rmse']:7.2%}  p99 {e['p99_rel_error']:7.2%}  ({time.perf_counter() - t:.0f} s)",
@@ -417,6 +427,8 @@ def register(sub):
     a.add_argument("--write", help="write the figures as JSON here (docs/accuracy.json is what the tests pin)")
     a.add_argument("--pin-only", action="store_true", help="only the small figures the tests re-measure")
     a.add_argument("--no-cache", action="store_true")
+    a.add_argument("--no-decomposition", action="store_true",
+                   help="table: only the unshadowed exact-T reference (a third of the time)")
     a.set_defaults(func=cmd_accuracy)
 
     b = sub.choices.get("bench")  # `ltsd bench --equal-time` (defined in ltsd.commands) takes one more option

@@ -17,6 +17,15 @@ from ltsd.phase import hg
 N = 20_000
 
 
+@pytest.fixture(scope="module")
+def ctx():
+    """The shared renderer's context: a second standalone context created after it would become
+    current and silently break the renderer's later draws (moderngl does not switch contexts)."""
+    from ltsd.renderer import default_renderer
+
+    return default_renderer().ctx
+
+
 def _unit(rng, n, upper=False):
     w = rng.normal(size=(n, 3))
     w /= np.linalg.norm(w, axis=1, keepdims=True)
