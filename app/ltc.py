@@ -143,7 +143,7 @@ def _moment_rule(n_phi=128, order=8):
     u1, the substitution 1 - u1 = exp(-tau) with composite Gauss-Legendre in tau. GGX's heavy
     tail lives in a sliver 1 - u1 < ~alpha^2 that a uniform rule would not resolve."""
     x, w = np.polynomial.legendre.leggauss(order)
-    edges = np.concatenate([np.linspace(0.0, 8.0, 33), np.linspace(8.0, 48.0, 21)[1:]])
+    edges = np.concatenate([np.linspace(0.0, 8.0, 81), np.linspace(8.0, 48.0, 21)[1:]])
     a, b = edges[:-1, None], edges[1:, None]
     tau = (0.5 * (b - a) * x + 0.5 * (a + b)).ravel()
     wt = (0.5 * (b - a) * w).ravel() * np.exp(-tau)
@@ -233,6 +233,14 @@ def _bisect(T):
     return C, keeps
 
 
+def _refine(T):
+    """Two rounds of longest-edge bisection: (k, 4, 3, 3) grandchildren and their (k, 4) flags."""
+    C1, k1 = _bisect(T)
+    C2, k2 = _bisect(C1.reshape(-1, 3, 3))
+    k = len(T)
+    return C2.reshape(k, 4, 3, 3), (k1[:, :, None] & k2.reshape(k, 2, 2)).reshape(k, 4)
+
+
 def _closest_point_in_polygon(Q, c, nrm):
     """Closest point to c (in the polygon's plane) of the convex planar polygon Q."""
     E = np.roll(Q, -1, axis=0) - Q
@@ -282,13 +290,14 @@ def _fan(P, peak):
     return T[np.linalg.norm(np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 1]), axis=-1) > 0]
 
 
-def integrate_polygons(polys, integrand_factory, peaks, widths=None, *, rtol=1e-7, max_level=120,
+def integrate_polygons(polys, integrand_factory, peaks, widths=None, *, rtol=1e-7, max_level=60,
                        max_tris=4_000_000, groups=None):
     """Adaptive integral over the solid angle of each polygon's upper (z >= 0) part.
 
     integrand_factory(idx) -> callable(l (k, q, 3)) for triangles of the polygons idx (k,).
     The polygon is fanned around its point nearest the direction peaks[i] (the integrand's peak);
-    triangles are bisected (longest edge) until the children's sum agrees with the parent's estimate
+    triangles are split in 4 by two rounds of longest-edge bisection (no slivers survive) until
+    the children's sum agrees with the parent's estimate
     within rtol x the polygon's running total. A triangle touching the peak is refined at least
     until it is smaller than widths[i] (radians; the peak's width), so a narrow peak cannot be
     missed by both estimates alike. With `groups` (an int per polygon), the tolerance is relative
@@ -310,10 +319,10 @@ def integrate_polygons(polys, integrand_factory, peaks, widths=None, *, rtol=1e-
     apex = widths[own] > 0  # p0 is the point nearest the peak (refined to the peak width)
     est = _tri_rule(T, integrand_factory(own))
     for level in range(max_level):
-        C, keeps = _bisect(T)
+        C, keeps = _refine(T)
         C = C.reshape(-1, 3, 3)
-        own2 = np.repeat(own, 2)
-        cest = _tri_rule(C, integrand_factory(own2)).reshape(-1, 2)
+        own2 = np.repeat(own, 4)
+        cest = _tri_rule(C, integrand_factory(own2)).reshape(-1, 4)
         csum = cest.sum(1)
         running = total + np.bincount(own, weights=csum, minlength=len(polys))
         running = np.bincount(groups, weights=running, minlength=groups.max() + 1)[groups]
@@ -322,11 +331,11 @@ def integrate_polygons(polys, integrand_factory, peaks, widths=None, *, rtol=1e-
         small = ~apex | (size < widths[own])
         done = ((err <= rtol * np.abs(running[own])) & small) | (level == max_level - 1) | (len(C) > max_tris)
         total += np.bincount(own[done], weights=csum[done], minlength=len(polys))
-        keep = np.repeat(~done, 2)
+        keep = np.repeat(~done, 4)
         if not keep.any():
             break
         T, own, est = C[keep], own2[keep], cest.reshape(-1)[keep]
-        apex = (np.repeat(apex, 2) & keeps.reshape(-1))[keep]
+        apex = (np.repeat(apex, 4) & keeps.reshape(-1))[keep]
     return total
 
 
@@ -335,8 +344,9 @@ def ggx_polygon_reference(P_local, cos_theta_v, roughness, f0=None, *, two_sided
 
     Adaptive cubature over the light's own plane (dw = |h| dA / r^3): the clipped polygon is
     fanned around the point where the mirror direction meets it (or the nearest point of it),
-    and each triangle is bisected, with a collapsed 4x4 Gauss-Legendre rule, until the parent and
-    children estimates agree within rtol of the running total. Measured accuracy (tests): a
+    and each triangle is split in 4 by two longest-edge bisections, with a collapsed 4x4
+    Gauss-Legendre rule, until the parent and children estimates agree within rtol of the
+    running total. Measured accuracy (tests): a
     relative error below 1e-6 against the analytic E for a cosine integrand, and below 1e-6
     between rtol = 1e-7 and 1e-9 for GGX down to roughness 0.01.
 

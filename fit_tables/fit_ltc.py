@@ -36,7 +36,7 @@ from .. import ltc as L
 GENERATOR = "ltsd.fit_tables.fit_ltc"
 GENERATOR_VERSION = 1
 
-FULL = dict(size=64, n_samples=1024, xatol=1e-5, fatol=1e-9, maxiter=2000)
+FULL = dict(size=64, n_samples=1024, xatol=1e-4, fatol=1e-8, maxiter=2000, restart_maxiter=400)
 # --quick: the same fit on an 8 x 8 grid, whose nodes are nodes of the 64 x 64 grid (7 | 63)
 QUICK = dict(FULL, size=8)
 
@@ -225,7 +225,7 @@ def fit_table(size=64, settings=None, metric="hellinger", progress=True):
                 x0 = x0.copy()
                 x0[3] = initial_guess(node)[3]
             x, e, k = fit_node(node, x0, iso, settings)
-            x2, e2, k2 = fit_node(node, x, iso, settings)  # restart: Nelder-Mead can stall on a ridge
+            x2, e2, k2 = fit_node(node, x, iso, dict(settings, maxiter=settings["restart_maxiter"]))  # NM can stall
             if e2 < e:
                 x, e = x2, e2
             nfev += k + k2 + len(cands)
@@ -266,11 +266,11 @@ def build_table(arrays, info, size, settings, metric):
                              if metric == "hellinger" else " integral_H |q - p|^3"),
             estimator="MIS balance heuristic over VNDF, uniform-on-H and LTC samples (Fibonacci lattice, %d each)"
                       % settings["n_samples"],
-            optimizer="Nelder-Mead (scipy), xatol=%g, fatol=%g, maxiter=%d, one restart"
-                      % (settings["xatol"], settings["fatol"], settings["maxiter"]),
+            optimizer="Nelder-Mead (scipy), xatol=%g, fatol=%g, maxiter=%d, one restart (maxiter %d)"
+                      % (settings["xatol"], settings["fatol"], settings["maxiter"], settings["restart_maxiter"]),
             walk="roughness 1 -> 0; per roughness cos theta_v 1 -> 0; start = best of fitted neighbours",
             normal_incidence="isotropic (m00 = m11, m02 = phi = 0)",
-            moments="A, B: VNDF-space quadrature, 128 midpoints in u2 x 416 Gauss-Legendre nodes in -log(1 - u1)",
+            moments="A, B: VNDF-space quadrature, 128 midpoints in u2 x 800 Gauss-Legendre nodes in -log(1 - u1)",
             settings=settings, seconds=round(info["seconds"], 1), evaluations=info["nfev"]),
         errors=dict(
             fit_metric_max=float(err.max()), fit_metric_median=float(np.median(err)),

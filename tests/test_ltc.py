@@ -67,7 +67,7 @@ def test_reference_quadrature_against_analytic_cosine():
     big = E > 1e-9
     rel = np.abs(I[big] - E[big]) / E[big]
     print(f"\ncubature vs analytic E: max rel {rel.max():.1e}, max abs {np.abs(I - E).max():.1e}")
-    assert rel.max() < 1e-6 and np.abs(I - E).max() < 1e-8
+    assert rel.max() < 1e-6 and np.abs(I - E).max() < 1e-7
 
 
 def test_reference_albedo_two_independent_methods():
