@@ -160,7 +160,7 @@ def render_mc(renderer, scene: Scene, spp: int | None = None, shadows: bool = Fa
 
 def render_mc_timed(renderer, scene: Scene, spp: int | None = None, *, seed: int = 0, settings: MCSettings | None = None,
                     progress: bool = False, time_budget: float | None = None, batch: int = 0):
-    """(image, spp actually taken). With time_budget, passes of 1 spp run until the budget is spent."""
+    """(image, spp actually taken). With time_budget (seconds), as many samples as fit (at most spp)."""
     s = settings or MCSettings()
     spp = DEFAULT_SPP if spp is None else int(spp)
     if spp < 1:
@@ -169,24 +169,41 @@ def render_mc_timed(renderer, scene: Scene, spp: int | None = None, *, seed: int
     prog = renderer.program("mc_main.frag")
     uni = s.uniforms(scene)
     acc = _accumulator(renderer, w, h)
-    passes = _passes(spp, w, h) if time_budget is None else [1] * spp
+    if time_budget is not None:
+        return _render_for(renderer, acc, prog, scene, uni, spp, seed, batch, time_budget)
+    passes = _passes(spp, w, h)
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=spp, unit="spp", desc="Monte Carlo", leave=False)
-    t0 = time.perf_counter()
     for i, n in enumerate(passes):
         acc.add(prog, scene, uni, n, pass_seed(seed, batch, i))
         if bar is not None:
             renderer.ctx.finish()
             bar.update(n)
-        if time_budget is not None:
-            renderer.ctx.finish()
-            if time.perf_counter() - t0 >= time_budget:
-                break
     if bar is not None:
         bar.close()
+    return acc.mean(), acc.spp
+
+
+def _render_for(renderer, acc, prog, scene, uni, spp_max, seed, batch, budget):
+    """As many samples as fit in `budget` seconds (equal-time comparisons): a 1-spp pass measures
+    the cost of a sample, then passes sized to fill the remaining time (at most MAX_PASS_SPP
+    each); stops when the next sample would end more than half a sample's time late."""
+    ctx = renderer.ctx
+    t0 = time.perf_counter()
+    n, i = 1, 0
+    while acc.spp < spp_max:
+        acc.add(prog, scene, uni, n, pass_seed(seed, batch, i))
+        ctx.finish()
+        i += 1
+        elapsed = time.perf_counter() - t0
+        per = elapsed / acc.spp
+        left = budget - elapsed
+        if left < 0.5 * per:
+            break
+        n = int(max(1, min(MAX_PASS_SPP, spp_max - acc.spp, round(left / per))))
     return acc.mean(), acc.spp
 
 
