@@ -214,8 +214,7 @@ def cmd_compare(args) -> int:
 
 # --------------------------------------------------------------------------- accuracy table
 
-ACCURACY_JSON = Path(__file__).resolve().parent.parent / "docs" / "accuracy.json"
-PIN = dict(width=96, height=54, spp=256, batches=8)     # what tests/test_mc_accuracy.py re-measures
+PIN = dict(width=96, height=54, spp=256, batches=8)     # the committed references tests/test_mc_accuracy.py uses
 TABLE = dict(width=128, height=72, spp=512, batches=8)   # the README table
 
 
@@ -226,13 +225,42 @@ def shipped_scenes() -> list[str]:
 
 
 def measure_accuracy(renderer, name: str, width: int, height: int, spp: int, batches: int,
-                     decomposition: bool, use_cache=True) -> dict:
+                     decomposition: bool, use_cache=True, keep_reference=False) -> dict:
+    from .mc import MCSettings
     from .scene import load_scene
 
     scene = load_scene(name).with_overrides(width=width, height=height, N=32)
     res = compare_scene(renderer, scene, spp=spp, batches=batches, use_cache=use_cache, decomposition=decomposition)
     f = res["figures"]
-    return {k: f[k] for k in ("width", "height", "N", "g", "spp", "batches")} | {"errors": f["errors"]}
+    out = {k: f[k] for k in ("width", "height", "N", "g", "spp", "batches")} | {"errors": f["errors"]}
+    if keep_reference:  # the reference image itself (mean, luminance s.e.) for the pinned test
+        ref, se_y, _ = converged_reference(renderer, scene, MCSettings(), spp, batches, use_cache=use_cache)
+        out["_reference"] = (ref, se_y, scene_hash(scene))
+    return out
+
+
+def scene_hash(scene) -> str:
+    """Hash of what a reference image depends on in the scene: its TOML content and size."""
+    doc = {"scene": scene.raw, "width": scene.width, "height": scene.height, "mode": scene.mode}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()[:24]
+
+
+def pinned_reference_path(json_path, name) -> Path:
+    return Path(json_path).with_name(Path(json_path).stem + "_refs") / f"{name}.npz"
+
+
+def pinned_figures(renderer, name: str, doc: dict, json_path) -> dict:
+    """LTSD (N = 32) at the pin size against the committed MC reference of `name`."""
+    from .scene import load_scene
+
+    pin = doc["pin"]
+    scene = load_scene(name).with_overrides(width=pin["width"], height=pin["height"], N=32)
+    with np.load(pinned_reference_path(json_path, name)) as z:
+        ref, se_y, h = z["mean"], z["se_y"], str(z["scene_hash"])
+    if h != scene_hash(scene):
+        raise UserError(f"{name}: the committed reference was rendered for another version of the scene; "
+                        "regenerate with `ltsd accuracy --write docs/accuracy.json`")
+    return error_metrics(renderer.render(scene), ref, se_y)
 
 
 def cmd_accuracy(args) -> int:
@@ -242,10 +270,21 @@ def cmd_accuracy(args) -> int:
     names = args.scenes or shipped_scenes()
     doc = {"generated_by": "ltsd accuracy --write", "metric_definitions": __doc__.split("\n\n")[1], **_table_meta(),
            "pin": PIN, "table": TABLE, "scenes": {}}
+    old = {}
+    if args.pin_only and args.write and Path(args.write).is_file():  # keep the table figures already there
+        old = json.loads(Path(args.write).read_text()).get("scenes", {})
     for name in names:
         t = time.perf_counter()
         entry = {"pin": measure_accuracy(r, name, PIN["width"], PIN["height"], PIN["spp"], PIN["batches"], False,
-                                         not args.no_cache)}
+                                         not args.no_cache, keep_reference=bool(args.write))}
+        if args.write:
+            from .image import atomic_write
+
+            ref, se_y, h = entry["pin"].pop("_reference")
+            path = pinned_reference_path(args.write, name)
+            atomic_write(path, lambda p: np.savez_compressed(open(p, "wb"), mean=ref, se_y=se_y, scene_hash=h))
+        if args.pin_only and "table" in old.get(name, {}):
+            entry["table"] = old[name]["table"]
         if not args.pin_only:
             entry["table"] = measure_accuracy(r, name, TABLE["width"], TABLE["height"], TABLE["spp"], TABLE["batches"],
                                               not args.no_decomposition, not args.no_cache)
@@ -424,7 +463,8 @@ def register(sub):
 
     a = sub.add_parser("accuracy", help="the README accuracy table: LTSD (N=32) vs the MC reference on every shipped scene")
     a.add_argument("scenes", nargs="*", help="scene names (default: every shipped scene)")
-    a.add_argument("--write", help="write the figures as JSON here (docs/accuracy.json is what the tests pin)")
+    a.add_argument("--write", help="write the figures as JSON here, and the small references next to it in "
+                                   "<name>_refs/ (docs/accuracy.json is what the tests pin)")
     a.add_argument("--pin-only", action="store_true", help="only the small figures the tests re-measure")
     a.add_argument("--no-cache", action="store_true")
     a.add_argument("--no-decomposition", action="store_true",
