@@ -16,6 +16,10 @@ Decisions (issue 8):
 - Image size: [1, MAX_IMAGE_DIM] here; the GL implementation's own limits
   (GL_MAX_TEXTURE_SIZE, GL_MAX_VIEWPORT_DIMS) are checked by `check_image_size` before the
   renderer allocates anything.
+- A camera on a light or a surface (within CAMERA_CLEARANCE x (1 + |position|), far below
+  anything visible but above float32 rounding) is refused: every ray would start on the
+  surface, and whether it hits it at t ~ 0 is decided by rounding (found: a camera on a
+  two-sided light's face rendered black in GLSL and fog in the float64 twin).
 - Every failure is a `SceneError`; no other exception type escapes `load_scene`/`parse_scene`
   for any input (tests/test_scene_fuzz.py).
 """
@@ -40,9 +44,15 @@ N_MAX = 1024
 COORD_MAX = 1e6  # |coordinate| bound for positions and vertices (float32: ~0.06 units of rounding there)
 SIZE_MAX = 1e6   # bound for sizes and radii
 MAX_IMAGE_DIM = 65536  # static bound; the GL implementation's limits are checked by check_image_size
+CAMERA_CLEARANCE = 1e-5  # relative distance a camera keeps from lights and surfaces
 F32_AREA_TOL = 1e-3  # relative change of a light's area under float32 rounding of its vertices
 MODES = ("full", "airlight", "surface")
 FORMS = ("affine", "paper")
+# accuracy switches (issue 10; docs/accuracy.md): the first value of each is the paper's rule
+NODES = ("uniform", "equiangular")                            # render.nodes
+LIGHT_TRANSMITTANCE = ("centroid", "mean-direction", "fan-rule")  # render.light_T
+PEAK_LOBES = ("one", "two")                                   # render.peak (affine form only)
+ACCURACY_DEFAULTS = {"nodes": "uniform", "light_T": "centroid", "peak": "one"}
 TONE_CURVES = ("linear", "reinhard", "aces")
 OBJECT_TYPES = ("plane", "rectangle", "box", "sphere")
 
@@ -255,6 +265,9 @@ class Scene:
     tone: str = "aces"
     form: str = "affine"
     mode: str = "full"
+    nodes: str = ACCURACY_DEFAULTS["nodes"]
+    light_T: str = ACCURACY_DEFAULTS["light_T"]
+    peak: str = ACCURACY_DEFAULTS["peak"]
     source: str = "<scene>"
     raw: dict = field(default_factory=dict, repr=False, compare=False)
 
@@ -266,7 +279,7 @@ class Scene:
         """A new scene with dotted-key overrides applied to its TOML data, re-validated.
 
         Keys: 'render.N', 'medium.g', ... or the shorthands width, height, N, g, exposure,
-        tone, form, mode."""
+        tone, form, mode, nodes, light_T, peak."""
         raw = copy.deepcopy(self.raw)
         for key, value in kv.items():
             set_dotted(raw, SHORTHANDS.get(key, key), value, self.source)
@@ -274,7 +287,8 @@ class Scene:
 
 
 SHORTHANDS = {"width": "render.width", "height": "render.height", "N": "render.N", "g": "medium.g",
-              "exposure": "render.exposure", "tone": "render.tone", "form": "render.form", "mode": "render.mode"}
+              "exposure": "render.exposure", "tone": "render.tone", "form": "render.form", "mode": "render.mode",
+              "nodes": "render.nodes", "light_T": "render.light_T", "peak": "render.peak"}
 
 
 def set_dotted(raw: dict, key: str, value, source="<overrides>") -> None:
@@ -356,10 +370,11 @@ def _parse_scene(raw: dict, source: str) -> Scene:
     if len(objects_raw) > MAX_OBJECTS:
         v.at("objects").fail(f"{len(objects_raw)} objects; the shader allows at most {MAX_OBJECTS}")
     objects = tuple(_parse_object(d, v.at("objects").at(i), materials) for i, d in enumerate(objects_raw))
+    _check_camera_clearance(camera, lights, objects, v.at("camera").at("position"))
     r = raw.get("render", {})
     rv = v.at("render")
     rv.table(r, {"width": False, "height": False, "N": False, "exposure": False, "tone": False,
-                 "form": False, "mode": False})
+                 "form": False, "mode": False, "nodes": False, "light_T": False, "peak": False})
     return Scene(
         camera=camera, medium=medium, lights=lights, objects=objects,
         width=rv.at("width").integer(r.get("width", 640), 1, MAX_IMAGE_DIM),
@@ -369,6 +384,9 @@ def _parse_scene(raw: dict, source: str) -> Scene:
         tone=rv.at("tone").choice(r.get("tone", "aces"), TONE_CURVES),
         form=rv.at("form").choice(r.get("form", "affine"), FORMS),
         mode=rv.at("mode").choice(r.get("mode", "full"), MODES),
+        nodes=rv.at("nodes").choice(r.get("nodes", ACCURACY_DEFAULTS["nodes"]), NODES),
+        light_T=rv.at("light_T").choice(r.get("light_T", ACCURACY_DEFAULTS["light_T"]), LIGHT_TRANSMITTANCE),
+        peak=rv.at("peak").choice(r.get("peak", ACCURACY_DEFAULTS["peak"]), PEAK_LOBES),
         source=source, raw=copy.deepcopy(raw),
     )
 
@@ -605,3 +623,46 @@ def check_g_range(scene: Scene, g_max: float) -> bool:
         f"[{-g_max:g}, {g_max:g}]: the LTSD lookup clamps it to {math.copysign(g_max, g):g} "
         f"(render.form = {scene.form!r})"), stacklevel=3)
     return True
+
+
+def _polygon_distance(P, x) -> float:
+    """Distance from point x to the convex planar polygon P (filled), in 3-D."""
+    A = _area_vector(P)
+    n = A / np.linalg.norm(A)
+    h = float(np.dot(x - P[0], n))
+    foot = x - h * n
+    E = np.roll(P, -1, axis=0) - P
+    if np.all(np.cross(E, foot - P) @ n >= 0.0):
+        return abs(h)
+    t = np.clip(np.einsum("ij,ij->i", x - P, E) / np.einsum("ij,ij->i", E, E), 0.0, 1.0)
+    return float(np.linalg.norm(P + t[:, None] * E - x, axis=1).min())
+
+
+def _surface_distance(obj, x) -> float:
+    p = obj.params
+    if obj.type == "plane":
+        return abs(float(np.dot(p["normal"], x)) - p["offset"])
+    if obj.type == "rectangle":
+        c, u, w = p["center"], p["u"], p["v"]
+        return _polygon_distance(np.array([c - u - w, c + u - w, c + u + w, c - u + w]), x)
+    if obj.type == "sphere":
+        return abs(float(np.linalg.norm(x - p["center"])) - p["radius"])
+    axes = p["axes"]  # box: rows are half-extent vectors
+    half = np.linalg.norm(axes, axis=1)
+    q = np.abs((axes / half[:, None]) @ (x - p["center"])) - half
+    outside = np.linalg.norm(np.maximum(q, 0.0))
+    return float(outside if outside > 0 else -q.max())
+
+
+def _check_camera_clearance(camera: Camera, lights, objects, v: _V) -> None:
+    x = camera.position
+    tol = CAMERA_CLEARANCE * (1.0 + float(np.abs(x).max()))
+    for kind, items, dist in (("lights", lights, lambda L: _polygon_distance(L.vertices, x)),
+                              ("objects", objects, lambda o: _surface_distance(o, x))):
+        for i, item in enumerate(items):
+            d = dist(item)
+            if d <= tol:
+                what = "light" if kind == "lights" else f"surface of a {item.type}"
+                v.fail(f"{x.tolist()} lies on {kind}[{i}] (the {what}, {d:.3g} away); allowed: at least "
+                       f"{tol:.3g} = {CAMERA_CLEARANCE:g} x (1 + |position|) from every light and surface "
+                       "(rays starting on a surface hit it or not by rounding)")

@@ -129,3 +129,83 @@ def perturbed(scene, rng, eps):
         mag = np.abs(V).max(axis=1, keepdims=True) + 1e-30
         lights.append(dataclasses.replace(L, vertices=V + eps * mag * rng.uniform(-1, 1, V.shape)))
     return dataclasses.replace(scene, lights=tuple(lights))
+
+
+def nodes_conditioned(scene, o, d, params, cond, cond_clip) -> bool:
+    """True if at every quadrature node of the ray (the trapezoid nodes of ltsd.airlight) each
+    light that reaches it is a well-conditioned polygon for float32 — its plane at least `cond`
+    x its vertex distance from the node, and `cond_clip` x after the LTSD's M^-1 scaling (the
+    criteria of tests/test_glsl_twins.py and test_properties.py's polygon test). A node in a
+    light's plane (seen edge-on) makes the shader's polygon measures float32 noise."""
+    from ltsd.polygon import local_frame, polygon_normal
+
+    h = rc.ray_cast(scene, o, d)
+    iv = rc.medium_interval(scene, o, d, scene.medium.max_distance if h.kind == 0 else h.t)
+    if iv[1] <= iv[0]:
+        return True
+    F = local_frame(-d)
+    alpha = float(np.min(np.asarray(params)[:, 0]))
+    M_inv = np.array([1 / alpha, 1 / alpha, 1.0])
+    for s in range(scene.N + 1):
+        x = o + (iv[0] + s * (iv[1] - iv[0]) / scene.N) * d
+        for L in scene.lights:
+            if not rc.light_reaches(L, x):
+                continue
+            P = (L.vertices - x) @ F.T
+            for Q, c in ((P, cond), (P * M_inv, cond_clip)):
+                N = polygon_normal(Q)
+                nn = np.linalg.norm(N)
+                if nn > 0 and abs(np.dot(N / nn, Q.mean(0))) <= c * np.linalg.norm(Q, axis=1).max():
+                    return False
+    return True
+
+
+def _edge_sum_abs(Q) -> float:
+    """(1/2pi) sum_edges |theta_e unit(v_i+1 x v_i).z|: the magnitude of what the form factor's
+    edge sum adds up (its float32 error scales with this, not with the cancelled result)."""
+    total = 0.0
+    for i in range(len(Q)):
+        a, b = Q[i], Q[(i + 1) % len(Q)]
+        c = np.cross(b - a, a)
+        s = np.linalg.norm(c)
+        if s > 0:
+            total += abs(c[2]) * np.arctan2(s, np.dot(a, b)) / s
+    return total / (2 * np.pi)
+
+
+def phase_integral_magnitude(P_local, params) -> float:
+    """|a_u| S_u + |b_u| E^_u + |a_l| S_l + |b_l| E^_l, E^ the edge-sum magnitude of
+    E(M^-1 part): the size of the terms the LTSD integral cancels, which sets its float32 error."""
+    from ltsd.polygon import clip_to_upper, mirror_z, solid_angle
+
+    p = np.asarray(params, dtype=np.float64).reshape(2, 3)
+    total = 0.0
+    for part, (alpha, a, b) in zip((clip_to_upper(P_local), clip_to_upper(mirror_z(P_local))), p):
+        if len(part) >= 3:
+            total += abs(a) * solid_angle(part) + abs(b) * _edge_sum_abs(part * np.array([1 / alpha, 1 / alpha, 1.0]))
+    return total
+
+
+def airlight_magnitude(scene, o, d, params) -> np.ndarray:
+    """The air-light quadrature of ltsd.airlight with each phase integral replaced by its
+    phase_integral_magnitude: what the pixel's float32 error is relative to (RGB)."""
+    from ltsd.polygon import local_frame
+
+    h = rc.ray_cast(scene, o, d)
+    iv = rc.medium_interval(scene, o, d, scene.medium.max_distance if h.kind == 0 else h.t)
+    if iv[1] <= iv[0]:
+        return np.zeros(3)
+    F = local_frame(-d)
+    dt = (iv[1] - iv[0]) / scene.N
+    total = np.zeros(3)
+    for L in scene.lights:
+        acc = np.zeros(3)
+        for s in range(scene.N + 1):
+            t = iv[0] + s * dt
+            x = o + t * d
+            if rc.light_reaches(L, x):
+                w = 0.5 if s in (0, scene.N) else 1.0
+                acc += w * phase_integral_magnitude((L.vertices - x) @ F.T, params) \
+                    * rc.transmittance_ray(scene, iv, t) * rc.transmittance(scene, x, L.centroid)
+        total += L.radiance * acc
+    return scene.medium.sigma_s * dt * total
