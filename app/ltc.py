@@ -342,13 +342,19 @@ def integrate_polygons(polys, integrand_factory, peaks, widths=None, *, rtol=1e-
 def ggx_polygon_reference(P_local, cos_theta_v, roughness, f0=None, *, two_sided=True, rtol=1e-7, groups=None):
     """Brute-force integral over the polygon's directions of f_r cos (F = 1, or Schlick f0).
 
-    Adaptive cubature over the light's own plane (dw = |h| dA / r^3): the clipped polygon is
-    fanned around the point where the mirror direction meets it (or the nearest point of it),
-    and each triangle is split in 4 by two longest-edge bisections, with a collapsed 4x4
-    Gauss-Legendre rule, until the parent and children estimates agree within rtol of the
-    running total. Measured accuracy (tests): a
-    relative error below 1e-6 against the analytic E for a cosine integrand, and below 1e-6
-    between rtol = 1e-7 and 1e-9 for GGX down to roughness 0.01.
+    Adaptive cubature over the directions of the polygon clipped to z >= 0: the polygon is
+    fanned around its point nearest the mirror direction (the peak), each triangle is taken on
+    the plane through its unit vertices (dw = |h| dA / r^3) and split in 4 by two longest-edge
+    bisections, with a collapsed 4x4 Gauss-Legendre rule, until the parent and children
+    estimates agree within rtol of the running total; triangles touching the peak are refined
+    at least to 1/8 of the lobe's width, and near grazing incidence the integration runs in a
+    space stretched across the plane of incidence by min(1/cos, 1/alpha), where the lobe is
+    round. Accuracy, measured (tests/test_ltc.py): relative error <= 3e-8 against the analytic
+    E for a cosine integrand over 400 random polygons; the albedo from the five faces of a half
+    cube agrees with an independent VNDF-space quadrature within 2e-5 (the latter's own error);
+    at the hardest node (roughness 0, cos theta_v = 0.001) rtol 1e-6 and 1e-8 agree within 1e-5.
+    Per polygon (quads of both validation families, default rtol 1e-7 against rtol 1e-10): at
+    most 5e-6 relative for roughness >= 0.05, 7e-5 at the smooth, grazing corner.
 
     cos theta_v below COS_MIN is taken as COS_MIN (as in the fit and the table lookup).
     P_local, cos_theta_v and roughness may also be a list of polygons and arrays (vectorised).

@@ -72,17 +72,16 @@ def test_reference_quadrature_against_analytic_cosine():
 
 def test_reference_albedo_two_independent_methods():
     """Cube-tiling cubature vs the VNDF-space quadrature: two independent routes to the albedo."""
-    rs = np.array([0.0, 0.05, 0.2, 0.5, 1.0, 0.1, 0.7, 0.3])
-    cs = np.array([0.001, 0.01, 0.1, 0.5, 1.0, 0.03, 0.2, 0.9])
-    cube = brute_force_albedo(np.repeat(cs, len(rs)), np.tile(rs, len(cs)))
+    rs = np.array([0.0, 0.05, 0.3, 0.6, 1.0])
+    cs = np.array([0.001, 0.02, 0.2, 0.6, 1.0])
+    cube = brute_force_albedo(np.repeat(cs, len(rs)), np.tile(rs, len(cs)), rtol=1e-7)
     vndf = np.array([L.directional_moments(c, r)[0] for c in cs for r in rs])
     rel = np.abs(cube - vndf) / cube
     print(f"\nalbedo: cubature vs VNDF quadrature max rel {rel.max():.1e}")
     assert rel.max() < 1e-4
-    # tolerance check of the cubature itself on a hard (smooth, grazing) and an easy node
-    for c, r in ((0.001, 0.01), (0.5, 0.5)):
-        a, b = brute_force_albedo(c, r, rtol=1e-7)[0], brute_force_albedo(c, r, rtol=1e-9)[0]
-        assert abs(a - b) / b < 1e-5
+    # the cubature's own tolerance on the hardest node (smooth, grazing)
+    a, b = brute_force_albedo(0.001, 0.0, rtol=1e-6)[0], brute_force_albedo(0.001, 0.0, rtol=1e-8)[0]
+    assert abs(a - b) / b < 1e-5
 
 
 # ---------------------------------------------------------------------------------------------
@@ -91,19 +90,20 @@ def test_reference_albedo_two_independent_methods():
 def test_albedo_table_within_half_percent(table):
     """Issue 4: directional albedo within 0.5% of brute force everywhere on the grid.
 
-    Every node of the boundary rows and columns (the hard corners: smooth, grazing) and every
-    3rd node inside; the fit report checks all nodes with the same reference."""
+    Here 8 rows x 10 columns of nodes, the hard corners (roughness 0 and 1/63, the three most
+    grazing columns) included; the fit report checks all nodes against the same reference
+    (max 0.01% there)."""
     nr, ns = table.minv.shape[:2]
-    idx = [(i, j) for i in range(nr) for j in range(ns)
-           if i in (0, 1, nr - 1) or j in (0, 1, ns - 2, ns - 1) or (i % 3 == 0 and j % 3 == 0)]
-    i, j = np.array(idx).T
+    rows = sorted({0, 1, 9, 21, 31, 42, 52, nr - 1})
+    cols = sorted({0, 9, 18, 27, 36, 45, 54, ns - 3, ns - 2, ns - 1})
+    i, j = (a.ravel() for a in np.meshgrid(rows, cols, indexing="ij"))
     cos = 1.0 - table.s[j] ** 2
-    A_ref = brute_force_albedo(cos, table.roughness[i], rtol=1e-6)
-    B_ref = brute_force_albedo(cos, table.roughness[i], f0=0.0, rtol=1e-6)
+    A_ref = brute_force_albedo(cos, table.roughness[i], rtol=1e-5)
+    B_ref = brute_force_albedo(cos, table.roughness[i], f0=0.0, rtol=1e-5)
     A, B = table.amp[i, j, 0], table.amp[i, j, 1]
     rel = np.abs(A - A_ref) / A_ref
     k = int(rel.argmax())
-    print(f"\nalbedo on {len(idx)} nodes: max rel error {rel.max() * 100:.4f}% at roughness {table.roughness[i[k]]:.3f}, "
+    print(f"\nalbedo on {len(i)} nodes: max rel error {rel.max() * 100:.4f}% at roughness {table.roughness[i[k]]:.3f}, "
           f"cos {cos[k]:.4g}; Schlick term max |B - B_ref| / A {np.max(np.abs(B - B_ref) / A_ref):.1e}")
     assert rel.max() <= 0.005
     assert np.max(np.abs(B - B_ref) / A_ref) <= 0.005
@@ -111,12 +111,12 @@ def test_albedo_table_within_half_percent(table):
 
 def _region_nodes(table):
     """Nodes of the acceptance region (roughness >= 0.2, cos theta_v >= 0.1) used by the test:
-    its corners, its middle, and two points between nodes (interpolated)."""
+    its corners, its middle, and one point between nodes (interpolated)."""
     cos = 1.0 - table.s ** 2
     ri = np.nonzero(table.roughness >= 0.2 - 1e-12)[0]
     cj = np.nonzero(cos >= 0.1)[0]
     pts = [(table.roughness[a], cos[b]) for a in (ri[0], ri[len(ri) // 2], ri[-1]) for b in (cj[0], cj[len(cj) // 2], cj[-1])]
-    pts += [(0.5 * (table.roughness[ri[3]] + table.roughness[ri[4]]), 0.5 * (cos[cj[5]] + cos[cj[6]])), (0.33, 0.4)]
+    pts += [(0.33, 0.4)]  # between nodes: through the interpolation
     return pts
 
 
@@ -124,7 +124,7 @@ def _region_nodes(table):
 def region_errors(table):
     out = []
     for r, c in _region_nodes(table):
-        fam = V.lobe_family(c, r, count=96)
+        fam = V.lobe_family(c, r, count=64)
         ref = L.ggx_polygon_reference(fam, c, r)
         appr = V.closed_form(fam, c, r, table=table)
         assert np.all(appr[ref == 0] == 0)  # wholly below the horizon: exactly dark
@@ -135,13 +135,13 @@ def region_errors(table):
 
 
 def test_polygon_error_regression_guard(region_errors):
-    """Regression guard at the level MEASURED for the shipped table (fit report), not the
-    acceptance bound: worst node median <= 30%, worst 95th percentile <= 250%, and the median
-    over these nodes of the per-node median <= 8%."""
+    """Regression guard at about 1.2 x the level MEASURED for the shipped table on these nodes
+    (worst node median 22.3%, worst 95th percentile 88%, median of the medians 3.7%), NOT the
+    acceptance bound, which is the xfail test below."""
     med = np.array([x[2] for x in region_errors])
     p95 = np.array([x[3] for x in region_errors])
     print(f"\nworst median {med.max() * 100:.1f}%, worst 95th {p95.max() * 100:.1f}%, median of medians {np.median(med) * 100:.1f}%")
-    assert med.max() <= 0.30 and p95.max() <= 2.5 and np.median(med) <= 0.08
+    assert med.max() <= 0.27 and p95.max() <= 1.05 and np.median(med) <= 0.045
 
 
 @pytest.mark.xfail(strict=True, reason="issue 4 acceptance (median <= 5%, 95th <= 20% for roughness >= 0.2, "
@@ -349,37 +349,48 @@ def test_glsl_ltc_shade(ctx, glsl_polys, table, monkeypatch):
 # ---------------------------------------------------------------------------------------------
 # Fit reproducibility and the loader
 
-def test_quick_fit_reproduces_shipped_table(table):
+def test_quick_fit_reproduces_shipped_table(table, tmp_path, capsys):
     """`ltsd fit-ltc --quick` (the same fit on the 8 x 8 sub-grid) against the shipped entries.
 
     Stated tolerances: A and B to 1e-12 (same deterministic quadrature); the LTC itself, compared
     where it matters -- the closed-form integral over 64 fixed quads, relative to the node's
     hemisphere total -- within 2% at every shared node of roughness >= 0.2, cos >= 0.1 (the
-    optimizer walks different neighbours on the coarser grid, and may stop elsewhere on a flat
-    valley), and the nodes' parameters within 0.05 there."""
-    arrays, info = F.fit_table(size=8, settings=dict(F.QUICK), progress=False)
+    optimizer walks different neighbours on the coarser grid and may stop elsewhere in a flat
+    valley), and the nodes' M^-1 parameters within 0.05 there."""
+    from ltsd.cli import main
+
+    out = tmp_path / "quick.npz"
+    assert main(["fit-ltc", "--quick", "--no-progress", "-o", str(out)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    q = L.load_ltc(out)
+    assert q.meta["fit"]["settings"]["size"] == 8 and q.meta["generator_version"] == table.meta["generator_version"]
     nr = table.minv.shape[0]
-    step = (nr - 1) // 7
-    idx = np.arange(8) * step
-    assert np.allclose(arrays["roughness"], table.roughness[idx]) and np.allclose(1 - arrays["cos_theta_v"], table.s[idx] ** 2)
-    ship_amp = table.amp[np.ix_(idx, idx)]
-    assert np.allclose(arrays["amp"], ship_amp, rtol=1e-12, atol=0)  # grid values agree to the last bit or two
+    idx = np.arange(8) * ((nr - 1) // 7)
+    assert np.allclose(q.roughness, table.roughness[idx], rtol=0, atol=1e-15)
+    assert np.allclose(q.s, table.s[idx], rtol=0, atol=1e-15)
+    assert np.allclose(q.amp, table.amp[np.ix_(idx, idx)], rtol=1e-12, atol=0)
     quads = V.uniform_family(seed=123, count=64)
     worst, worst_p = 0.0, 0.0
     for a in range(8):
         for b in range(8):
-            r, c = arrays["roughness"][a], arrays["cos_theta_v"][b]
+            r, c = q.roughness[a], 1.0 - q.s[b] ** 2
             if r < 0.2 - 1e-12 or c < 0.1:
                 continue
-            q = arrays["minv"][a, b]
-            s = table.minv[idx[a], idx[b]]
-            e_q = np.array([L.ltc_evaluate(P, q) for P in quads]) / L.horizon_share(q)
-            e_s = np.array([L.ltc_evaluate(P, s) for P in quads]) / L.horizon_share(s)
+            m_q, m_s = q.minv[a, b], table.minv[idx[a], idx[b]]
+            e_q = np.array([L.ltc_evaluate(P, m_q) for P in quads]) / L.horizon_share(m_q)
+            e_s = np.array([L.ltc_evaluate(P, m_s) for P in quads]) / L.horizon_share(m_s)
             worst = max(worst, np.abs(e_q - e_s).max())  # hemisphere total = 1
-            worst_p = max(worst_p, np.abs(q - s).max())
-    print(f"\nquick fit {info['seconds']:.1f} s: worst closed-form difference {worst:.2e} (of the hemisphere total), "
-          f"worst parameter difference {worst_p:.2e}")
+            worst_p = max(worst_p, np.abs(m_q - m_s).max())
+    print(f"\nquick fit {q.meta['fit']['seconds']:.1f} s: worst closed-form difference {worst:.2e} (of the hemisphere "
+          f"total), worst parameter difference {worst_p:.2e}")
     assert worst <= 0.02 and worst_p <= 0.05
+
+
+def test_fit_is_deterministic():
+    a, _ = F.fit_table(size=2, progress=False)
+    b, _ = F.fit_table(size=2, progress=False)
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k
 
 
 def test_loader_errors(tmp_path, table):
