@@ -8,8 +8,9 @@ sys.path.insert(0, str(Path(__file__).parent))  # test helpers (polygon_cases, .
 
 @pytest.fixture(scope="session")
 def ctx():
-    from ltsd.gl import create_context
+    """The shared renderer's GL context. A second standalone context would become current and
+    the renderer's later draws would then run against the wrong context's state (seen as
+    non-finite pixels when the suite ran in one process), so the tests use one context."""
+    from ltsd.renderer import default_renderer
 
-    c = create_context()
-    yield c
-    c.release()
+    yield default_renderer().ctx
