@@ -45,6 +45,7 @@ CASES = [
 ]
 
 
+@pytest.mark.slow  # ~1 minute of CPU in all (the brute force dominates); deselect with -m "not slow"
 @pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
 def test_mc_matches_brute_force(case):
     cid, name, overrides, opts, pixels = case
