@@ -30,7 +30,6 @@ The number of examples run and of pixels / polygons compared is printed (pytest 
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
