@@ -9,19 +9,89 @@ import numpy as np
 from . import raycast as rc
 from .phase import ltsd_integral_local
 from .polygon import local_frame, vector_form_factor
-from .scene import Scene
+from .scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES, Scene  # noqa: F401  (the switches' names)
 from .scene_pack import camera_ray
 from .tables import load_ltsd
 
 
-NODES = ("uniform", "equiangular")
-LIGHT_TRANSMITTANCE = ("centroid", "mean-direction")
+def light_closest_point(light, x) -> np.ndarray:
+    """The point of the light's polygon closest to x (light_transmittance.glsl's twin)."""
+    V, nl = light.vertices, light.normal
+    foot = x + (np.dot(nl, V[0]) - np.dot(nl, x)) * nl
+    inside, best, q = True, np.inf, foot
+    k = len(V)
+    for i in range(k):
+        a, b = V[i], V[(i + 1) % k]
+        e = b - a
+        if np.dot(np.cross(e, foot - a), nl) < 0.0:
+            inside = False
+        u = np.clip(np.dot(foot - a, e) / max(np.dot(e, e), 1e-30), 0.0, 1.0)
+        p = a + u * e
+        dist = np.dot(p - foot, p - foot)
+        if dist < best:
+            best, q = dist, p
+    return foot if inside else q
 
 
-def light_transmittance(scene: Scene, light, x, rule: str = "centroid") -> np.ndarray:
-    """T(A) seen from x: to the centroid (the paper), or along the light's mean direction."""
-    if rule == "centroid":
+def triangle_solid_angle(a, b, c, la, lb, lc) -> float:
+    """Signed solid angle of the triangle (a, b, c) seen from the origin (Van Oosterom-Strackee)."""
+    num = np.dot(a, np.cross(b - a, c - a))
+    den = la * lb * lc + np.dot(a, b) * lc + np.dot(a, c) * lb + np.dot(b, c) * la
+    return 0.0 if num == 0.0 and den == 0.0 else 2.0 * float(np.arctan2(num, den))
+
+
+def length_toward_plane(scene: Scene, light, x, u, lu, hd) -> float:
+    """Medium length from x to where x + s u meets the light's plane (unbounded: hd lu / dot(n, u));
+    the centroid's if the ray misses the plane."""
+    c = np.dot(light.normal, u)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = hd / c
+    if not (s > 0.0) or np.isinf(s):
+        return rc.medium_length(scene, x, light.centroid)
+    return rc.medium_length(scene, x, x + s * u) if scene.medium.bounded else s * lu
+
+
+def fan_weight(u, lu, direction, g, weighting="phase") -> float:
+    """HG p(dot(wi, d)) without its constant factor (it cancels in the ratio), or max(cos, 0)."""
+    c = np.dot(u, direction) / lu
+    if weighting != "phase":
+        return max(c, 0.0)
+    ag = abs(g)
+    q = (1.0 - ag) ** 2 + 2.0 * ag * (1.0 - (-c if g < 0.0 else c))
+    return 1.0 / (q * np.sqrt(q))
+
+
+def light_transmittance_fan(scene: Scene, light, x, direction, g, weighting="phase") -> np.ndarray:
+    """The fan rule: sum_k w_k T(x, y_k) / sum_k w_k over 3 points per spherical triangle
+    (closest point, v_i, v_i+1), weights Omega_i / 3 times HG (phase) or max(cos, 0) (cosine)."""
+    V = light.vertices
+    nl = light.normal
+    hd = np.dot(nl, V[0]) - np.dot(nl, x)
+    sgn = 1.0 if hd > 0.0 else -1.0
+    m = light_closest_point(light, x) - x
+    lm = np.linalg.norm(m)
+    if lm == 0.0:
         return rc.transmittance(scene, x, light.centroid)
+    M = m / lm
+    P = V - x
+    L = np.linalg.norm(P, axis=1)
+    U = P / L[:, None]
+    num, den = np.zeros(3), 0.0
+    k = len(V)
+    for i in range(k):
+        j = (i + 1) % k
+        om = sgn * triangle_solid_angle(m, P[i], P[j], lm, L[i], L[j])
+        A, B = U[i], U[j]
+        for u in (4.0 * M + A + B, M + 4.0 * A + B, M + A + 4.0 * B):
+            lu = np.linalg.norm(u)
+            w = om * fan_weight(u, lu, direction, g, weighting)
+            num += w * np.exp(-scene.medium.sigma_t * length_toward_plane(scene, light, x, u, lu, hd))
+            den += w
+    return num / den if den > 0.0 else rc.transmittance(scene, x, light.centroid)
+
+
+def light_transmittance_mean(scene: Scene, light, x) -> np.ndarray:
+    """T along the light's mean direction (normalized vector form factor) to its plane."""
     w = vector_form_factor(light.vertices - x)
     lw = np.linalg.norm(w)
     if lw == 0.0:
@@ -32,10 +102,22 @@ def light_transmittance(scene: Scene, light, x, rule: str = "centroid") -> np.nd
     c = np.dot(nl, w)
     if c * h < 0.0:  # back face of a two-sided light
         w, c = -w, -c
-    # r = h / c, at most the centroid distance (see airlight.glsl)
+    # r = h / c, at most the centroid distance (see light_transmittance.glsl)
     r_c = np.linalg.norm(light.centroid - x)
     r = h / c if abs(h) < r_c * abs(c) else r_c
     return rc.transmittance(scene, x, x + r * w)
+
+
+def light_transmittance(scene: Scene, light, x, rule: str = "centroid", direction=None, g: float = 0.0,
+                        weighting: str = "phase") -> np.ndarray:
+    """T(A) seen from x (light_transmittance.glsl): to the centroid (the paper), along the light's
+    mean direction, or by the fan rule weighted by HG about `direction` (the camera ray's d) or
+    by the cosine about `direction` (a surface normal)."""
+    if rule == "fan-rule":
+        return light_transmittance_fan(scene, light, x, direction, g, weighting)
+    if rule == "mean-direction":
+        return light_transmittance_mean(scene, light, x)
+    return rc.transmittance(scene, x, light.centroid)
 
 
 def equiangular_node(o, d, iv, c, radius, k, N):
@@ -47,12 +129,31 @@ def equiangular_node(o, d, iv, c, radius, k, N):
     return tc + D * np.tan(th), (b - a) / N * D / np.cos(th) ** 2
 
 
-def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes="uniform",
-             light_T="centroid") -> np.ndarray:
+def options(scene: Scene, nodes=None, light_T=None, peak=None) -> tuple[str, str, str]:
+    """The accuracy switches: explicit values, else the scene's (render.nodes, .light_T, .peak)."""
+    return (scene.nodes if nodes is None else nodes, scene.light_T if light_T is None else light_T,
+            scene.peak if peak is None else peak)
+
+
+def uses_peak_table(scene: Scene, peak: str) -> bool:
+    """The two-lobe peak table replaces the shipped one for the affine form only."""
+    return peak == "two" and scene.form == "affine"
+
+
+def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=None,
+             light_T=None, peak=None) -> np.ndarray:
     """sigma_s * quadrature of T(0,t) sum_l Le T(A) integral_A p (Algorithm 1; see airlight.glsl)."""
+    nodes, light_T, peak = options(scene, nodes, light_T, peak)
     if iv[1] <= iv[0] or N < 1:
         return np.zeros(3)
-    params = load_ltsd(scene.form).params(g) if params is None else params
+    if uses_peak_table(scene, peak):
+        from .peak import load_peak, ltsd_integral_peak_local
+
+        rows, lobe2 = load_peak().params(g)
+        integral = lambda P: ltsd_integral_peak_local(P, rows, lobe2)  # noqa: E731
+    else:
+        params = load_ltsd(scene.form).params(g) if params is None else params
+        integral = lambda P: ltsd_integral_local(P, params, "affine")  # noqa: E731
     F = local_frame(-d)
     dt = (iv[1] - iv[0]) / N
     total = np.zeros(3)
@@ -67,41 +168,44 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes="un
             x = o + t * d
             if not rc.light_reaches(light, x):
                 continue
-            f = ltsd_integral_local((light.vertices - x) @ F.T, params, "affine")
-            s_sum += w * f * rc.transmittance_ray(scene, iv, t) * light_transmittance(scene, light, x, light_T)
+            f = integral((light.vertices - x) @ F.T)
+            s_sum += w * f * rc.transmittance_ray(scene, iv, t) * light_transmittance(scene, light, x, light_T, d, g)
         total += light.radiance * s_sum
     return scene.medium.sigma_s * total
 
 
-def surface_radiance(scene: Scene, x, n, v, obj_id: int) -> np.ndarray:
-    """Surface term of Algorithm 1: sum_l Le T(A) ltc_shade (diffuse + GGX LTC), surface.glsl's twin."""
+def surface_radiance(scene: Scene, x, n, v, obj_id: int, light_T=None) -> np.ndarray:
+    """Surface term of Algorithm 1: sum_l Le T(A) ltc_shade (diffuse + GGX LTC), surface.glsl's twin
+    (T(A) by the rule light_T, the fan rule cosine-weighted about the normal n)."""
     from .ltc import ltc_shade
 
+    light_T = scene.light_T if light_T is None else light_T
     m = scene.objects[obj_id].material
     L = np.zeros(3)
     for light in scene.lights:
         if not rc.light_reaches(light, x):
             continue
         f = ltc_shade(light.vertices - x, n, v, m.albedo, m.roughness, m.f0, True)
-        L += light.radiance * f * rc.transmittance(scene, x, light.centroid)
+        L += light.radiance * f * light_transmittance(scene, light, x, light_T, n, 0.0, "cosine")
     return L
 
 
-def pixel_total(scene: Scene, px: int, py: int) -> np.ndarray:
+def pixel_total(scene: Scene, px: int, py: int, *, nodes=None, light_T=None, peak=None) -> np.ndarray:
     """The whole LTSD pixel as ltsd_main.frag computes it (mode full)."""
-    A, h, o, d, iv = pixel(scene, px, py)
+    nodes, light_T, peak = options(scene, nodes, light_T, peak)
+    A, h, o, d, iv = pixel(scene, px, py, nodes=nodes, light_T=light_T, peak=peak)
     if h.kind == 1:
-        A = A + rc.transmittance_ray(scene, iv, h.t) * surface_radiance(scene, o + h.t * d, h.n, -d, h.id)
+        A = A + rc.transmittance_ray(scene, iv, h.t) * surface_radiance(scene, o + h.t * d, h.n, -d, h.id, light_T)
     elif h.kind == 2 and rc.light_reaches(scene.lights[h.id], o):
         A = A + rc.transmittance_ray(scene, iv, h.t) * scene.lights[h.id].radiance
     return A
 
 
-def pixel(scene: Scene, px: int, py: int, *, width=None, height=None, nodes="uniform", light_T="centroid"):
+def pixel(scene: Scene, px: int, py: int, *, width=None, height=None, nodes=None, light_T=None, peak=None):
     """(air-light, hit) for pixel (px, py) counted from the top-left, as the shader sees it."""
     width, height = width or scene.width, height or scene.height
     o, d = camera_ray(scene, width, height, px, py)
     h = rc.ray_cast(scene, o, d)
     t_end = scene.medium.max_distance if h.kind == 0 else h.t
     iv = rc.medium_interval(scene, o, d, t_end)
-    return airlight(scene, o, d, iv, scene.N, scene.g, nodes=nodes, light_T=light_T), h, o, d, iv
+    return airlight(scene, o, d, iv, scene.N, scene.g, nodes=nodes, light_T=light_T, peak=peak), h, o, d, iv

@@ -8,6 +8,7 @@ import tomllib
 from pathlib import Path
 
 from .errors import UserError
+from .scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 
 
 def parse_set(items) -> dict:
@@ -29,7 +30,7 @@ def scene_from_args(args):
     from .scene import SceneError, load_scene
 
     overrides = parse_set(getattr(args, "set", None))
-    for name in ("width", "height", "N", "g", "exposure", "tone", "form", "mode"):
+    for name in ("width", "height", "N", "g", "exposure", "tone", "form", "mode", "nodes", "light_T", "peak"):
         value = getattr(args, name, None)
         if value is not None:
             overrides[name] = value
@@ -50,6 +51,14 @@ def add_scene_options(p):
     p.add_argument("--mode", choices=("full", "airlight", "surface"))
     p.add_argument("--exposure", type=float, help="stops")
     p.add_argument("--tone", choices=("linear", "reinhard", "aces"))
+    # accuracy switches (issue 10, docs/accuracy.md): render.nodes / render.light_T / render.peak
+    p.add_argument("--nodes", choices=NODES, help="quadrature nodes along the ray: uniform trapezoid (the paper) "
+                                                   "or equiangular toward each light")
+    p.add_argument("--light-T", dest="light_T", choices=LIGHT_TRANSMITTANCE,
+                   help="light transmittance T(A): to the centroid (the paper), along the mean direction, "
+                        "or the fan rule over the light")
+    p.add_argument("--peak", choices=PEAK_LOBES, help="LTC lobes on the HG peak side (affine form): one (the "
+                                                       "shipped table) or two (ltsd_hg_peak2.npz, |g| >= 0.64)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override any scene key, e.g. --set medium.sigma_s=0.3")
 
 

@@ -44,8 +44,21 @@ def shader_digest() -> str:
     return hashlib.sha256(compose(read_glsl("mc_main.frag"), main_name="mc_main.frag").text.encode()).hexdigest()[:16]
 
 
+LTSD_ONLY_KEYS = ("nodes", "light_T", "peak")  # render.* accuracy switches of the LTSD pass (issue 10)
+
+
+def mc_raw(scene) -> dict:
+    """The scene's TOML data without the LTSD-only accuracy switches, which the Monte Carlo
+    reference ignores: `ltsd compare --light-T ...` reuses the cached reference (and the keys
+    of scenes without those switches are unchanged)."""
+    r = scene.raw.get("render")
+    if not isinstance(r, dict) or not any(k in r for k in LTSD_ONLY_KEYS):
+        return scene.raw
+    return {**scene.raw, "render": {k: v for k, v in r.items() if k not in LTSD_ONLY_KEYS}}
+
+
 def reference_key(scene, settings, spp: int, batches: int, seed: int) -> str:
-    doc = {"scene": scene.raw, "width": scene.width, "height": scene.height, "mode": scene.mode,
+    doc = {"scene": mc_raw(scene), "width": scene.width, "height": scene.height, "mode": scene.mode,
            "settings": settings.key(), "spp": spp, "batches": batches, "seed": seed, "shader": shader_digest()}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()[:24]
 
@@ -143,7 +156,7 @@ def compare_scene(renderer, scene, *, spp: int = 1024, batches: int = 8, use_cac
     t_ltsd = time.perf_counter() - t
     rows = DECOMPOSITION if decomposition else DECOMPOSITION[1:2]
     out = {"scene": scene.source, "width": scene.width, "height": scene.height, "N": scene.N, "g": scene.g,
-           "spp": spp, "batches": batches, "ltsd_seconds": t_ltsd, "errors": {}, "references": {}}
+           "nodes": scene.nodes, "light_T": scene.light_T, "peak": scene.peak, "spp": spp, "batches": batches, "ltsd_seconds": t_ltsd, "errors": {}, "references": {}}
     images = {"ltsd": ltsd_img}
     for key, label, kw in rows:
         ref, se_y, info = converged_reference(renderer, scene, MCSettings(**kw), spp, batches, use_cache=use_cache,
@@ -186,12 +199,19 @@ def cmd_compare(args) -> int:
     res = compare_scene(r, scene, spp=args.spp, batches=args.batches, use_cache=not args.no_cache, progress=True)
     fig, imgs = res["figures"], res["images"]
     fig.update(_table_meta())
-    print(f"{Path(scene.source).name}: {scene.width}x{scene.height}, LTSD N={scene.N}, MC {args.spp} spp "
+    print(f"{Path(scene.source).name}: {scene.width}x{scene.height}, LTSD N={scene.N} (nodes {scene.nodes}, "
+          f"T(A) {scene.light_T}, peak lobes {scene.peak}), MC {args.spp} spp "
           f"({args.batches} batches); LTSD table {fig['ltsd_table']}{' (PLACEHOLDER)' if fig['ltsd_table_placeholder'] else ''}")
     print(f"{'LTSD against':38s} {'rel.RMSE':>9s} {'debiased':>9s} {'mean rel':>9s} {'p99 rel':>9s} {'ref noise':>9s}")
     for key, e in fig["errors"].items():
         print(f"{e['against']:38s} {e['rel_rmse']:9.2%} {e['rel_rmse_debiased']:9.2%} {e['mean_rel_error']:9.2%} "
               f"{e['p99_rel_error']:9.2%} {e['reference_noise_rel_rmse']:9.2%}")
+    er = fig["errors"]
+    if "phase_fit_and_quadrature" in er:  # issue 10: the part of the error the light transmittance T(A) adds
+        fig["T_attributable_rel_rmse"] = {k: er["plus_centroid_transmittance"][k] - er["phase_fit_and_quadrature"][k]
+                                          for k in ("rel_rmse", "rel_rmse_debiased")}
+        d = fig["T_attributable_rel_rmse"]
+        print(f"{'T(A)-attributable (exact-T minus T(A) MC)':38s} {d['rel_rmse']:9.2%} {d['rel_rmse_debiased']:9.2%}")
     out = Path(args.out or f"compare_{Path(scene.source).stem}")
     out.mkdir(parents=True, exist_ok=True)
     from .image import atomic_write, save_image
@@ -241,7 +261,7 @@ def measure_accuracy(renderer, name: str, width: int, height: int, spp: int, bat
 
 def scene_hash(scene) -> str:
     """Hash of what a reference image depends on in the scene: its TOML content and size."""
-    doc = {"scene": scene.raw, "width": scene.width, "height": scene.height, "mode": scene.mode}
+    doc = {"scene": mc_raw(scene), "width": scene.width, "height": scene.height, "mode": scene.mode}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()[:24]
 
 

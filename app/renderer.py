@@ -44,8 +44,11 @@ class Renderer:
     def table_textures(self, form: str) -> tuple[dict, dict]:
         """(sampler name -> texture, other uniforms) for the LTSD table of `form` and the LTC tables."""
         if form not in self._textures:
-            t, ltc = load_ltsd(form), load_ltc()
-            self._textures[form] = ({**t.textures(self.ctx), **ltc.textures(self.ctx)}, {**t.uniforms(), **ltc.uniforms()})
+            from .peak import load_peak
+
+            t, ltc, pk = load_ltsd(form), load_ltc(), load_peak()  # pk: the two-lobe peak table (issue 10)
+            self._textures[form] = ({**t.textures(self.ctx), **ltc.textures(self.ctx), "u_ltsd_peak": pk.texture(self.ctx)},
+                                    {**t.uniforms(), **ltc.uniforms(), "u_ltsd_peak_grid": (float(pk.g[0]), float(pk.g[-1]))})
         return self._textures[form]
 
     def target(self, width: int, height: int):
@@ -113,21 +116,30 @@ class Renderer:
             raise RenderError(f"{bad} pixels came out non-finite; this is a bug — please report the scene")
         return img
 
-    def ltsd_uniforms(self, scene: Scene, nodes: str = "uniform", light_T: str = "centroid") -> dict:
-        from .airlight import LIGHT_TRANSMITTANCE, NODES
+    def ltsd_uniforms(self, scene: Scene, nodes: str | None = None, light_T: str | None = None,
+                      peak: str | None = None) -> dict:
+        """Uniforms of the LTSD pass; the accuracy switches (issue 10) default to the scene's
+        render.nodes / render.light_T / render.peak."""
+        from .airlight import options, uses_peak_table
+        from .scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 
         # issue 8: |g| beyond the table's g_max is clamped by ltsd_fetch; say so (GClampWarning)
         check_g_range(scene, load_ltsd(scene.form).g_max)
-        if nodes not in NODES or light_T not in LIGHT_TRANSMITTANCE:
-            raise ValueError(f"nodes must be one of {NODES} and light_T one of {LIGHT_TRANSMITTANCE}")
+        nodes, light_T, peak = options(scene, nodes, light_T, peak)
+        if nodes not in NODES or light_T not in LIGHT_TRANSMITTANCE or peak not in PEAK_LOBES:
+            raise ValueError(f"nodes must be one of {NODES}, light_T one of {LIGHT_TRANSMITTANCE} "
+                             f"and peak one of {PEAK_LOBES}")
         return {"u_N": int(scene.N), "u_g": float(scene.g), "u_mode": MODES.index(scene.mode),
-                "u_nodes": NODES.index(nodes), "u_light_T": LIGHT_TRANSMITTANCE.index(light_T)}
+                "u_nodes": NODES.index(nodes), "u_light_T": LIGHT_TRANSMITTANCE.index(light_T),
+                "u_peak": int(uses_peak_table(scene, peak))}
 
     def render(self, scene: Scene, **options) -> np.ndarray:
         """(H, W, 3) float32 linear radiance of `scene` by the LTSD method (Algorithm 1).
 
         options: nodes ("uniform" trapezoid | "equiangular"), light_T ("centroid" |
-        "mean-direction"): the accuracy switches of airlight.glsl."""
+        "mean-direction" | "fan-rule"), peak ("one" | "two" lobes on the peak side): the
+        accuracy switches of airlight.glsl (issue 10); each defaults to the scene's
+        render.nodes / render.light_T / render.peak."""
         w, h = scene.width, scene.height
         prog = self.program("ltsd_main.frag")
         fbo = self.draw(prog, scene, w, h, self.ltsd_uniforms(scene, **options))

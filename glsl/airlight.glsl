@@ -7,39 +7,24 @@
 // 1 = N equiangular nodes per light (Kulla & Fajardo 2012 made deterministic: the midpoint
 // rule in the angle subtended at the light's centre, whose density ~ 1/distance^2 follows
 // the in-scatter's falloff; nodes per light, since the integrand is a sum over lights).
-// Light transmittance T(A) (u_light_T): 0 = exp(-sigma_t |x - centroid|) (the paper);
-// 1 = exp(-sigma_t r) with r the distance to the light's plane along the light's mean
-// direction seen from x (normalized vector form factor: the solid-angle-weighted mean).
+// Light transmittance T(A) (u_light_T; light_transmittance.glsl): 0 = to the centroid (the
+// paper); 1 = along the light's mean direction; 2 = the fan rule, a phase-weighted 3n-point
+// quadrature of the exact transmittance over the light.
+//
+// Phase integral (u_peak): 0 = the shipped one-lobe LTSD table; 1 = the two-lobe peak table
+// (a second LTC lobe on the peak hemisphere for |g| >= g_on, ltsd_peak.glsl).
 //
 // Frame: world space in, local frame z = wo = -d inside. wo is constant along the ray, so the
 // frame and the table lookup (g) are hoisted out of the loop, and a light polygon relative to
 // x(t) = o + t d is its polygon relative to o shifted by +t along local z.
 
 #include "ltsd_table.glsl"
+#include "ltsd_peak.glsl"
 #include "medium.glsl"
+#include "light_transmittance.glsl"
 
 uniform int u_nodes;    // 0 uniform trapezoid (paper), 1 equiangular midpoint
-uniform int u_light_T;  // 0 centroid distance (paper), 1 mean-direction distance
-
-// T(A) for light l seen from x; P is the light relative to x in a frame F (columns = axes in
-// world space; identity for world orientation).
-vec3 light_transmittance(int l, vec3 x, vec3 P[POLY_MAX], int n, mat3 F) {
-    if (u_light_T == 0) return transmittance(x, u_light_centroid[l].xyz);
-    vec3 w = vector_form_factor(P, n);
-    float lw = length(w);
-    if (lw == 0.0) return transmittance(x, u_light_centroid[l].xyz);
-    w = F * (w / lw);  // world-space mean direction (sign: toward the light, see below)
-    vec3 nl = u_light_normal[l].xyz;
-    float h = u_light_normal[l].w - dot(nl, x);  // signed distance from x to the plane along nl
-    float c = dot(nl, w);
-    if (c * h < 0.0) { w = -w; c = -c; }         // back face of a two-sided light: flip
-    // r = h / c, at most the centroid distance: the mean direction leans toward the light's near
-    // side, and near the light's plane (h, c -> 0, the vector form factor ill-conditioned) this
-    // falls back to the paper's rule
-    float r_c = length(u_light_centroid[l].xyz - x);
-    float r = abs(h) < r_c * abs(c) ? h / c : r_c;
-    return transmittance(x, x + r * w);
-}
+uniform int u_peak;     // 0 the shipped one-lobe table, 1 the two-lobe peak table (ltsd_peak.glsl)
 
 // Equiangular node k of N for the light centred at c, on the ray segment iv: (t, weight).
 vec2 equiangular_node(vec3 o, vec3 d, vec2 iv, vec3 c, float radius, int k, int N) {
@@ -54,8 +39,9 @@ vec2 equiangular_node(vec3 o, vec3 d, vec2 iv, vec3 c, float radius, int k, int 
 vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
     if (iv.y <= iv.x || N < 1) return vec3(0.0);
     mat3 F = local_frame(-d);
-    vec3 upper, lower;
-    ltsd_fetch(g, upper, lower);
+    vec3 upper, lower, upper2 = vec3(1.0, 0.0, 0.0), lower2 = vec3(1.0, 0.0, 0.0);
+    if (u_peak == 1) ltsd_peak_fetch(g, upper, lower, upper2, lower2);
+    else ltsd_fetch(g, upper, lower);
     float dt = (iv.y - iv.x) / float(N);
     vec3 total = vec3(0.0);
     for (int l = 0; l < MAX_LIGHTS; ++l) {
@@ -80,8 +66,9 @@ vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
             if (!light_reaches(l, x)) continue;
             vec3 P[POLY_MAX];
             for (int k = 0; k < POLY_MAX; ++k) P[k] = P0[k] + vec3(0.0, 0.0, t);
-            float f = ltsd_integral(P, n, upper, lower, FORM_AFFINE);
-            sum += w * f * transmittance_ray(iv, t) * light_transmittance(l, x, P, n, F);
+            float f = u_peak == 1 ? ltsd_integral_peak(P, n, upper, lower, upper2, lower2)
+                                  : ltsd_integral(P, n, upper, lower, FORM_AFFINE);
+            sum += w * f * transmittance_ray(iv, t) * light_transmittance_T(l, x, P, n, F, d, g, WEIGHT_PHASE);
         }
         total += u_light_radiance[l].rgb * sum;
     }

@@ -1,8 +1,9 @@
 // surface.glsl — direct lighting of an opaque surface point by every polygonal light
-// (analyticSurface of Algorithm 1), times the analytic light transmittance T(A).
+// (analyticSurface of Algorithm 1), times the light transmittance T(A) (u_light_T).
 // World space in; the BRDF integral itself is done by ltc.glsl in the tangent frame.
 
 #include "medium.glsl"
+#include "light_transmittance.glsl"
 #include "ltc.glsl"
 
 vec3 surface_radiance(vec3 x, vec3 N, vec3 V, int obj) {
@@ -14,7 +15,8 @@ vec3 surface_radiance(vec3 x, vec3 N, vec3 V, int obj) {
         vec3 P[POLY_MAX];
         int n = light_polygon(l, x, P);
         vec3 f = ltc_shade(P, n, N, V, m0.rgb, m0.a, m1.rgb, true);
-        L += u_light_radiance[l].rgb * f * transmittance(x, u_light_centroid[l].xyz);
+        // T(A) by the selected rule (light_transmittance.glsl), cosine-weighted about the normal
+        L += u_light_radiance[l].rgb * f * light_transmittance_T(l, x, P, n, mat3(1.0), N, 0.0, WEIGHT_COSINE);
     }
     return L;
 }

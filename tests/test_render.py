@@ -75,27 +75,29 @@ def test_airlight_matches_numpy_algorithm1_on_many_pixels():
     assert count >= 50 and worst <= 1e-3
 
 
-@pytest.mark.parametrize("nodes,light_T,tol", [
-    ("equiangular", "centroid", 1e-3),
+@pytest.mark.parametrize("nodes,light_T,peak,tol", [
+    ("equiangular", "centroid", "one", 1e-3),
     # The mean direction is the normalized vector form factor: near a light's plane (seen edge-on)
     # float32 cancellation in that edge sum limits the shader to ~2% of such a light's share.
-    ("uniform", "mean-direction", 2e-2),
+    ("uniform", "mean-direction", "one", 2e-2),
+    ("uniform", "fan-rule", "one", 1e-3),  # no vector form factor: well conditioned (measured 1.6e-4)
+    ("uniform", "centroid", "two", 1e-3),  # two-lobe peak table (measured 3.6e-4 at g = 0.95)
 ])
-def test_accuracy_switches_match_numpy(nodes, light_T, tol):
+def test_accuracy_switches_match_numpy(nodes, light_T, peak, tol):
     from ltsd.renderer import default_renderer
 
     rng = np.random.default_rng(3)
     worst, count = 0.0, 0
     for name, g in zip(["default", "halo", "coloured_lights", "stress_big_light"], [0.5, 0.9, 0.4, 0.3]):
         s = small(name, mode="airlight", N=8, g=g)
-        img = default_renderer().render(s, nodes=nodes, light_T=light_T)
+        img = default_renderer().render(s, nodes=nodes, light_T=light_T, peak=peak)
         for _ in range(13):
             px, py = int(rng.integers(W)), int(rng.integers(H))
-            ref = al.pixel(s, px, py, nodes=nodes, light_T=light_T)[0]
+            ref = al.pixel(s, px, py, nodes=nodes, light_T=light_T, peak=peak)[0]
             if ref.max() > 1e-7:
                 worst = max(worst, float(np.max(np.abs(img[py, px] - ref) / np.maximum(ref, 1e-3 * ref.max()))))
                 count += 1
-    print(f"\nnodes={nodes}, light_T={light_T}: {count} pixels, max rel. diff vs numpy twin {worst:.2e}")
+    print(f"\nnodes={nodes}, light_T={light_T}, peak={peak}: {count} pixels, max rel. diff vs numpy twin {worst:.2e}")
     assert count >= 40 and worst <= tol
 
 

@@ -1,0 +1,190 @@
+"""Issue 10 study: accuracy beyond the paper at (nearly) equal cost, measured as `ltsd compare`
+measures it, on every shipped scene (the showcase scenes and the stress_* scenes).
+
+    python -m ltsd.accuracy_study [SCENES...] [--width 96 --height 54 --spp 1024 --frames 5]
+                                  [--json docs/accuracy_study.json] [--markdown docs/accuracy_tables.md]
+
+Per scene: the two unshadowed Monte Carlo references of `ltsd compare`'s decomposition
+(ltsd.mc_commands.converged_reference, same cache, same seeds): "T(A) MC" (Algorithm 1's
+centroid transmittance; LTSD's error against it is phase fit + quadrature) and "exact-T MC"
+(exact per-direction transmittance; the main figure). For each LTSD variant (the accuracy
+switches render.nodes / render.light_T / render.peak and N):
+- rel. RMSE (raw and debiased: the reference's own noise removed) and the 99th-percentile
+  per-pixel relative error against both references (ltsd.mc_commands.error_metrics);
+- the T(A)-attributable error: rel. RMSE against exact-T MC minus rel. RMSE against T(A) MC;
+- frame time: median over interleaved frames of the LTSD pass at the study size, wall clock
+  and process CPU time (llvmpipe's threads included; on a shared machine the CPU time is the
+  steadier measure of cost), and the ratio to the paper variant's CPU time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+PAPER = dict(N=32, nodes="uniform", light_T="centroid", peak="one")
+VARIANTS = {
+    # name: (LTSD overrides, item)
+    "paper": (PAPER, "baseline"),
+    "T mean-direction": ({**PAPER, "light_T": "mean-direction"}, "T"),
+    "T fan-rule": ({**PAPER, "light_T": "fan-rule"}, "T"),
+    "uniform N=8": ({**PAPER, "N": 8}, "nodes"),
+    "equiangular N=8": ({**PAPER, "N": 8, "nodes": "equiangular"}, "nodes"),
+    "equiangular N=32": ({**PAPER, "nodes": "equiangular"}, "nodes"),
+    "peak two-lobe": ({**PAPER, "peak": "two"}, "peak"),
+    "new defaults": ({**PAPER, "light_T": "fan-rule", "peak": "two"}, "defaults"),
+    "new defaults N=8": ({**PAPER, "N": 8, "light_T": "fan-rule", "peak": "two"}, "defaults"),
+}
+REFS = ("phase_fit_and_quadrature", "plus_centroid_transmittance")
+
+
+def _frame_times(r, scenes: dict, frames: int) -> dict:
+    """{name: (wall median, cpu median)} of the LTSD pass, variants interleaved frame by frame."""
+    prog = r.program("ltsd_main.frag")
+    unis = {k: r.ltsd_uniforms(s) for k, s in scenes.items()}
+
+    def once(s, u):
+        c, t = time.process_time(), time.perf_counter()
+        r.draw(prog, s, s.width, s.height, u)
+        r.ctx.finish()
+        return time.perf_counter() - t, time.process_time() - c
+
+    for k, s in scenes.items():
+        once(s, unis[k])  # warm-up
+    acc = {k: [] for k in scenes}
+    for _ in range(frames):
+        for k, s in scenes.items():
+            acc[k].append(once(s, unis[k]))
+    return {k: tuple(float(x) for x in np.median(np.array(v), axis=0)) for k, v in acc.items()}
+
+
+def study_scene(r, name: str, width: int, height: int, spp: int, batches: int, frames: int,
+                variants=VARIANTS, progress=False) -> dict:
+    from .mc import MCSettings
+    from .mc_commands import DECOMPOSITION, converged_reference, error_metrics
+    from .scene import load_scene
+
+    base = load_scene(name).with_overrides(width=width, height=height)
+    refs = {}
+    for key, label, kw in DECOMPOSITION:
+        if key in REFS:
+            ref, se, info = converged_reference(r, base, MCSettings(**kw), spp, batches, progress=progress)
+            refs[key] = (ref, se, label, info)
+    scenes = {v: base.with_overrides(**over) for v, (over, _) in variants.items()}
+    out = {"scene": name, "g": base.g, "width": width, "height": height, "spp": spp, "batches": batches,
+           "references": {k: {"against": v[2], "cached": v[3]["cached"], "seconds": v[3]["seconds"]} for k, v in refs.items()},
+           "variants": {}}
+    for v, s in scenes.items():
+        img = r.render(s)
+        e = {k: error_metrics(img, ref, se) for k, (ref, se, _, _) in refs.items()}
+        t_attr = {m: e["plus_centroid_transmittance"][m] - e["phase_fit_and_quadrature"][m]
+                  for m in ("rel_rmse", "rel_rmse_debiased")}
+        out["variants"][v] = {"options": variants[v][0], "item": variants[v][1], "errors": e, "T_attributable": t_attr}
+    times = _frame_times(r, scenes, frames)
+    base_cpu = times["paper"][1] if "paper" in times else None
+    for v, (wall, cpu) in times.items():
+        out["variants"][v]["frame"] = {"wall_s": wall, "cpu_s": cpu, "cpu_ratio": cpu / base_cpu if base_cpu else None}
+    return out
+
+
+def _pct(x, d=1):
+    return "—" if x is None else f"{100 * x:.{d}f}%"
+
+
+def markdown(doc: dict) -> str:
+    """The tables of docs/accuracy.md: per item, per scene, before (paper) / after."""
+    scenes = doc["scenes"]
+    L = []
+
+    def row_metrics(v, ref="plus_centroid_transmittance"):
+        e = v["errors"][ref]
+        return f"{_pct(e['rel_rmse'])} ({_pct(e['rel_rmse_debiased'])}) | {_pct(e['p99_rel_error'])}"
+
+    def ft(v):
+        f = v["frame"]
+        return f"{1000 * f['wall_s']:.0f} / {1000 * f['cpu_s']:.0f} ms ({f['cpu_ratio']:.2f}x)"
+
+    L.append("### Item 1 — light transmittance T(A)\n")
+    L.append("LTSD N = 32 uniform, one-lobe table; errors against the exact-transmittance MC. "
+             "T(A)-attributable = rel. RMSE vs exact-T MC minus rel. RMSE vs T(A) MC (raw; debiased in brackets).\n")
+    L.append("| scene | T(A) rule | rel. RMSE (debiased) | p99 rel. err. | T(A)-attributable | reduction | frame wall / CPU (CPU vs paper) |")
+    L.append("|---|---|---|---|---|---|---|")
+    for name, sc in scenes.items():
+        V = sc["variants"]
+        base = V["paper"]["T_attributable"]
+        for v, label in (("paper", "centroid (paper)"), ("T mean-direction", "mean direction"), ("T fan-rule", "fan rule")):
+            ta = V[v]["T_attributable"]
+            red = "—" if v == "paper" else (f"{base['rel_rmse'] / ta['rel_rmse']:.1f}x" if ta["rel_rmse"] > 1e-4 else "> 100x")
+            L.append(f"| {name} | {label} | {row_metrics(V[v])} | {_pct(ta['rel_rmse'], 2)} ({_pct(ta['rel_rmse_debiased'], 2)}) | {red} | {ft(V[v])} |")
+    L.append("\n### Item 2 — quadrature nodes along the ray\n")
+    L.append("Centroid T(A), one-lobe table. Errors against the T(A) MC (phase fit + quadrature only) and against the exact-T MC.\n")
+    L.append("| scene | nodes | vs T(A) MC: rel. RMSE (debiased) / p99 | vs exact-T MC: rel. RMSE (debiased) / p99 | frame wall / CPU (CPU vs paper) |")
+    L.append("|---|---|---|---|---|")
+    for name, sc in scenes.items():
+        V = sc["variants"]
+        for v, label in (("paper", "uniform N=32 (paper)"), ("uniform N=8", "uniform N=8"), ("equiangular N=8", "equiangular N=8"),
+                         ("equiangular N=32", "equiangular N=32")):
+            L.append(f"| {name} | {label} | {row_metrics(V[v], 'phase_fit_and_quadrature')} | {row_metrics(V[v])} | {ft(V[v])} |")
+    L.append("\n### Item 3 — the forward peak (render level)\n")
+    L.append("LTSD N = 32 uniform, centroid T(A); one-lobe (shipped) vs two-lobe peak table.\n")
+    L.append("| scene | g | peak lobes | vs T(A) MC: rel. RMSE (debiased) / p99 | vs exact-T MC: rel. RMSE (debiased) / p99 | frame wall / CPU (CPU vs paper) |")
+    L.append("|---|---|---|---|---|---|")
+    for name, sc in scenes.items():
+        V = sc["variants"]
+        for v, label in (("paper", "one (shipped)"), ("peak two-lobe", "two")):
+            L.append(f"| {name} | {sc['g']:g} | {label} | {row_metrics(V[v], 'phase_fit_and_quadrature')} | {row_metrics(V[v])} | {ft(V[v])} |")
+    L.append("\n### All together — the new defaults\n")
+    L.append("| scene | variant | vs exact-T MC: rel. RMSE (debiased) | p99 rel. err. | frame wall / CPU (CPU vs paper) |")
+    L.append("|---|---|---|---|---|")
+    for name, sc in scenes.items():
+        V = sc["variants"]
+        for v, label in (("paper", "paper: uniform N=32, centroid T(A), one lobe"),
+                         ("new defaults", "new defaults: uniform N=32, fan rule, two lobes"),
+                         ("new defaults N=8", "new defaults at N=8")):
+            L.append(f"| {name} | {label} | {row_metrics(V[v])} | {ft(V[v])} |")
+    return "\n".join(L)
+
+
+def main(argv=None) -> int:
+    from .gl import describe
+    from .mc_commands import shipped_scenes
+    from .renderer import default_renderer
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("scenes", nargs="*")
+    ap.add_argument("--width", type=int, default=96)
+    ap.add_argument("--height", type=int, default=54)
+    ap.add_argument("--spp", type=int, default=1024)
+    ap.add_argument("--batches", type=int, default=8)
+    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--json", default="docs/accuracy_study.json")
+    ap.add_argument("--markdown", default=None, help="also write the tables here")
+    args = ap.parse_args(argv)
+    r = default_renderer()
+    names = args.scenes or shipped_scenes()
+    path = Path(args.json)
+    doc = json.loads(path.read_text()) if path.is_file() else {}
+    doc.update({"generated_by": "python -m ltsd.accuracy_study", "renderer": describe(r.ctx)["renderer"],
+                "size": [args.width, args.height], "spp": args.spp, "batches": args.batches, "frames": args.frames})
+    doc.setdefault("scenes", {})
+    for name in names:
+        t = time.perf_counter()
+        doc["scenes"][name] = study_scene(r, name, args.width, args.height, args.spp, args.batches, args.frames, progress=True)
+        V = doc["scenes"][name]["variants"]
+        print(f"{name:18s} ({time.perf_counter() - t:.0f} s) " + "  ".join(
+            f"{k}: {V[k]['errors']['plus_centroid_transmittance']['rel_rmse']:.2%}" for k in V), flush=True)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(doc, indent=1) + "\n")
+    md = markdown(doc)
+    print(md)
+    if args.markdown:
+        Path(args.markdown).write_text(md + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

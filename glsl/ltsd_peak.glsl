@@ -1,0 +1,44 @@
+// ltsd_peak.glsl — the two-lobe peak table (issue 10, item 3): the LTSD closed form with a second
+// LTC lobe on the hemisphere holding the HG forward peak; numpy twin: ltsd/peak.py
+// (PeakTable.params, ltsd_integral_peak_local).
+//
+// Per hemisphere: integral_{A_h} p ~ a_h S(A_h) + b_h E(M_h^-1 A_h) + c_h E(N_h^-1 A_h), with
+// M_h = diag(alpha_h, alpha_h, 1), N_h = diag(beta_h, beta_h, 1); c_h = 0 on the tail side and
+// for |g| < g_on (the table then holds the shipped one-lobe rows). Texture u_ltsd_peak: width n
+// (the g grid over [u_ltsd_peak_grid.x, .y]), height 4: rows 0-1 (alpha, a, b) upper/lower,
+// rows 2-3 (beta, c, 0) upper/lower; texel-centre linear interpolation from texelFetch reads.
+// The second form factor is computed only when a c_h is non-zero: g is uniform, so below g_on
+// the branch costs nothing.
+
+#include "ltsd_table.glsl"
+
+uniform sampler2D u_ltsd_peak;
+uniform vec2 u_ltsd_peak_grid;
+
+void ltsd_peak_fetch(float g, out vec3 upper, out vec3 lower, out vec3 upper2, out vec3 lower2) {
+    int n = textureSize(u_ltsd_peak, 0).x;
+    float u = clamp((g - u_ltsd_peak_grid.x) / (u_ltsd_peak_grid.y - u_ltsd_peak_grid.x), 0.0, 1.0) * float(n - 1);
+    int i0 = min(int(floor(u)), n - 2);
+    float t = u - float(i0);
+    upper = mix(texelFetch(u_ltsd_peak, ivec2(i0, 0), 0).xyz, texelFetch(u_ltsd_peak, ivec2(i0 + 1, 0), 0).xyz, t);
+    lower = mix(texelFetch(u_ltsd_peak, ivec2(i0, 1), 0).xyz, texelFetch(u_ltsd_peak, ivec2(i0 + 1, 1), 0).xyz, t);
+    upper2 = mix(texelFetch(u_ltsd_peak, ivec2(i0, 2), 0).xyz, texelFetch(u_ltsd_peak, ivec2(i0 + 1, 2), 0).xyz, t);
+    lower2 = mix(texelFetch(u_ltsd_peak, ivec2(i0, 3), 0).xyz, texelFetch(u_ltsd_peak, ivec2(i0 + 1, 3), 0).xyz, t);
+}
+
+// As ltsd_integral (affine rows), plus the second lobes (beta, c) of upper2 / lower2.
+float ltsd_integral_peak(vec3 P[POLY_MAX], int n, vec3 upper, vec3 lower, vec3 upper2, vec3 lower2) {
+    vec3 U[POLY_MAX];
+    int nu = clip_to_upper(P, n, U);
+    float Su = solid_angle(U, nu);
+    float Sl = max(solid_angle(P, n) - Su, 0.0);
+    vec2 E = split_form_factors(P, n, upper.x, lower.x);
+    float up = upper.y * Su + upper.z * E.x;
+    float lo = lower.y * Sl + lower.z * E.y;
+    if (upper2.y != 0.0 || lower2.y != 0.0) {
+        vec2 F = split_form_factors(P, n, upper2.x, lower2.x);
+        up += upper2.y * F.x;
+        lo += lower2.y * F.y;
+    }
+    return max(up, 0.0) + max(lo, 0.0);
+}

@@ -1,0 +1,174 @@
+"""Issue 10: the accuracy switches beyond the paper (docs/accuracy.md).
+
+- twins: the fan-rule T(A) on full pixels (air-light and the cosine-weighted surface term) and
+  the two-lobe peak table against their numpy twins;
+- the peak table itself: structure, energy shares, and its polygon-integral accuracy against the
+  brute-force HG integral (bounds from the measured table in fit_tables/reports/ltsd_peak.md);
+- the new defaults' accuracy at the render level, against the independent brute-force numpy
+  reference (ltsd.reference, exact per-direction transmittance) on a few pixels, with bounds
+  justified by docs/accuracy.md, and with the paper's options shown to miss the same bounds (so
+  these tests can fail).
+"""
+
+import numpy as np
+import pytest
+
+import ltsd
+from ltsd import airlight as al
+from ltsd import raycast as rc
+from ltsd.scene import ACCURACY_DEFAULTS, SceneError
+from ltsd.scene_pack import camera_ray
+
+W, H = 48, 27
+
+
+def small(name, **kw):
+    return ltsd.load_scene(name).with_overrides(width=W, height=H, **kw)
+
+
+def test_fan_rule_full_pixels_match_numpy():
+    """Air-light (phase-weighted fan rule) and surfaces (cosine-weighted fan rule) together."""
+    rng = np.random.default_rng(11)
+    worst, count = 0.0, 0
+    for name in ["default", "glossy_floor", "stress_big_light", "coloured_lights"]:
+        s = small(name, N=6, light_T="fan-rule")
+        img = ltsd.render(s)
+        for _ in range(10):
+            px, py = int(rng.integers(W)), int(rng.integers(H))
+            ref = al.pixel_total(s, px, py)
+            if ref.max() > 1e-7:
+                worst = max(worst, float(np.max(np.abs(img[py, px] - ref) / np.maximum(ref, 1e-3 * ref.max()))))
+                count += 1
+    print(f"\nfan-rule full pixels vs numpy twin on {count} pixels: max rel. diff {worst:.2e}")
+    assert count >= 30 and worst <= 1e-3
+
+
+def test_scene_keys_and_defaults():
+    s = ltsd.load_scene("default")
+    assert (s.nodes, s.light_T, s.peak) == (ACCURACY_DEFAULTS["nodes"], ACCURACY_DEFAULTS["light_T"], ACCURACY_DEFAULTS["peak"])
+    t = s.with_overrides(nodes="equiangular", light_T="mean-direction", peak="one")
+    assert (t.nodes, t.light_T, t.peak) == ("equiangular", "mean-direction", "one")
+    with pytest.raises(SceneError, match="light_T"):
+        s.with_overrides(light_T="exact")
+
+
+def test_compare_reference_key_ignores_ltsd_switches():
+    """`ltsd compare --light-T ...` reuses the MC reference: the switches do not enter its key."""
+    from ltsd.mc import MCSettings
+    from ltsd.mc_commands import reference_key, scene_hash
+
+    s = small("default")
+    t = s.with_overrides(nodes="equiangular", light_T="fan-rule", peak="two")
+    assert reference_key(s, MCSettings(), 64, 8, 1) == reference_key(t, MCSettings(), 64, 8, 1)
+    assert scene_hash(s) == scene_hash(t)
+    assert reference_key(s, MCSettings(), 64, 8, 1) != reference_key(s.with_overrides(g=0.3), MCSettings(), 64, 8, 1)
+
+
+# --------------------------------------------------------------------------- the peak table
+
+def test_peak_table_structure():
+    from ltsd.fit_tables import ltsd_model as M
+    from ltsd.peak import load_peak
+    from ltsd.tables import load_ltsd
+
+    pk, base = load_peak(), load_ltsd("affine")
+    assert np.array_equal(pk.g, base.g)
+    g_on = pk.meta["g_on"]
+    assert 0.55 < g_on < 0.75
+    two = np.abs(pk.g) >= g_on - 1e-12
+    # below g_on: exactly the shipped rows and no second lobe
+    assert np.array_equal(pk.rows[~two], base.rows[~two]) and np.all(pk.lobe2[~two, :, 1] == 0.0)
+    # tail side unchanged everywhere; the peak side carries the second lobe above g_on
+    for i in np.flatnonzero(two):
+        peak = 1 if pk.g[i] > 0 else 0
+        assert np.array_equal(pk.rows[i, 1 - peak], base.rows[i, 1 - peak]) and pk.lobe2[i, 1 - peak, 1] == 0.0
+        alpha, a, b = pk.rows[i, peak]
+        beta, c, _ = pk.lobe2[i, peak]
+        assert beta < alpha and c > 0.0
+        W_peak = M.hemisphere_energy(abs(float(pk.g[i])))[1]
+        assert abs(2 * np.pi * a + b + c - W_peak) <= 1e-9  # exact energy share
+    # mirror symmetry: the table at -g is the table at g with the hemispheres swapped
+    assert np.allclose(pk.rows[::-1], pk.rows[:, ::-1]) and np.allclose(pk.lobe2[::-1], pk.lobe2[:, ::-1])
+
+
+@pytest.mark.parametrize("g", [0.9, 0.95])
+def test_peak_table_polygon_integrals(g):
+    """Relative error of integral_A p over 120 quads of the fit report's family (brute-force HG
+    reference). Measured on these quads: two lobes p95 2.5% / 2.8% and max 3.7% / 3.6% at g = 0.9
+    / 0.95 (one lobe: p95 13% / 18%, max 26% / 41%). Bounds: p95 <= 3.5%, max <= 5%."""
+    from ltsd.fit_tables import ltsd_validate as V
+    from ltsd.fit_tables.ltsd_peak import total
+    from ltsd.peak import load_peak
+    from ltsd.tables import load_ltsd
+
+    quads, _ = V.quad_family(2025, 120)
+    prep = V.Prepared(quads)
+    ref = V.references(quads, [g], progress=False)[:, 0]
+    r2, l2 = load_peak().params(g)
+    e2 = np.abs(total(prep, r2[0], r2[1, 1], [(r2[1, 0], r2[1, 2]), (l2[1, 0], l2[1, 1])]) - ref) / ref
+    r1 = load_ltsd("affine").params(g)
+    e1 = np.abs(total(prep, r1[0], r1[1, 1], [(r1[1, 0], r1[1, 2])]) - ref) / ref
+    print(f"\ng = {g}: two lobes p95 {np.percentile(e2, 95):.2%} max {e2.max():.2%}; "
+          f"one lobe p95 {np.percentile(e1, 95):.2%} max {e1.max():.2%}")
+    assert np.percentile(e2, 95) <= 0.035 and e2.max() <= 0.05
+    assert np.percentile(e1, 95) > 0.035  # the bound separates the two models
+
+
+def test_peak_integral_twin_matches_closed_form_pieces():
+    """ltsd_integral_peak_local = the shipped closed form plus c E(N^-1 A) on the peak side."""
+    from ltsd.peak import load_peak, ltsd_integral_peak_local
+    from ltsd.phase import ltsd_integral_local, split_form_factors
+
+    rng = np.random.default_rng(5)
+    rows, lobe2 = load_peak().params(0.9)
+    for _ in range(50):
+        c = rng.normal(size=3)
+        c *= rng.uniform(0.5, 4.0) / np.linalg.norm(c)
+        u, v = np.cross(c, rng.normal(size=3)), None
+        u /= np.linalg.norm(u)
+        v = np.cross(c / np.linalg.norm(c), u)
+        P = np.array([c - u - v, c + u - v, c + u + v, c - u + v]) * 1.0
+        if np.dot(np.cross(P[1] - P[0], P[2] - P[0]), -P[0]) < 0:
+            P = P[::-1]
+        one = ltsd_integral_local(P, rows, "affine")
+        E2 = split_form_factors(P, lobe2[0, 0], lobe2[1, 0])
+        want = one + lobe2[1, 1] * E2[1]  # g > 0: only the lower (peak) side has a second lobe
+        assert ltsd_integral_peak_local(P, rows, lobe2) == pytest.approx(want, rel=1e-12, abs=1e-15) or one == 0.0
+
+
+# --------------------------------------------------------------------------- accuracy pins
+
+_REF_CACHE: dict = {}
+
+
+def reference_pixels(name, pixels, W_, H_) -> np.ndarray:
+    """Air-light luminance of the brute-force numpy reference with exact transmittance
+    (ltsd.reference.airlight_reference) on the pixels of a W_ x H_ image of `name`."""
+    from ltsd.reference import airlight_reference
+
+    key = (name, tuple(pixels), W_, H_)
+    if key not in _REF_CACHE:
+        s = ltsd.load_scene(name).with_overrides(width=W_, height=H_, mode="airlight")
+        luma = np.array([0.2126, 0.7152, 0.0722])
+        out = []
+        for px, py in pixels:
+            o, d = camera_ray(s, W_, H_, px, py)
+            h = rc.ray_cast(s, o, d)
+            iv = rc.medium_interval(s, o, d, s.medium.max_distance if h.kind == 0 else h.t)
+            out.append(airlight_reference(s, o, d, iv, n_light=8, panels=16, order=8) @ luma)
+        _REF_CACHE[key] = np.array(out)
+    return _REF_CACHE[key]
+
+
+def ltsd_pixels(name, pixels, W_, H_, **opts) -> np.ndarray:
+    s = ltsd.load_scene(name).with_overrides(width=W_, height=H_, mode="airlight", **opts)
+    img = ltsd.render(s)
+    luma = np.array([0.2126, 0.7152, 0.0722])
+    return np.array([img[py, px] @ luma for px, py in pixels])
+
+
+PIN_PIXELS = [(px, py) for py in range(1, 18, 4) for px in range(2, 32, 5)]  # 30 pixels of a 32x18 image
+
+
+def _rel_rmse(ref, got):
+    return float(np.sqrt(np.mean((got - ref) ** 2)) / ref.mean())
