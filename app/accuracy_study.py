@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 PAPER = dict(N=32, nodes="uniform", light_T="centroid", peak="one")
+SWITCHES = dict(nodes="equiangular", light_T="fan-rule", peak="two")  # every improvement on
 VARIANTS = {
     # name: (LTSD overrides, item)
     "paper": (PAPER, "baseline"),
@@ -36,8 +37,8 @@ VARIANTS = {
     "equiangular N=8": ({**PAPER, "N": 8, "nodes": "equiangular"}, "nodes"),
     "equiangular N=32": ({**PAPER, "nodes": "equiangular"}, "nodes"),
     "peak two-lobe": ({**PAPER, "peak": "two"}, "peak"),
-    "new defaults": ({**PAPER, "light_T": "fan-rule", "peak": "two"}, "defaults"),
-    "new defaults N=8": ({**PAPER, "N": 8, "light_T": "fan-rule", "peak": "two"}, "defaults"),
+    "all switches": ({**PAPER, **SWITCHES}, "defaults"),
+    "all switches N=8": ({**PAPER, **SWITCHES, "N": 8}, "defaults"),
 }
 REFS = ("phase_fit_and_quadrature", "plus_centroid_transmittance")
 
@@ -122,8 +123,8 @@ def markdown(doc: dict) -> str:
             L.append(f"| {name} | {label} | {row_metrics(V[v])} | {_pct(ta['rel_rmse'], 2)} ({_pct(ta['rel_rmse_debiased'], 2)}) | {red} | {ft(V[v])} |")
     L.append("\n### Item 2 — quadrature nodes along the ray\n")
     L.append("Centroid T(A), one-lobe table. Errors against the T(A) MC (phase fit + quadrature only) and against the exact-T MC.\n")
-    L.append("| scene | nodes | vs T(A) MC: rel. RMSE (debiased) / p99 | vs exact-T MC: rel. RMSE (debiased) / p99 | frame wall / CPU (CPU vs paper) |")
-    L.append("|---|---|---|---|---|")
+    L.append("| scene | nodes | vs T(A) MC: rel. RMSE (debiased) | p99 | vs exact-T MC: rel. RMSE (debiased) | p99 | frame wall / CPU (CPU vs paper) |")
+    L.append("|---|---|---|---|---|---|---|")
     for name, sc in scenes.items():
         V = sc["variants"]
         for v, label in (("paper", "uniform N=32 (paper)"), ("uniform N=8", "uniform N=8"), ("equiangular N=8", "equiangular N=8"),
@@ -131,8 +132,8 @@ def markdown(doc: dict) -> str:
             L.append(f"| {name} | {label} | {row_metrics(V[v], 'phase_fit_and_quadrature')} | {row_metrics(V[v])} | {ft(V[v])} |")
     L.append("\n### Item 3 — the forward peak (render level)\n")
     L.append("LTSD N = 32 uniform, centroid T(A); one-lobe (shipped) vs two-lobe peak table.\n")
-    L.append("| scene | g | peak lobes | vs T(A) MC: rel. RMSE (debiased) / p99 | vs exact-T MC: rel. RMSE (debiased) / p99 | frame wall / CPU (CPU vs paper) |")
-    L.append("|---|---|---|---|---|---|")
+    L.append("| scene | g | peak lobes | vs T(A) MC: rel. RMSE (debiased) | p99 | vs exact-T MC: rel. RMSE (debiased) | p99 | frame wall / CPU (CPU vs paper) |")
+    L.append("|---|---|---|---|---|---|---|---|")
     for name, sc in scenes.items():
         V = sc["variants"]
         for v, label in (("paper", "one (shipped)"), ("peak two-lobe", "two")):
@@ -143,8 +144,8 @@ def markdown(doc: dict) -> str:
     for name, sc in scenes.items():
         V = sc["variants"]
         for v, label in (("paper", "paper: uniform N=32, centroid T(A), one lobe"),
-                         ("new defaults", "new defaults: uniform N=32, fan rule, two lobes"),
-                         ("new defaults N=8", "new defaults at N=8")):
+                         ("all switches", "equiangular N=32, fan rule, two lobes"),
+                         ("all switches N=8", "equiangular N=8, fan rule, two lobes")):
             L.append(f"| {name} | {label} | {row_metrics(V[v])} | {ft(V[v])} |")
     return "\n".join(L)
 
@@ -163,7 +164,14 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--json", default="docs/accuracy_study.json")
     ap.add_argument("--markdown", default=None, help="also write the tables here")
+    ap.add_argument("--tables-only", action="store_true", help="print (and --markdown write) the tables of --json")
     args = ap.parse_args(argv)
+    if args.tables_only:
+        md = markdown(json.loads(Path(args.json).read_text()))
+        print(md)
+        if args.markdown:
+            Path(args.markdown).write_text(md + "\n")
+        return 0
     r = default_renderer()
     names = args.scenes or shipped_scenes()
     path = Path(args.json)

@@ -119,17 +119,29 @@ def ltsd_integral_local(P_local, params, form: str = "affine") -> float:
     return max(p[0, 1] * S_u + p[0, 2] * E_u, 0.0) + max(p[1, 1] * S_l + p[1, 2] * E_l, 0.0)
 
 
-def ltsd_integral(P, params_or_wo, g=None, form: str = "affine") -> float:
+def ltsd_integral(P, params_or_wo, g=None, form: str = "affine", peak: str | None = None) -> float:
     """Closed-form integral_A p over a light polygon; two call forms.
 
     - `ltsd_integral(P_local, params, form="affine")`: the GLSL twin, with explicit (2, 3)
       per-hemisphere parameters and the polygon already in the wo-frame;
-    - `ltsd_integral(P_world, wo, g, form="affine")`: world-oriented polygon relative to the
-      medium point, parameters looked up in the shipped table exactly as the shader does.
+    - `ltsd_integral(P_world, wo, g, form="affine", peak=None)`: world-oriented polygon relative
+      to the medium point, parameters looked up in the shipped table exactly as the shader does
+      (glsl analytic_in_scatter; with peak="two", the affine form's two-lobe peak table,
+      glsl analytic_in_scatter_peak). peak=None: the renderer's default (render.peak).
     """
     if g is None or isinstance(g, str):
         return ltsd_integral_local(P, params_or_wo, g if isinstance(g, str) else form)
     from .polygon import to_local
+    from .scene import ACCURACY_DEFAULTS, PEAK_LOBES
+
+    peak = ACCURACY_DEFAULTS["peak"] if peak is None else peak
+    if peak not in PEAK_LOBES:
+        raise ValueError(f"peak must be one of {PEAK_LOBES}, got {peak!r}")
+    if peak == "two" and form == "affine":
+        from .peak import load_peak, ltsd_integral_peak_local
+
+        rows, lobe2 = load_peak().params(g)
+        return ltsd_integral_peak_local(to_local(P, params_or_wo), rows, lobe2)
     from .tables import load_ltsd
 
     params = load_ltsd(form).params(g)

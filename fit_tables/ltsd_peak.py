@@ -47,9 +47,20 @@ FIT_SEED = 7            # fitting family for the polygon-error fits (disjoint fr
 
 # --------------------------------------------------------------------------- pointwise two-lobe fit
 
-def _two_lobe_solve(f, W, quad, la1, la2):
-    """(a, b1, b2, objective) minimising the relative L2 norm with 2 pi a + b1 + b2 = W."""
-    wr = quad.dw / (f * f)
+def peak_weight(g: float) -> float:
+    """Weight lambda of the absolute term in the two-lobe norm (see _two_lobe_solve): 0 up to
+    |g| = 0.85 (there the relative norm alone keeps ||q - p|| / ||p|| under 2%), ramping to 1 at
+    0.95, where the relative norm alone leaves 11% in the tip of the peak (the narrow lobe's
+    height at theta = 0) while its relative RMS is 1.8%."""
+    return float(np.clip((abs(g) - 0.85) / 0.1, 0.0, 1.0))
+
+
+def _two_lobe_solve(f, W, quad, la1, la2, lam=0.0):
+    """(a, b1, b2, objective) minimising the pointwise norm
+    int ((q - f) / f)^2 dw / 2 pi + lam int (q - f)^2 dw / int f^2 dw
+    (squared relative RMS + lam x squared relative L2) with 2 pi a + b1 + b2 = W: a weighted
+    least-squares problem in (b1, b2) for fixed lobes, solved in closed form."""
+    wr = quad.dw / (f * f) + lam * M.TWO_PI * quad.dw / np.sum(quad.dw * f * f)
     D1, D2 = quad.lobe(np.exp(la1)), quad.lobe(np.exp(la2))
     h1, h2 = D1 - 1.0 / M.TWO_PI, D2 - 1.0 / M.TWO_PI
     base = W / M.TWO_PI - f
@@ -62,24 +73,6 @@ def _two_lobe_solve(f, W, quad, la1, la2):
     a = (W - b1 - b2) / M.TWO_PI
     res = a + b1 * D1 + b2 * D2 - f
     return a, b1, b2, float(np.sum(wr * res * res) / M.TWO_PI)
-
-
-def fit_two_lobe_pointwise(g: float, alpha1: float):
-    """Peak hemisphere of g > 0: best (alpha1, alpha2, a, b1, b2) in the relative pointwise norm."""
-    quad = M.quadrature(g)
-    f = M.target(g, "lower", quad.c)
-    W = M.hemisphere_energy(g)[1]
-    obj = lambda x: _two_lobe_solve(f, W, quad, x[0], x[1])[3]  # noqa: E731
-    best = None
-    for s1, s2 in ((1.0, 0.3), (1.0, 3.0), (0.5, 2.0), (2.0, 0.5), (1.0, 10.0), (1.0, 0.1)):
-        x0 = np.log([alpha1 * s1, alpha1 * s2])
-        r = minimize(obj, x0, method="Nelder-Mead", options={"xatol": 1e-7, "fatol": 1e-14, "maxiter": 4000})
-        if best is None or r.fun < best.fun:
-            best = r
-    la1, la2 = best.x
-    a, b1, b2, e = _two_lobe_solve(f, W, quad, la1, la2)
-    return {"alpha1": float(np.exp(la1)), "alpha2": float(np.exp(la2)), "a": float(a), "b1": float(b1),
-            "b2": float(b2), "rel_rms": float(np.sqrt(e))}
 
 
 C_OFF = 0.005  # below this share of the peak hemisphere's energy the narrow lobe is dropped (g_on)
@@ -109,7 +102,8 @@ def fit_peak_table(progress: bool = True):
         quad = M.quadrature(gi)
         f = M.target(gi, "lower", quad.c)
         W = M.hemisphere_energy(gi)[1]
-        obj = lambda z: _two_lobe_solve(f, W, quad, z[0], z[1])[3]  # noqa: E731
+        lam = peak_weight(gi)
+        obj = lambda z: _two_lobe_solve(f, W, quad, z[0], z[1], lam)[3]  # noqa: E731
         starts = [x] if x is not None else [np.log([base.rows[i, 1, 0] * s1, base.rows[i, 1, 0] * s2])
                                               for s1, s2 in ((0.5, 6.0), (0.3, 3.0), (0.8, 8.0))]
         best = None
@@ -118,7 +112,7 @@ def fit_peak_table(progress: bool = True):
             if best is None or r.fun < best.fun:
                 best = r
         x = np.sort(best.x)  # (narrow, wide)
-        a, c, b, _ = _two_lobe_solve(f, W, quad, x[0], x[1])
+        a, c, b, _ = _two_lobe_solve(f, W, quad, x[0], x[1], lam)
         if c < C_OFF * W:
             g_on = float(g[i + 1]) if i + 1 < k else None
             break
@@ -137,7 +131,7 @@ def save_peak_table(path=None, progress: bool = True) -> dict:
 
     t0 = time.perf_counter()
     g, rows, lobe2, info = fit_peak_table(progress)
-    errs = {"g": [], "peak_rel_rms_one": [], "peak_rel_rms_two": []}
+    errs = {"g": [], "peak_rel_rms_one": [], "peak_rel_rms_two": [], "peak_l2_rel_one": [], "peak_l2_rel_two": []}
     base = load_ltsd("affine")
     for i in np.flatnonzero(g >= 0.0):
         gi = float(g[i])
@@ -146,13 +140,16 @@ def save_peak_table(path=None, progress: bool = True) -> dict:
         q1 = base.rows[i, 1, 1] + base.rows[i, 1, 2] * quad.lobe(base.rows[i, 1, 0])
         q2 = rows[i, 1, 1] + rows[i, 1, 2] * quad.lobe(rows[i, 1, 0]) + lobe2[i, 1, 1] * quad.lobe(lobe2[i, 1, 0])
         errs["g"].append(gi)
-        errs["peak_rel_rms_one"].append(M.pointwise_errors(f, q1, quad)["rel_rms"])
-        errs["peak_rel_rms_two"].append(M.pointwise_errors(f, q2, quad)["rel_rms"])
-    meta = {"kind": PEAK_KIND, "form": "affine", "generator": "ltsd.fit_tables.ltsd_peak", "generator_version": 1,
+        for name, q in (("one", q1), ("two", q2)):
+            e = M.pointwise_errors(f, q, quad)
+            errs[f"peak_rel_rms_{name}"].append(e["rel_rms"])
+            errs[f"peak_l2_rel_{name}"].append(e["l2_rel"])
+    meta = {"kind": PEAK_KIND, "form": "affine", "generator": "ltsd.fit_tables.ltsd_peak", "generator_version": 2,
             "ltsd_version": __version__, "base_table": str(base.path.name if base.path else None),
             "model": "peak hemisphere a S + b E(M^-1 A) + c E(N^-1 A) (wide lobe alpha, narrow lobe beta); "
                      "tail hemisphere and |g| < g_on: the shipped rows, c = 0",
-            "norm": "relative pointwise L2 over the hemisphere (as the shipped fit), energy share exact",
+            "norm": "squared relative pointwise L2 (relative RMS, the shipped fit's norm) + lambda(g) x squared "
+                    "||q - p|| / ||p||, lambda = clip((|g| - 0.85) / 0.1, 0, 1); energy share exact",
             "optimizer": "Nelder-Mead in (log beta, log alpha), closed-form constrained least squares for (a, b, c), "
                          "warm-started walking g down from g_max",
             **info, "fit_errors": errs, "seconds": time.perf_counter() - t0}

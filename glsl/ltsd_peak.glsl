@@ -42,3 +42,14 @@ float ltsd_integral_peak(vec3 P[POLY_MAX], int n, vec3 upper, vec3 lower, vec3 u
     }
     return max(up, 0.0) + max(lo, 0.0);
 }
+
+// analytic_in_scatter (ltsd_table.glsl) with the two-lobe peak table; numpy twin:
+// ltsd_integral(P_world, wo, g, peak="two") in ltsd/phase.py. World-oriented polygon, wo -> +z.
+float analytic_in_scatter_peak(vec3 P_world[POLY_MAX], int n, vec3 wo, float g) {
+    mat3 F = local_frame(wo);
+    vec3 P[POLY_MAX];
+    for (int i = 0; i < POLY_MAX; ++i) P[i] = to_local(P_world[i], F);
+    vec3 upper, lower, upper2, lower2;
+    ltsd_peak_fetch(g, upper, lower, upper2, lower2);
+    return ltsd_integral_peak(P, n, upper, lower, upper2, lower2);
+}

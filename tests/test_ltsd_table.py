@@ -191,19 +191,20 @@ def test_energy_shares(tables, form):
 # --------------------------------------------------------------------------- pointwise errors
 
 
-def _pointwise(g, rows):
+def _pointwise(g, rows, lobe2=None):
     """{hemisphere: (relative RMS, ||q - p|| / ||p||)} by scipy quad in theta, breakpoints at the
-    scales of the HG peak and the LTC lobes."""
+    scales of the HG peak and the LTC lobes; lobe2: the two-lobe peak table's (beta, c, 0) rows."""
     out = {}
-    for hemi, (alpha, a, b) in zip(("upper", "lower"), rows):
+    lobe2 = np.array([[1.0, 0.0, 0.0]] * 2) if lobe2 is None else lobe2
+    for hemi, (alpha, a, b), (beta, c, _) in zip(("upper", "lower"), rows, lobe2):
         sgn = -1.0 if hemi == "upper" else 1.0
 
         def pq(th):
             w = np.array([np.sin(th), 0.0, np.cos(th)])
-            return ph.hg(sgn * np.cos(th), g), a + b * ph.ltc_eval(w, alpha)
+            return ph.hg(sgn * np.cos(th), g), a + b * ph.ltc_eval(w, alpha) + c * ph.ltc_eval(w, beta)
 
-        pts = sorted({x for x in (0.25 * (1 - abs(g)), 1 - abs(g), 4 * (1 - abs(g)), alpha, 0.25 * alpha, 4 * alpha)
-                      if 0 < x < np.pi / 2})
+        pts = sorted({x for x in (0.25 * (1 - abs(g)), 1 - abs(g), 4 * (1 - abs(g)), alpha, 0.25 * alpha, 4 * alpha,
+                                  beta, 0.25 * beta, 4 * beta) if 0 < x < np.pi / 2})
         kw = dict(points=pts, epsabs=0, epsrel=1e-9, limit=400)
         r2 = integrate.quad(lambda th: ((lambda p, q: ((q - p) / p) ** 2)(*pq(th))) * np.sin(th), 0, np.pi / 2, **kw)[0]
         e2 = integrate.quad(lambda th: ((lambda p, q: (q - p) ** 2)(*pq(th))) * np.sin(th), 0, np.pi / 2, **kw)[0]
@@ -218,15 +219,25 @@ def _between_grid(t, gmax_abs, step=6):
     return np.unique(np.concatenate([sel[::step], sel[-3:], sel[:3], sel[np.argsort(np.abs(np.abs(sel) - 0.9))[:2]]]))
 
 
+def _peak_tail(g, e):
+    return (e["lower"], e["upper"]) if g >= 0 else (e["upper"], e["lower"])
+
+
 @pytest.fixture(scope="module")
 def pointwise_between(tables):
+    """(g, peak, tail) errors of the one-lobe affine table (ltsd_hg_affine.npz)."""
     t = tables["affine"]
-    out = []
-    for g in _between_grid(t, 0.95):
-        e = _pointwise(float(g), t.params(float(g)))
-        peak, tail = (e["lower"], e["upper"]) if g >= 0 else (e["upper"], e["lower"])
-        out.append((float(g), peak, tail))
-    return out
+    return [(float(g), *_peak_tail(g, _pointwise(float(g), t.params(float(g))))) for g in _between_grid(t, 0.95)]
+
+
+@pytest.fixture(scope="module")
+def pointwise_between_two_lobes(tables):
+    """(g, peak, tail) errors of the affine form with the two-lobe peak table (ltsd_hg_peak2.npz,
+    render.peak = "two", the default), at the same g between grid points."""
+    from ltsd.peak import load_peak
+
+    pk = load_peak()
+    return [(float(g), *_peak_tail(g, _pointwise(float(g), *pk.params(float(g))))) for g in _between_grid(tables["affine"], 0.95)]
 
 
 def test_pointwise_tail_between_grid_points(pointwise_between):
@@ -237,22 +248,25 @@ def test_pointwise_tail_between_grid_points(pointwise_between):
     assert worst_rel <= 0.02 and worst_l2 <= 0.02
 
 
-def test_pointwise_peak_between_grid_points_where_met(pointwise_between):
-    # the acceptance line (<= 7%) holds up to |g| = 0.85 for the fitted norm (see the xfail below)
+def test_pointwise_one_lobe_peak(pointwise_between):
+    """One lobe: <= 7% up to |g| = 0.85, and not at 0.95 (its theta^-4 tail against HG's
+    theta^-3: the reason for the second lobe, issue 10)."""
     sel = [(g, p) for g, p, _ in pointwise_between if abs(g) <= 0.85]
     worst = max(p[0] for _, p in sel)
-    print(f"\naffine peak hemisphere, |g| <= 0.85: max relative RMS {worst:.4f}")
-    assert worst <= 0.07
+    high = max(max(p) for g, p, _ in pointwise_between if abs(g) > 0.94)
+    print(f"\none-lobe affine peak hemisphere: |g| <= 0.85 max relative RMS {worst:.4f}; near |g| = 0.95 {high:.4f}")
+    assert worst <= 0.07 and high > 0.07
 
 
-@pytest.mark.xfail(strict=True, reason="issue 3 acceptance NOT met: the peak hemisphere's pointwise relative L2 "
-                                       "exceeds 7% for |g| above ~0.87 (relative RMS; ~0.75 for ||q-p||/||p||), "
-                                       "16% relative RMS at |g| = 0.95; see fit_tables/reports/ltsd_hg.md")
-def test_pointwise_peak_between_grid_points_acceptance(pointwise_between):
-    worst = max(max(p) for _, p, _ in pointwise_between)
-    g_worst = max(pointwise_between, key=lambda r: max(r[1]))[0]
-    print(f"\naffine peak hemisphere, |g| <= 0.95: max pointwise error {worst:.4f} at g = {g_worst:+.4f}")
-    assert worst <= 0.07
+def test_pointwise_peak_between_grid_points_acceptance(pointwise_between_two_lobes):
+    """Issue 3's acceptance on the shipped default (affine form, two-lobe peak table): both
+    hemispheres' relative RMS and ||q-p||/||p|| at g between grid points, |g| <= 0.95."""
+    worst = max(max(p) for _, p, _ in pointwise_between_two_lobes)
+    g_worst = max(pointwise_between_two_lobes, key=lambda r: max(r[1]))[0]
+    tail = max(max(t) for _, _, t in pointwise_between_two_lobes)
+    print(f"\ntwo-lobe affine peak hemisphere, |g| <= 0.95: max pointwise error {worst:.4f} at g = {g_worst:+.4f}; "
+          f"tail {tail:.4f}")
+    assert worst <= 0.07 and tail <= 0.02
 
 
 # --------------------------------------------------------------------------- polygon integrals
@@ -264,14 +278,16 @@ QUAD_G = (0.3, 0.7, 0.9, -0.9, 0.95)  # all between grid points
 def quad_errors():
     quads, kinds = V.quad_family(seed=5, count=180)
     rng = np.random.default_rng(8)
-    errs = {f: {g: [] for g in QUAD_G} for f in FORMS}
+    errs = {f: {g: [] for g in QUAD_G} for f in FORMS + ("affine, two-lobe peak",)}
     for P in quads:  # random world orientation: wo = R z, polygon R P
         R = _random_rotation(rng)
         Pw, wo = P @ R.T, R[:, 2]
         ref = ph.hg_integral_reference(Pw, wo, np.array(QUAD_G))
         for f in FORMS:
             for g, r in zip(QUAD_G, ref):
-                errs[f][g].append(abs(ph.ltsd_integral(Pw, wo, g, form=f) / r - 1))
+                errs[f][g].append(abs(ph.ltsd_integral(Pw, wo, g, form=f, peak="one") / r - 1))
+        for g, r in zip(QUAD_G, ref):
+            errs["affine, two-lobe peak"][g].append(abs(ph.ltsd_integral(Pw, wo, g, peak="two") / r - 1))
     return {f: {g: np.array(v) for g, v in d.items()} for f, d in errs.items()}
 
 
@@ -280,13 +296,14 @@ def test_quad_integral_median_errors(tables, quad_errors):
         k = int(np.searchsorted(tables["affine"].g, g))
         assert tables["affine"].g[k - 1] < g < tables["affine"].g[k]
     print()
-    for f in FORMS:
+    for f in quad_errors:
         for g in QUAD_G:
             e = quad_errors[f][g]
-            print(f"{f:6s} g = {g:+.2f}: median {np.median(e):.4f}, 95th pct {np.percentile(e, 95):.4f} (180 quads)")
-    for g in QUAD_G:
-        med = np.median(quad_errors["affine"][g])
-        assert med <= (0.02 if abs(g) <= 0.9 else 0.05), (g, med)
+            print(f"{f:21s} g = {g:+.2f}: median {np.median(e):.4f}, 95th pct {np.percentile(e, 95):.4f} (180 quads)")
+    for f in ("affine", "affine, two-lobe peak"):
+        for g in QUAD_G:
+            med = np.median(quad_errors[f][g])
+            assert med <= (0.02 if abs(g) <= 0.9 else 0.05), (f, g, med)
 
 
 def test_isotropic_g0(tables):
@@ -301,8 +318,8 @@ def test_isotropic_g0(tables):
     assert worst <= 1e-3
 
 
-@pytest.mark.parametrize("form", FORMS)
-def test_mirror_symmetry(tables, form):
+@pytest.mark.parametrize("form,peak", [("affine", "one"), ("affine", "two"), ("paper", "one")])
+def test_mirror_symmetry(tables, form, peak):
     rng = np.random.default_rng(14)
     P = polygon_family(seed=15, count=240)
     t = tables[form]
@@ -315,10 +332,10 @@ def test_mirror_symmetry(tables, form):
     for p, g in zip(P, gs):
         wo = _unit(rng, 1)[0]
         mirrored = (p - 2 * np.outer(p @ wo, wo))[::-1]  # through the plane perpendicular to wo
-        a, b = ph.ltsd_integral(p, wo, g, form=form), ph.ltsd_integral(mirrored, wo, -g, form=form)
+        a, b = ph.ltsd_integral(p, wo, g, form=form, peak=peak), ph.ltsd_integral(mirrored, wo, -g, form=form, peak=peak)
         worst = max(worst, abs(a - b) / max(abs(a), 1e-300))
         assert a == pytest.approx(b, rel=1e-9, abs=1e-15)
-    print(f"\n{form}: ltsd_integral(P, wo, g) vs ltsd_integral(mirror(P), wo, -g): max rel diff {worst:.1e}")
+    print(f"\n{form} (peak {peak}): ltsd_integral(P, wo, g) vs ltsd_integral(mirror(P), wo, -g): max rel diff {worst:.1e}")
 
 
 # --------------------------------------------------------------------------- GLSL twins
@@ -326,8 +343,9 @@ def test_mirror_symmetry(tables, form):
 N_GLSL = 10_000
 
 
-def _run_with_table(ctx, body, inputs, outputs, table):
-    """Like ltsd.compute.run_kernel, plus the LTSD table texture and grid uniform bound."""
+def _run_with_table(ctx, body, inputs, outputs, table, peak=None):
+    """Like ltsd.compute.run_kernel, plus the LTSD table texture and grid uniform bound (and the
+    two-lobe peak table's, if given)."""
     arrays = {k: np.ascontiguousarray(np.asarray(v, np.float32).reshape(len(v), -1)) for k, v in inputs.items()}
     n = len(next(iter(arrays.values())))
     decl, binding = [], 0
@@ -339,16 +357,22 @@ def _run_with_table(ctx, body, inputs, outputs, table):
         decl += [f"layout(std430, binding={binding}) writeonly buffer Out_{name} {{ float out_{name}[]; }};",
                  f"const int K_out_{name} = {k};"]
         binding += 1
-    main = "\n".join(["layout(local_size_x = 64) in;", '#include "ltsd_table.glsl"'] + decl + [
+    main = "\n".join(["layout(local_size_x = 64) in;", '#include "ltsd_table.glsl"', '#include "ltsd_peak.glsl"'] + decl + [
         "#define IN(name, i, j) in_##name[int(i) * K_in_##name + (j)]",
         "#define OUT(name, i, j) out_##name[int(i) * K_out_##name + (j)]",
         f"const uint N_ITEMS = {n}u;", body,
         "void main() { uint i = gl_GlobalInvocationID.x; if (i < N_ITEMS) kernel(i); }"])
     prog = build_program(ctx, compute=compose(main, main_name="<test_ltsd_table>"))
-    tex = table.texture(ctx)
-    tex.use(location=0)
-    prog["u_ltsd_table"] = 0
-    prog["u_ltsd_grid"] = table.uniforms()["u_ltsd_grid"]
+    tex, tex_peak = table.texture(ctx), None
+    if peak is None:
+        tex.use(location=0)
+        prog["u_ltsd_table"] = 0
+        prog["u_ltsd_grid"] = table.uniforms()["u_ltsd_grid"]
+    else:  # the peak kernel reads only the peak table
+        tex_peak = peak.texture(ctx)
+        tex_peak.use(location=1)
+        prog["u_ltsd_peak"] = 1
+        prog["u_ltsd_peak_grid"] = (float(peak.g[0]), float(peak.g[-1]))
     bufs, binding = [], 0
     for a in arrays.values():
         buf = ctx.buffer(a.tobytes())
@@ -367,6 +391,8 @@ def _run_with_table(ctx, body, inputs, outputs, table):
     for b in bufs + list(outs.values()):
         b.release()
     tex.release()
+    if tex_peak is not None:
+        tex_peak.release()
     prog.release()
     return res
 
@@ -408,7 +434,7 @@ def test_glsl_fetch_and_in_scatter(ctx, tables, form):
           f"(g = {x64[k[0], 3]!r}, column {k[1]}, {r['par'][k]!r} vs {par_ref[k]!r}); "
           f"max rel diff {np.max(d / np.maximum(np.abs(par_ref), 1e-3)):.1e}")
     assert np.all(d <= tol)
-    ref = np.array([ph.ltsd_integral(p, xi[:3], xi[3], form=form) for p, xi in zip(P, x64)])
+    ref = np.array([ph.ltsd_integral(p, xi[:3], xi[3], form=form, peak="one") for p, xi in zip(P, x64)])
     gl = r["y"][:, 0].astype(np.float64)
     well = _well_conditioned(P)
     assert np.all(np.isfinite(gl))
@@ -425,6 +451,58 @@ def test_glsl_fetch_and_in_scatter(ctx, tables, form):
     assert not bad.any()
     if form == "affine":  # an affine table's integral is never negative on these lights (a >= 0, see below)
         assert np.all(gl[well] >= -atol)
+
+
+def test_glsl_in_scatter_two_lobe_peak(ctx, tables):
+    """analytic_in_scatter_peak (ltsd_peak.glsl) vs ltsd_integral(P_world, wo, g, peak="two") on
+    >= 10,000 random (polygon, wo, g), half of them in the two-lobe range |g| >= g_on; criterion as
+    for analytic_in_scatter above."""
+    from ltsd.peak import load_peak
+
+    pk = load_peak()
+    rng = np.random.default_rng(47)
+    P = polygon_family(seed=48, count=N_GLSL) + degenerate_polygons()
+    packed = pack(P)
+    P = [unpack_row(r) for r in packed]
+    m = len(P)
+    wo = _unit(rng, m)
+    g = rng.uniform(-0.999, 0.999, m)
+    g[::2] = rng.choice([-1, 1], len(g[::2])) * rng.uniform(pk.meta["g_on"], 0.999, len(g[::2]))
+    x = np.column_stack([wo, g]).astype(np.float32)
+    body = GLSL_READ_POLY + """
+    void kernel(uint i) {
+        vec3 P[POLY_MAX]; int n = read_poly(i, P);
+        vec3 wo = vec3(IN(x, i, 0), IN(x, i, 1), IN(x, i, 2));
+        OUT(y, i, 0) = analytic_in_scatter_peak(P, n, wo, IN(x, i, 3));
+    }"""
+    r = _run_with_table(ctx, body, {"poly": packed, "x": x}, {"y": 1}, tables["affine"], peak=pk)
+    x64 = x.astype(np.float64)
+    ref = np.array([ph.ltsd_integral(p, xi[:3], xi[3], peak="two") for p, xi in zip(P, x64)])
+    gl = r["y"][:, 0].astype(np.float64)
+    well = _well_conditioned(P)
+    assert np.all(np.isfinite(gl)) and np.all(gl[well] >= -2e-6)
+    bad = (np.abs(gl - ref) > RTOL * np.abs(ref) + 2e-6) & well
+    big = (np.abs(ref) > THRESHOLD) & well
+    rel = np.abs(gl[big] - ref[big]) / np.abs(ref[big])
+    print(f"\nanalytic_in_scatter_peak vs ltsd_integral(..., peak='two'), {int(well.sum())} well-conditioned of {m}: "
+          f"max rel diff (|value| > {THRESHOLD:g}) {rel.max():.2e}; over {RTOL:g} rel + 2e-6 abs: {int(bad.sum())}")
+    assert not bad.any()
+
+
+def test_peak_table_refit_reproduces_shipped(tmp_path, tables):
+    """The whole two-lobe fit (about 30 s) rerun reproduces the shipped ltsd_hg_peak2.npz."""
+    from ltsd.fit_tables.ltsd_peak import save_peak_table
+    from ltsd.peak import load_peak
+
+    out = tmp_path / "peak2.npz"
+    save_peak_table(out, progress=False)
+    q, t = load_peak(out), load_peak()
+    for name in ("rows", "lobe2"):
+        a, b = getattr(q, name), getattr(t, name)
+        d = np.abs(a - b)
+        print(f"\npeak refit {name}: max |diff| {d.max():.1e}")
+        assert np.all(d <= QUICK_TOL * np.abs(b) + 1e-9)
+    assert q.meta["g_on"] == t.meta["g_on"]
 
 
 # --------------------------------------------------------------------------- the program
