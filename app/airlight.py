@@ -129,6 +129,31 @@ def equiangular_node(o, d, iv, c, radius, k, N):
     return tc + D * np.tan(th), (b - a) / N * D / np.cos(th) ** 2
 
 
+def mis_node(o, d, iv, c, radius, k, N):
+    """(t, weight) of node k of N of the "mis" rule: N/2 uniform midpoints, then N - N/2
+    equiangular midpoints, each weighted by the balance heuristic (airlight.glsl)."""
+    Nu, Ne = N // 2, N - N // 2
+    tc = np.dot(c - o, d)
+    D = np.sqrt(max(np.dot(c - o, c - o) - tc * tc, 0.0) + 0.25 * radius * radius)
+    a, b = np.arctan2(iv[0] - tc, D), np.arctan2(iv[1] - tc, D)
+    L = iv[1] - iv[0]
+    t = iv[0] + (k + 0.5) * L / Nu if k < Nu else tc + D * np.tan(a + (k - Nu + 0.5) * (b - a) / Ne)
+    u = t - tc
+    return t, 1.0 / (Nu / L + Ne * D / ((b - a) * (D * D + u * u)))
+
+
+def quadrature_nodes(o, d, iv, light, N: int, nodes: str) -> list[tuple[float, float]]:
+    """[(t, weight)] of the air-light quadrature for `light` on the ray segment iv, as
+    airlight.glsl: the paper's N-interval trapezoid (N + 1 nodes, shared by all lights), or N
+    equiangular / "mis" nodes about the light's centroid."""
+    if nodes == "uniform":
+        dt = (iv[1] - iv[0]) / N
+        return [(iv[0] + s * dt, (0.5 if s in (0, N) else 1.0) * dt) for s in range(N + 1)]
+    radius = np.linalg.norm(light.vertices - light.centroid, axis=1).max()
+    node = equiangular_node if nodes == "equiangular" else mis_node
+    return [node(o, d, iv, light.centroid, radius, s, N) for s in range(N)]
+
+
 def options(scene: Scene, nodes=None, light_T=None, peak=None) -> tuple[str, str, str]:
     """The accuracy switches: explicit values, else the scene's (render.nodes, .light_T, .peak)."""
     return (scene.nodes if nodes is None else nodes, scene.light_T if light_T is None else light_T,
@@ -149,27 +174,26 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=Non
     if uses_peak_table(scene, peak):
         from .peak import load_peak, ltsd_integral_peak_local
 
-        rows, lobe2 = load_peak().params(g)
+        pk = load_peak()
+        rows, lobe2 = pk.params(g)
         integral = lambda P: ltsd_integral_peak_local(P, rows, lobe2)  # noqa: E731
+        grid = pk.g
     else:
-        params = load_ltsd(scene.form).params(g) if params is None else params
+        table = load_ltsd(scene.form)
+        params = table.params(g) if params is None else params
         integral = lambda P: ltsd_integral_local(P, params, "affine")  # noqa: E731
+        grid = table.g
+    gc = float(np.clip(g, grid[0], grid[-1]))  # the fan rule's phase weight: g as the table lookup clamps it
     F = local_frame(-d)
-    dt = (iv[1] - iv[0]) / N
     total = np.zeros(3)
     for light in scene.lights:
-        radius = np.linalg.norm(light.vertices - light.centroid, axis=1).max()
         s_sum = np.zeros(3)
-        for s in range(N if nodes == "equiangular" else N + 1):
-            if nodes == "equiangular":
-                t, w = equiangular_node(o, d, iv, light.centroid, radius, s, N)
-            else:
-                t, w = iv[0] + s * dt, (0.5 if s in (0, N) else 1.0) * dt
+        for t, w in quadrature_nodes(o, d, iv, light, N, nodes):
             x = o + t * d
             if not rc.light_reaches(light, x):
                 continue
             f = integral((light.vertices - x) @ F.T)
-            s_sum += w * f * rc.transmittance_ray(scene, iv, t) * light_transmittance(scene, light, x, light_T, d, g)
+            s_sum += w * f * rc.transmittance_ray(scene, iv, t) * light_transmittance(scene, light, x, light_T, d, gc)
         total += light.radiance * s_sum
     return scene.medium.sigma_s * total
 

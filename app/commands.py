@@ -11,6 +11,10 @@ from .errors import UserError
 from .scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 
 
+# scene keys that have their own command-line option (add_scene_options)
+SCENE_OPTIONS = ("width", "height", "N", "g", "exposure", "tone", "form", "mode", "nodes", "light_T", "peak")
+
+
 def parse_set(items) -> dict:
     """--set key.path=value (value parsed as a TOML value, else taken as a string)."""
     out = {}
@@ -30,7 +34,7 @@ def scene_from_args(args):
     from .scene import SceneError, load_scene
 
     overrides = parse_set(getattr(args, "set", None))
-    for name in ("width", "height", "N", "g", "exposure", "tone", "form", "mode", "nodes", "light_T", "peak"):
+    for name in SCENE_OPTIONS:
         value = getattr(args, name, None)
         if value is not None:
             overrides[name] = value

@@ -168,6 +168,8 @@ def compare_scene(renderer, scene, *, spp: int = 1024, batches: int = 8, use_cac
 
 
 def _table_meta() -> dict:
+    from .peak import PEAK_FILE
+    from .scene import ACCURACY_DEFAULTS
     from .tables import load_ltsd
 
     t = load_ltsd("affine")
@@ -183,7 +185,8 @@ def _table_meta() -> dict:
         head = None
     return {"ltsd_table": str(t.path.name if t.path else None), "ltsd_table_sha256": hashlib.sha256(raw).hexdigest()[:16],
             "ltsd_table_placeholder": bool(t.meta.get("placeholder", False)),
-            "surface_ltc": '#include "ltc.glsl"' in read_glsl("surface.glsl"), "git_head": head}
+            "surface_ltc": '#include "ltc.glsl"' in read_glsl("surface.glsl"), "git_head": head,
+            "accuracy_defaults": dict(ACCURACY_DEFAULTS), "peak_table": PEAK_FILE}
 
 
 def cmd_compare(args) -> int:
@@ -269,12 +272,14 @@ def pinned_reference_path(json_path, name) -> Path:
     return Path(json_path).with_name(Path(json_path).stem + "_refs") / f"{name}.npz"
 
 
-def pinned_figures(renderer, name: str, doc: dict, json_path) -> dict:
-    """LTSD (N = 32) at the pin size against the committed MC reference of `name`."""
+def pinned_figures(renderer, name: str, doc: dict, json_path, **options) -> dict:
+    """LTSD (N = 32) at the pin size against the committed MC reference of `name`; options:
+    scene overrides that the reference does not depend on (the accuracy switches render.nodes,
+    .light_T, .peak)."""
     from .scene import load_scene
 
     pin = doc["pin"]
-    scene = load_scene(name).with_overrides(width=pin["width"], height=pin["height"], N=32)
+    scene = load_scene(name).with_overrides(width=pin["width"], height=pin["height"], N=32, **options)
     with np.load(pinned_reference_path(json_path, name)) as z:
         ref, se_y, h = z["mean"], z["se_y"], str(z["scene_hash"])
     if h != scene_hash(scene):

@@ -20,19 +20,22 @@ height 4 (rows 0-1 params upper/lower, rows 2-3 lobe2 upper/lower), read by texe
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .tables import TableError, data_dir, lerp_index, read_table
+from .tables import TABLE_DIR_ENV, TableError, data_dir, lerp_index, read_table
 
 PEAK_KIND = "ltsd-hg-peak2"
 PEAK_FILE = "ltsd_hg_peak2.npz"
 
 
 def peak_table_path() -> Path:
-    return data_dir() / PEAK_FILE
+    """The two-lobe table: in $LTSD_TABLE_DIR if set (next to the LTSD tables it extends), else the shipped one."""
+    folder = os.environ.get(TABLE_DIR_ENV)
+    return (Path(folder) if folder else data_dir()) / PEAK_FILE
 
 
 @dataclass
@@ -74,7 +77,7 @@ def load_peak(path=None) -> PeakTable:
     path = Path(path) if path is not None else peak_table_path()
     key = (str(path), path.stat().st_mtime_ns if path.is_file() else None)
     if key not in _cache:
-        hint = "python -m ltsd.fit_tables.ltsd_peak --fit"
+        hint = f"python -m ltsd.fit_tables.ltsd_peak --fit --out {path}"
         arrays, meta = read_table(path, PEAK_KIND, ("g", "params", "lobe2"), hint)
         g, rows, lobe2 = (arrays[k].astype(np.float64) for k in ("g", "params", "lobe2"))
         if (g.ndim != 1 or len(g) < 2 or rows.shape != (len(g), 2, 3) or lobe2.shape != (len(g), 2, 3)

@@ -49,10 +49,10 @@ F32_AREA_TOL = 1e-3  # relative change of a light's area under float32 rounding 
 MODES = ("full", "airlight", "surface")
 FORMS = ("affine", "paper")
 # accuracy switches (issue 10; docs/accuracy.md): the first value of each is the paper's rule
-NODES = ("uniform", "equiangular")                            # render.nodes
+NODES = ("uniform", "equiangular", "mis")                     # render.nodes
 LIGHT_TRANSMITTANCE = ("centroid", "mean-direction", "fan-rule")  # render.light_T
 PEAK_LOBES = ("one", "two")                                   # render.peak (affine form only)
-ACCURACY_DEFAULTS = {"nodes": "uniform", "light_T": "centroid", "peak": "one"}
+ACCURACY_DEFAULTS = {"nodes": "equiangular", "light_T": "fan-rule", "peak": "two"}  # docs/accuracy.md
 TONE_CURVES = ("linear", "reinhard", "aces")
 OBJECT_TYPES = ("plane", "rectangle", "box", "sphere")
 

@@ -624,6 +624,14 @@ class Viewer:
             ch, i = imgui.combo("mode", MODES.index(s.mode), ["full", "air-light only", "surface only"])
             if ch:
                 st.set("mode", MODES[i])
+            # the accuracy switches (docs/accuracy.md); the first entry of each is the paper's rule
+            from .scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
+
+            for key, label, choices in (("nodes", "nodes along the ray", NODES), ("light_T", "light transmittance", LIGHT_TRANSMITTANCE),
+                                        ("peak", "lobes on the peak side", PEAK_LOBES)):
+                ch, i = imgui.combo(label, choices.index(getattr(s, key)), list(choices))
+                if ch:
+                    st.set(key, choices[i])
 
         self._open_next()
         if imgui.collapsing_header("Medium", imgui.TreeNodeFlags_.default_open):
@@ -899,10 +907,10 @@ class Script:
 
 # ====================================================================== CLI
 def cmd_view(args) -> int:
-    from .commands import parse_set
+    from .commands import SCENE_OPTIONS, parse_set
 
     overrides = parse_set(args.set)
-    for name in ("width", "height", "N", "g", "exposure", "tone", "form", "mode"):
+    for name in SCENE_OPTIONS:
         value = getattr(args, name, None)
         if value is not None:
             overrides[name] = value

@@ -312,7 +312,9 @@ def report_markdown(res: dict, render: dict | None) -> str:
          "the shipped row in all of them):", "",
          "- **shipped**: one lobe `a + b D_alpha`, relative pointwise L2 fit (`ltsd_hg_affine.npz`);",
          "- **two lobes, pointwise fit** (`ltsd_hg_peak2.npz`, shipped as `render.peak = \"two\"`): "
-         "`a + b D_alpha + c D_beta`, same norm and exact energy share; fitted walking g down from 0.99 with warm "
+         "`a + b D_alpha + c D_beta`, exact energy share, norm: the shipped fit's squared relative RMS + lambda(g) x "
+         "squared ||q - p|| / ||p|| (lambda = 0 up to |g| = 0.85, ramping to 1 at 0.95, so the tip of the peak is "
+         "fitted too); fitted walking g down from 0.99 with warm "
          "starts, so the narrow lobe fades continuously and the wide one becomes the one-lobe fit; the second lobe "
          f"is dropped (c = 0, shipped rows) below g_on = {pk.meta.get('g_on'):.4f}, where it carries < "
          f"{100 * pk.meta.get('c_off', 0):.1f}% of the peak hemisphere's energy. Cost: one more form factor "
@@ -325,7 +327,16 @@ def report_markdown(res: dict, render: dict | None) -> str:
          f"fits on {res['fit_count']} quads of seed {FIT_SEED}), relative error of `integral_A p` against the "
          "brute-force `hg_integral_reference`; tables read through their interpolation at each g (between grid "
          "points), as the shader reads them. Peak-side quads: entirely below the horizon (g > 0).", "",
-         markdown(res), ""]
+         markdown(res), "",
+         "## Decision", "",
+         "The two-lobe table, fitted pointwise, is kept and is the default (`render.peak = \"two\"`) for the "
+         "affine form: at g = 0.9 it cuts the 95th percentile of the polygon-integral error from 13% to 2.2% and at "
+         "0.95 from 16% to 3.2%, for one more form factor per evaluation only where |g| >= g_on (frame time "
+         "1.03-1.06x on the g = 0.9 scenes, below). Fitting one lobe on polygon error instead costs nothing but "
+         "does not help (11-19% 95th percentile at g >= 0.9: the single lobe's theta^-4 tail is the limit, not the "
+         "norm). Two lobes fitted on polygon error are about as good as the pointwise two-lobe fit on this family "
+         "but need a quad family to fit on (their figures depend on its choice) and are worse in the peak's "
+         "pointwise shape at 0.95 (9.4% vs 3.0% ||q - p|| / ||p||), so the pointwise fit is shipped.", ""]
     if render:
         L += ["## Render level (docs/accuracy.md)", "",
               "LTSD N = 32 uniform, centroid T(A), against `ltsd compare`'s unshadowed MC references "

@@ -115,7 +115,7 @@ def write_report(tables_dir=None, out_dir=None, count: int = 1200, progress: boo
     for f, t in tabs.items():
         for g in (0.3, 0.9, -0.7):
             batch = V.ltsd_batch(prep, t.params(g))[:100]
-            direct = np.array([ltsd_integral(P, V.Z, g, form=f) for P in quads[:100]])
+            direct = np.array([ltsd_integral(P, V.Z, g, form=f, peak="one") for P in quads[:100]])
             cons = max(cons, float(np.max(np.abs(batch - direct) / np.abs(direct))))
 
     # ---------------------------------------------------------------- norm study (affine)
@@ -344,12 +344,14 @@ def write_report(tables_dir=None, out_dir=None, count: int = 1200, progress: boo
         "below), which cannot represent the isotropic HG; between g = -dg and g = 0 the interpolated rows mix the two "
         "branches (the spike at g = 0 in the pointwise plot).")
     add("")
-    add("The peak-side pointwise target is **not met** for the larger |g| (first |g| above 7% in the table above). "
+    add("With one lobe the peak-side pointwise target is **not met** for the larger |g| (first |g| above 7% in the "
+        "table above); the two-lobe peak table (next section, the renderer's default) meets it. "
         "Within this table format (one LTC lobe plus a constant per hemisphere) the norm study shows the trade: "
         "a fit that brings `||q-p||/||p||` on the peak to about 7% (the absolute-L2 fit) multiplies the "
         "polygon-integral errors; the shipped relative norm keeps the polygon integrals, which the renderer uses, "
         "accurate. The remaining error sits at the peak, where the LTC falls off as theta^-4 and HG as theta^-3.")
     add("")
+    add_peak_section(add, out_dir)
     add("## Norm study (affine form, on the report's quad family)")
     add("")
     add("| norm | g | quad median | quad 95th | peak rel RMS | peak L2 |")
@@ -386,6 +388,48 @@ def write_report(tables_dir=None, out_dir=None, count: int = 1200, progress: boo
     (out_dir / "ltsd_hg.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(f"wrote {out_dir / 'ltsd_hg.md'} and 3 PNGs in {t_total:.0f} s")
     return 0
+
+
+def add_peak_section(add, out_dir) -> None:
+    """The two-lobe peak table (fit_tables/ltsd_peak.py, issue 10): its pointwise errors between
+    grid points, measured here, and the polygon-integral table of its own report (ltsd_peak.json,
+    written by `python -m ltsd.fit_tables.ltsd_peak --report`)."""
+    import json
+
+    from ..peak import load_peak
+    from .ltsd_peak import markdown as peak_markdown
+
+    pk = load_peak()
+    add("## Two-lobe peak table (`ltsd_hg_peak2.npz`, the default)")
+    add("")
+    add(f"A second LTC lobe on the peak hemisphere for |g| >= g_on = {pk.meta['g_on']:.4f} "
+        "(`a S + b E(M^-1 A) + c E(N^-1 A)`), the tail hemisphere and |g| < g_on as the one-lobe table; "
+        "fit, norm and decision: [ltsd_peak.md](ltsd_peak.md). Peak-hemisphere pointwise errors at g between "
+        "grid points (same integration as above):")
+    add("")
+    add("| g | one lobe: rel. RMS / ‖q−p‖/‖p‖ | two lobes: rel. RMS / ‖q−p‖/‖p‖ |")
+    add("|---|---|---|")
+    base = load_ltsd("affine")
+    for g in (0.7, 0.8, 0.9, 0.95):
+        i = int(np.searchsorted(base.g, g))
+        gm = float(0.5 * (base.g[i - 1] + base.g[i]))  # the grid midpoint next to g
+        quad = M.quadrature(gm)
+        f = M.target(gm, "lower", quad.c)
+        r1 = base.params(gm)[1]
+        rows, lobe2 = pk.params(gm)
+        q1 = r1[1] + r1[2] * quad.lobe(r1[0])
+        q2 = rows[1, 1] + rows[1, 2] * quad.lobe(rows[1, 0]) + lobe2[1, 1] * quad.lobe(lobe2[1, 0])
+        e1, e2 = M.pointwise_errors(f, q1, quad), M.pointwise_errors(f, q2, quad)
+        add(f"| {gm:.4f} | {_fmt(e1['rel_rms'])} / {_fmt(e1['l2_rel'])} | {_fmt(e2['rel_rms'])} / {_fmt(e2['l2_rel'])} |")
+    add("")
+    pj = Path(out_dir) / "ltsd_peak.json"
+    if pj.is_file():
+        add("Polygon-integral error before (shipped one lobe) and after (two lobes, pointwise fit), with the other "
+            "variants studied, from ltsd_peak.md:")
+        add("")
+        for line in peak_markdown(json.loads(pj.read_text())).splitlines():
+            add(line)
+        add("")
 
 
 def _lobe(w, alpha):

@@ -6,7 +6,11 @@
 // Quadrature (u_nodes): 0 = the paper's trapezoid over N equal intervals (N + 1 evaluations);
 // 1 = N equiangular nodes per light (Kulla & Fajardo 2012 made deterministic: the midpoint
 // rule in the angle subtended at the light's centre, whose density ~ 1/distance^2 follows
-// the in-scatter's falloff; nodes per light, since the integrand is a sum over lights).
+// the in-scatter's falloff; nodes per light, since the integrand is a sum over lights);
+// 2 = "mis": N/2 uniform midpoint nodes and N - N/2 equiangular ones per light, every node
+// weighted by the balance heuristic 1 / (N_u p_u(t) + N_e p_e(t)) (Veach's multiple importance
+// sampling made deterministic): equiangular where the 1/r^2 falloff dominates, uniform where
+// the integrand is spread along the ray (backscatter, the forward peak far from the centre).
 // Light transmittance T(A) (u_light_T; light_transmittance.glsl): 0 = to the centroid (the
 // paper); 1 = along the light's mean direction; 2 = the fan rule, a phase-weighted 3n-point
 // quadrature of the exact transmittance over the light.
@@ -23,7 +27,7 @@
 #include "medium.glsl"
 #include "light_transmittance.glsl"
 
-uniform int u_nodes;    // 0 uniform trapezoid (paper), 1 equiangular midpoint
+uniform int u_nodes;    // 0 uniform trapezoid (paper), 1 equiangular midpoint, 2 uniform + equiangular (MIS)
 uniform int u_peak;     // 0 the shipped one-lobe table, 1 the two-lobe peak table (ltsd_peak.glsl)
 
 // Equiangular node k of N for the light centred at c, on the ray segment iv: (t, weight).
@@ -36,12 +40,30 @@ vec2 equiangular_node(vec3 o, vec3 d, vec2 iv, vec3 c, float radius, int k, int 
     return vec2(tc + D * tan(th), (b - a) / float(N) * D / (ct * ct));
 }
 
+// Node k of N of the "mis" rule for the light centred at c: (t, weight). Nodes 0 .. N/2 - 1 are
+// uniform midpoints (density p_u = 1/L), the rest equiangular midpoints (density
+// p_e(t) = D / ((b - a) (D^2 + (t - tc)^2))); weight 1 / (N_u p_u(t) + N_e p_e(t)).
+vec2 mis_node(vec3 o, vec3 d, vec2 iv, vec3 c, float radius, int k, int N) {
+    int Nu = N / 2, Ne = N - N / 2;
+    float tc = dot(c - o, d);
+    float D = sqrt(max(dot(c - o, c - o) - tc * tc, 0.0) + 0.25 * radius * radius);
+    float a = atan(iv.x - tc, D), b = atan(iv.y - tc, D);
+    float L = iv.y - iv.x;
+    float t = k < Nu ? iv.x + (float(k) + 0.5) * L / float(Nu)
+                     : tc + D * tan(a + (float(k - Nu) + 0.5) * (b - a) / float(Ne));
+    float u = t - tc;
+    return vec2(t, 1.0 / (float(Nu) / L + float(Ne) * D / ((b - a) * (D * D + u * u))));
+}
+
 vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
     if (iv.y <= iv.x || N < 1) return vec3(0.0);
     mat3 F = local_frame(-d);
     vec3 upper, lower, upper2 = vec3(1.0, 0.0, 0.0), lower2 = vec3(1.0, 0.0, 0.0);
     if (u_peak == 1) ltsd_peak_fetch(g, upper, lower, upper2, lower2);
     else ltsd_fetch(g, upper, lower);
+    // the fan rule's phase weight uses g as the table lookups do: clamped to the table's range
+    vec2 grid = u_peak == 1 ? u_ltsd_peak_grid : u_ltsd_grid;
+    float gc = clamp(g, grid.x, grid.y);
     float dt = (iv.y - iv.x) / float(N);
     vec3 total = vec3(0.0);
     for (int l = 0; l < MAX_LIGHTS; ++l) {
@@ -51,12 +73,13 @@ vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
         for (int k = 0; k < POLY_MAX; ++k) P0[k] = to_local(P0[k], F);
         vec3 c = u_light_centroid[l].xyz;
         vec3 sum = vec3(0.0);
-        int count = u_nodes == 1 ? N : N + 1;
+        int count = u_nodes == 0 ? N + 1 : N;
         for (int s = 0; s <= N; ++s) {
             if (s >= count) break;
             float t, w;
-            if (u_nodes == 1) {
-                vec2 tw = equiangular_node(o, d, iv, c, u_light_info[l].x, s, N);
+            if (u_nodes != 0) {
+                vec2 tw = u_nodes == 1 ? equiangular_node(o, d, iv, c, u_light_info[l].x, s, N)
+                                       : mis_node(o, d, iv, c, u_light_info[l].x, s, N);
                 t = tw.x; w = tw.y;
             } else {
                 t = iv.x + float(s) * dt;
@@ -68,7 +91,7 @@ vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
             for (int k = 0; k < POLY_MAX; ++k) P[k] = P0[k] + vec3(0.0, 0.0, t);
             float f = u_peak == 1 ? ltsd_integral_peak(P, n, upper, lower, upper2, lower2)
                                   : ltsd_integral(P, n, upper, lower, FORM_AFFINE);
-            sum += w * f * transmittance_ray(iv, t) * light_transmittance_T(l, x, P, n, F, d, g, WEIGHT_PHASE);
+            sum += w * f * transmittance_ray(iv, t) * light_transmittance_T(l, x, P, n, F, d, gc, WEIGHT_PHASE);
         }
         total += u_light_radiance[l].rgb * sum;
     }

@@ -12,7 +12,7 @@ import numpy as np
 from ltsd import airlight as al
 from ltsd import phase as ph
 from ltsd import raycast as rc
-from ltsd.tables import LTSD_KIND, save_table
+from ltsd.tables import LTSD_KIND, load_ltsd, save_table
 
 SYNTH_G_MAX = 0.99
 
@@ -33,12 +33,41 @@ def synthetic_rows(g: float) -> np.ndarray:
     return rows if g >= 0 else rows[::-1].copy()
 
 
+SYNTH_G_ON = 0.6
+
+
 def write_synthetic_tables(folder, n=67) -> None:
+    """Synthetic LTSD tables of both forms and a synthetic two-lobe peak table: for |g| >=
+    SYNTH_G_ON the peak hemisphere's lobe b D_alpha is split into 0.7 b D_alpha + 0.3 b D_(alpha/3)
+    (same energy)."""
+    from ltsd.peak import PEAK_FILE, PEAK_KIND
+
     g = np.linspace(-SYNTH_G_MAX, SYNTH_G_MAX, n)
     rows = np.array([synthetic_rows(x) for x in g])
     for form in ("affine", "paper"):  # paper-form files store affine-equivalent rows too
         save_table(folder / f"ltsd_hg_{form}.npz", {"g": g, "params": rows},
                    {"kind": LTSD_KIND, "form": form, "model": "synthetic test table (tests/robust_cases.py)"})
+    rows2, lobe2 = rows.copy(), np.zeros_like(rows)
+    lobe2[:, :, 0] = 1.0
+    for i in np.flatnonzero(np.abs(g) >= SYNTH_G_ON):
+        h = 1 if g[i] > 0 else 0  # the peak hemisphere
+        alpha, a, b = rows[i, h]
+        rows2[i, h] = [alpha, a, 0.7 * b]
+        lobe2[i, h] = [alpha / 3, 0.3 * b, 0.0]
+    save_table(folder / PEAK_FILE, {"g": g, "params": rows2, "lobe2": lobe2},
+               {"kind": PEAK_KIND, "form": "affine", "g_on": SYNTH_G_ON, "model": "synthetic test table (tests/robust_cases.py)"})
+
+
+def phase_tables(scene):
+    """((2, 3) rows, (2, 3) second lobes) the renderer uses for scene.g: the two-lobe peak table
+    if the scene selects it, else the LTSD table with no second lobe."""
+    if al.uses_peak_table(scene, scene.peak):
+        from ltsd.peak import load_peak
+
+        return load_peak().params(scene.g)
+    lobe2 = np.zeros((2, 3))
+    lobe2[:, 0] = 1.0
+    return load_ltsd(scene.form).params(scene.g), lobe2
 
 
 # --------------------------------------------------------------------------- polygons
@@ -132,11 +161,12 @@ def perturbed(scene, rng, eps):
 
 
 def nodes_conditioned(scene, o, d, params, cond, cond_clip) -> bool:
-    """True if at every quadrature node of the ray (the trapezoid nodes of ltsd.airlight) each
-    light that reaches it is a well-conditioned polygon for float32 — its plane at least `cond`
-    x its vertex distance from the node, and `cond_clip` x after the LTSD's M^-1 scaling (the
-    criteria of tests/test_glsl_twins.py and test_properties.py's polygon test). A node in a
-    light's plane (seen edge-on) makes the shader's polygon measures float32 noise."""
+    """True if at every quadrature node of the ray (ltsd.airlight.quadrature_nodes, the scene's
+    node rule) each light that reaches it is a well-conditioned polygon for float32 — its plane
+    at least `cond` x its vertex distance from the node, and `cond_clip` x after the LTSD's M^-1
+    scaling, for each lobe (the criteria of tests/test_glsl_twins.py and test_properties.py's
+    polygon test). A node in a light's plane (seen edge-on) makes the shader's polygon measures
+    float32 noise. params: phase_tables(scene)."""
     from ltsd.polygon import local_frame, polygon_normal
 
     h = rc.ray_cast(scene, o, d)
@@ -144,11 +174,12 @@ def nodes_conditioned(scene, o, d, params, cond, cond_clip) -> bool:
     if iv[1] <= iv[0]:
         return True
     F = local_frame(-d)
-    alpha = float(np.min(np.asarray(params)[:, 0]))
+    rows, lobe2 = (np.asarray(p, dtype=np.float64) for p in params)
+    alpha = float(min(np.min(rows[:, 0]), np.min(np.where(lobe2[:, 1] != 0.0, lobe2[:, 0], np.inf))))
     M_inv = np.array([1 / alpha, 1 / alpha, 1.0])
-    for s in range(scene.N + 1):
-        x = o + (iv[0] + s * (iv[1] - iv[0]) / scene.N) * d
-        for L in scene.lights:
+    for L in scene.lights:
+        for t, _ in al.quadrature_nodes(o, d, iv, L, scene.N, scene.nodes):
+            x = o + t * d
             if not rc.light_reaches(L, x):
                 continue
             P = (L.vertices - x) @ F.T
@@ -174,21 +205,25 @@ def _edge_sum_abs(Q) -> float:
 
 
 def phase_integral_magnitude(P_local, params) -> float:
-    """|a_u| S_u + |b_u| E^_u + |a_l| S_l + |b_l| E^_l, E^ the edge-sum magnitude of
-    E(M^-1 part): the size of the terms the LTSD integral cancels, which sets its float32 error."""
+    """|a_u| S_u + |b_u| E^_u + |c_u| F^_u + (the same for the lower part), E^ / F^ the edge-sum
+    magnitudes of E(M^-1 part) / E(N^-1 part): the size of the terms the LTSD integral cancels,
+    which sets its float32 error. params: phase_tables(scene)."""
     from ltsd.polygon import clip_to_upper, mirror_z, solid_angle
 
-    p = np.asarray(params, dtype=np.float64).reshape(2, 3)
+    rows, lobe2 = (np.asarray(p, dtype=np.float64).reshape(2, 3) for p in params)
     total = 0.0
-    for part, (alpha, a, b) in zip((clip_to_upper(P_local), clip_to_upper(mirror_z(P_local))), p):
+    for part, (alpha, a, b), (beta, c, _) in zip((clip_to_upper(P_local), clip_to_upper(mirror_z(P_local))), rows, lobe2):
         if len(part) >= 3:
             total += abs(a) * solid_angle(part) + abs(b) * _edge_sum_abs(part * np.array([1 / alpha, 1 / alpha, 1.0]))
+            if c != 0.0:
+                total += abs(c) * _edge_sum_abs(part * np.array([1 / beta, 1 / beta, 1.0]))
     return total
 
 
 def airlight_magnitude(scene, o, d, params) -> np.ndarray:
-    """The air-light quadrature of ltsd.airlight with each phase integral replaced by its
-    phase_integral_magnitude: what the pixel's float32 error is relative to (RGB)."""
+    """The air-light quadrature of ltsd.airlight (the scene's node and T(A) rules) with each
+    phase integral replaced by its phase_integral_magnitude: what the pixel's float32 error is
+    relative to (RGB). params: phase_tables(scene)."""
     from ltsd.polygon import local_frame
 
     h = rc.ray_cast(scene, o, d)
@@ -196,16 +231,13 @@ def airlight_magnitude(scene, o, d, params) -> np.ndarray:
     if iv[1] <= iv[0]:
         return np.zeros(3)
     F = local_frame(-d)
-    dt = (iv[1] - iv[0]) / scene.N
     total = np.zeros(3)
     for L in scene.lights:
         acc = np.zeros(3)
-        for s in range(scene.N + 1):
-            t = iv[0] + s * dt
+        for t, w in al.quadrature_nodes(o, d, iv, L, scene.N, scene.nodes):
             x = o + t * d
             if rc.light_reaches(L, x):
-                w = 0.5 if s in (0, scene.N) else 1.0
                 acc += w * phase_integral_magnitude((L.vertices - x) @ F.T, params) \
-                    * rc.transmittance_ray(scene, iv, t) * rc.transmittance(scene, x, L.centroid)
+                    * rc.transmittance_ray(scene, iv, t) * al.light_transmittance(scene, L, x, scene.light_T, d, scene.g)
         total += L.radiance * acc
-    return scene.medium.sigma_s * dt * total
+    return scene.medium.sigma_s * total

@@ -4,20 +4,20 @@
   the two-lobe peak table against their numpy twins;
 - the peak table itself: structure, energy shares, and its polygon-integral accuracy against the
   brute-force HG integral (bounds from the measured table in fit_tables/reports/ltsd_peak.md);
-- the new defaults' accuracy at the render level, against the independent brute-force numpy
-  reference (ltsd.reference, exact per-direction transmittance) on a few pixels, with bounds
-  justified by docs/accuracy.md, and with the paper's options shown to miss the same bounds (so
-  these tests can fail).
+- each switch's gain over the paper's rule on the scene built to stress it, and the defaults'
+  together, against the committed exact-transmittance MC references (docs/accuracy_refs); the
+  defaults' own errors are pinned on every scene by tests/test_mc_accuracy.py.
 """
+
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import ltsd
 from ltsd import airlight as al
-from ltsd import raycast as rc
 from ltsd.scene import ACCURACY_DEFAULTS, SceneError
-from ltsd.scene_pack import camera_ray
 
 W, H = 48, 27
 
@@ -137,38 +137,36 @@ def test_peak_integral_twin_matches_closed_form_pieces():
 
 
 # --------------------------------------------------------------------------- accuracy pins
+# tests/test_mc_accuracy.py pins every scene's error with the defaults (docs/accuracy.json). Here:
+# against the same committed exact-transmittance MC references (96x54, 256 spp), each switch must
+# keep its measured gain over the paper's rule on the scene built to stress it, and the defaults
+# together must keep theirs. Measured ratios (paper rel. RMSE / switch rel. RMSE; the 256-spp
+# references' own noise, 5-15% rel. RMSE on these scenes, is included, so the ratios are smaller
+# than docs/accuracy.md's 1024-spp figures) in the comments; bounds ~20% below them.
 
-_REF_CACHE: dict = {}
-
-
-def reference_pixels(name, pixels, W_, H_) -> np.ndarray:
-    """Air-light luminance of the brute-force numpy reference with exact transmittance
-    (ltsd.reference.airlight_reference) on the pixels of a W_ x H_ image of `name`."""
-    from ltsd.reference import airlight_reference
-
-    key = (name, tuple(pixels), W_, H_)
-    if key not in _REF_CACHE:
-        s = ltsd.load_scene(name).with_overrides(width=W_, height=H_, mode="airlight")
-        luma = np.array([0.2126, 0.7152, 0.0722])
-        out = []
-        for px, py in pixels:
-            o, d = camera_ray(s, W_, H_, px, py)
-            h = rc.ray_cast(s, o, d)
-            iv = rc.medium_interval(s, o, d, s.medium.max_distance if h.kind == 0 else h.t)
-            out.append(airlight_reference(s, o, d, iv, n_light=8, panels=16, order=8) @ luma)
-        _REF_CACHE[key] = np.array(out)
-    return _REF_CACHE[key]
+ACCURACY_JSON = Path(__file__).resolve().parent.parent / "docs" / "accuracy.json"
+PAPER = {"nodes": "uniform", "light_T": "centroid", "peak": "one"}
+GAINS = [
+    # (scene, the options that differ from the paper's, bound on paper / switch)
+    ("stress_big_light", {"light_T": "fan-rule"}, 1.8),     # 31.2% -> 14.1%, 2.21
+    ("stress_grazing", {"light_T": "fan-rule"}, 1.7),       # 41.9% -> 19.6%, 2.13
+    ("stress_dense", {"nodes": "equiangular"}, 1.1),        # 24.9% -> 20.9%, 1.19
+    ("halo", {"peak": "two"}, 1.7),                         # 83.8% -> 40.4%, 2.07
+    ("stress_halo_close", dict(ACCURACY_DEFAULTS), 1.8),    # 73.5% -> 32.6%, 2.25
+    ("stress_big_light", dict(ACCURACY_DEFAULTS), 2.0),     # 31.2% -> 12.5%, 2.50
+]
 
 
-def ltsd_pixels(name, pixels, W_, H_, **opts) -> np.ndarray:
-    s = ltsd.load_scene(name).with_overrides(width=W_, height=H_, mode="airlight", **opts)
-    img = ltsd.render(s)
-    luma = np.array([0.2126, 0.7152, 0.0722])
-    return np.array([img[py, px] @ luma for px, py in pixels])
+@pytest.mark.parametrize("name,options,bound", GAINS, ids=[f"{n}-{'+'.join(o.values())}" for n, o, _ in GAINS])
+def test_switch_keeps_its_gain(name, options, bound):
+    from ltsd.mc_commands import pinned_figures
+    from ltsd.renderer import default_renderer
 
-
-PIN_PIXELS = [(px, py) for py in range(1, 18, 4) for px in range(2, 32, 5)]  # 30 pixels of a 32x18 image
-
-
-def _rel_rmse(ref, got):
-    return float(np.sqrt(np.mean((got - ref) ** 2)) / ref.mean())
+    doc = json.loads(ACCURACY_JSON.read_text())
+    r = default_renderer()
+    paper = pinned_figures(r, name, doc, ACCURACY_JSON, **PAPER)
+    new = pinned_figures(r, name, doc, ACCURACY_JSON, **{**PAPER, **options})
+    ratio = paper["rel_rmse"] / new["rel_rmse"]
+    print(f"\n{name} {options}: rel. RMSE {paper['rel_rmse']:.4f} (paper) -> {new['rel_rmse']:.4f}, ratio {ratio:.2f}; "
+          f"p99 {paper['p99_rel_error']:.4f} -> {new['p99_rel_error']:.4f}")
+    assert ratio >= bound

@@ -41,12 +41,12 @@ from ltsd import phase as ph
 from ltsd import polygon as pg
 from ltsd.compute import run_kernel
 from ltsd.renderer import Renderer
-from ltsd.scene import CAMERA_CLEARANCE, GClampWarning, SceneError, parse_scene
+from ltsd.scene import CAMERA_CLEARANCE, NODES, PEAK_LOBES, GClampWarning, SceneError, parse_scene
 from ltsd.scene_pack import camera_ray
 from ltsd.tables import TABLE_DIR_ENV, load_ltsd
 from polygon_cases import GLSL_READ_POLY, pack, unpack_row
 from robust_cases import (POLY_KINDS, SYNTH_G_MAX, airlight_for_ray, airlight_magnitude, make_polygon,
-                          nodes_conditioned, perturbed, write_synthetic_tables)
+                          nodes_conditioned, perturbed, phase_tables, write_synthetic_tables)
 from test_glsl_twins import COND, RTOL, _well_conditioned
 
 POLY_EXAMPLES = 120   # batches of BATCH polygons
@@ -292,7 +292,11 @@ def scenes(draw, g_max):
     raw = {"camera": {"position": pos.tolist(), "look_at": look.tolist(), "up": up, "fov": draw(st.sampled_from([1.0, 45.0, 120.0, 179.0]))},
            "medium": medium, "lights": lights, "objects": objects,
            "render": {"width": W, "height": H, "N": draw(st.sampled_from([1, 2, 5, 8])),
-                      "form": draw(st.sampled_from(["affine", "paper"]))}}
+                      "form": draw(st.sampled_from(["affine", "paper"])),
+                      # the accuracy switches (the mean-direction T(A) is float32-limited near a light's
+                      # plane, tests/test_render.py, and is left out here)
+                      "nodes": draw(st.sampled_from(NODES)), "light_T": draw(st.sampled_from(["centroid", "fan-rule"])),
+                      "peak": draw(st.sampled_from(PEAK_LOBES))}}
     return raw
 
 
@@ -332,7 +336,7 @@ def test_render_properties(ctx, synth_dir, monkeypatch):
         W, H = scene.width, scene.height
         pix = [(W // 2, H // 2)] + [(int(rng.integers(W)), int(rng.integers(H))) for _ in range(4)]
         s_air = scene.with_overrides(mode="airlight")
-        p = load_ltsd(scene.form).params(scene.g)
+        p = phase_tables(s_air)
         refs, ok, floors = [], [], []
         for px, py in pix:
             o, d = camera_ray(s_air, W, H, px, py)
@@ -352,7 +356,9 @@ def test_render_properties(ctx, synth_dir, monkeypatch):
             ok.append(spread)
         refmax = max(float(np.max(refs)), 0.0)
         for (px, py), ref, spread, floor in zip(pix, refs, ok, floors):
-            tol = 1e-3 * np.maximum(ref, 1e-3 * refmax) + floor
+            # + 1e-30: float32 underflows below ~1e-38 (products of tiny transmittances and weights
+            # sooner); the float64 twin keeps such values (e.g. 2.6e-99 vs the shader's 0)
+            tol = 1e-3 * np.maximum(ref, 1e-3 * refmax) + floor + 1e-30
             stats["pixels"] += 1
             stats["floored"] += bool(np.any(floor > 1e-3 * ref))
             if spread > 0.25 * tol.min():

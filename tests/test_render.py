@@ -24,29 +24,28 @@ def small(name, **kw):
 
 
 def _isotropic_airlight(scene, px, py):
-    """Algorithm 1's quadrature with the exact isotropic in-scatter Le T(A) S(A) / (4 pi)."""
+    """The scene's quadrature (ltsd.airlight.quadrature_nodes) and T(A) rule with the exact
+    isotropic in-scatter Le T(A) S(A) / (4 pi) in place of the LTSD closed form."""
     o, d = camera_ray(scene, W, H, px, py)
     h = rc.ray_cast(scene, o, d)
     iv = rc.medium_interval(scene, o, d, scene.medium.max_distance if h.kind == 0 else h.t)
     if iv[1] <= iv[0]:
         return np.zeros(3)
-    N = scene.N
-    dt = (iv[1] - iv[0]) / N
     acc = np.zeros(3)
-    for s in range(N + 1):
-        t = iv[0] + s * dt
-        x = o + t * d
-        w = 0.5 if s in (0, N) else 1.0
-        for L in scene.lights:
+    for L in scene.lights:
+        for t, w in al.quadrature_nodes(o, d, iv, L, scene.N, scene.nodes):
+            x = o + t * d
             if rc.light_reaches(L, x):
-                acc += w * L.radiance * rc.transmittance(scene, x, L.centroid) * solid_angle(L.vertices - x) / (4 * np.pi) \
-                    * rc.transmittance_ray(scene, iv, t)
-    return scene.medium.sigma_s * dt * acc
+                acc += w * L.radiance * al.light_transmittance(scene, L, x, scene.light_T, d, 0.0) \
+                    * solid_angle(L.vertices - x) / (4 * np.pi) * rc.transmittance_ray(scene, iv, t)
+    return scene.medium.sigma_s * acc
 
 
-@pytest.mark.parametrize("name", ["default", "coloured_lights"])
-def test_isotropic_airlight_matches_exact_in_scatter(name):
+@pytest.mark.parametrize("name,nodes,light_T", [("default", "uniform", "centroid"), ("coloured_lights", "uniform", "centroid"),
+                                               ("default", None, None), ("coloured_lights", "mis", "fan-rule")])
+def test_isotropic_airlight_matches_exact_in_scatter(name, nodes, light_T):
     s = small(name, g=0.0, mode="airlight", N=12)
+    s = s.with_overrides(nodes=nodes or s.nodes, light_T=light_T or s.light_T)
     img = ltsd.render(s)
     rng = np.random.default_rng(1)
     worst = 0.0
@@ -77,6 +76,7 @@ def test_airlight_matches_numpy_algorithm1_on_many_pixels():
 
 @pytest.mark.parametrize("nodes,light_T,peak,tol", [
     ("equiangular", "centroid", "one", 1e-3),
+    ("mis", "centroid", "one", 1e-3),
     # The mean direction is the normalized vector form factor: near a light's plane (seen edge-on)
     # float32 cancellation in that edge sum limits the shader to ~2% of such a light's share.
     ("uniform", "mean-direction", "one", 2e-2),
