@@ -16,14 +16,10 @@ uniform sampler2D u_ltsd_peak;
 uniform vec2 u_ltsd_peak_grid;
 
 void ltsd_peak_fetch(float g, out vec3 upper, out vec3 lower, out vec3 upper2, out vec3 lower2) {
-    int n = textureSize(u_ltsd_peak, 0).x;
-    float u = clamp((g - u_ltsd_peak_grid.x) / (u_ltsd_peak_grid.y - u_ltsd_peak_grid.x), 0.0, 1.0) * float(n - 1);
-    int i0 = min(int(floor(u)), n - 2);
-    float t = u - float(i0);
-    upper = mix(texelFetch(u_ltsd_peak, ivec2(i0, 0), 0).xyz, texelFetch(u_ltsd_peak, ivec2(i0 + 1, 0), 0).xyz, t);
-    lower = mix(texelFetch(u_ltsd_peak, ivec2(i0, 1), 0).xyz, texelFetch(u_ltsd_peak, ivec2(i0 + 1, 1), 0).xyz, t);
-    upper2 = mix(texelFetch(u_ltsd_peak, ivec2(i0, 2), 0).xyz, texelFetch(u_ltsd_peak, ivec2(i0 + 1, 2), 0).xyz, t);
-    lower2 = mix(texelFetch(u_ltsd_peak, ivec2(i0, 3), 0).xyz, texelFetch(u_ltsd_peak, ivec2(i0 + 1, 3), 0).xyz, t);
+    upper = table_row(u_ltsd_peak, u_ltsd_peak_grid, g, 0);
+    lower = table_row(u_ltsd_peak, u_ltsd_peak_grid, g, 1);
+    upper2 = table_row(u_ltsd_peak, u_ltsd_peak_grid, g, 2);
+    lower2 = table_row(u_ltsd_peak, u_ltsd_peak_grid, g, 3);
 }
 
 // As ltsd_integral (affine rows), plus the second lobes (beta, c) of upper2 / lower2.

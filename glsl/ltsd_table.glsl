@@ -15,13 +15,18 @@
 uniform sampler2D u_ltsd_table;
 uniform vec2 u_ltsd_grid;  // (g at texel 0, g at texel n-1)
 
-void ltsd_fetch(float g, out vec3 upper, out vec3 lower) {
-    int n = textureSize(u_ltsd_table, 0).x;
-    float u = clamp((g - u_ltsd_grid.x) / (u_ltsd_grid.y - u_ltsd_grid.x), 0.0, 1.0) * float(n - 1);
+// Row `row` of a table texture whose width samples a uniform g grid over [grid.x, grid.y], at g:
+// texel-centre linear interpolation from two texelFetch reads (g clamped to the grid).
+vec3 table_row(sampler2D tex, vec2 grid, float g, int row) {
+    int n = textureSize(tex, 0).x;
+    float u = clamp((g - grid.x) / (grid.y - grid.x), 0.0, 1.0) * float(n - 1);
     int i0 = min(int(floor(u)), n - 2);
-    float t = u - float(i0);
-    upper = mix(texelFetch(u_ltsd_table, ivec2(i0, 0), 0).xyz, texelFetch(u_ltsd_table, ivec2(i0 + 1, 0), 0).xyz, t);
-    lower = mix(texelFetch(u_ltsd_table, ivec2(i0, 1), 0).xyz, texelFetch(u_ltsd_table, ivec2(i0 + 1, 1), 0).xyz, t);
+    return mix(texelFetch(tex, ivec2(i0, row), 0).xyz, texelFetch(tex, ivec2(i0 + 1, row), 0).xyz, u - float(i0));
+}
+
+void ltsd_fetch(float g, out vec3 upper, out vec3 lower) {
+    upper = table_row(u_ltsd_table, u_ltsd_grid, g, 0);
+    lower = table_row(u_ltsd_table, u_ltsd_grid, g, 1);
 }
 
 // integral over the light of p(wo, wi) dwi, by the fitted LTSDs (both hemispheres).

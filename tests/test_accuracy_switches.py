@@ -1,7 +1,7 @@
 """Issue 10: the accuracy switches beyond the paper (docs/accuracy.md).
 
-- twins: the fan-rule T(A) on full pixels (air-light and the cosine-weighted surface term) and
-  the two-lobe peak table against their numpy twins;
+- twins: the two-lobe peak table against its numpy twin (the switches on full pixels and on
+  the air-light: tests/test_render.py);
 - the peak table itself: structure, energy shares, and its polygon-integral accuracy against the
   brute-force HG integral (bounds from the measured table in fit_tables/reports/ltsd_peak.md);
 - each switch's gain over the paper's rule on the scene built to stress it, and the defaults'
@@ -24,23 +24,6 @@ W, H = 48, 27
 
 def small(name, **kw):
     return ltsd.load_scene(name).with_overrides(width=W, height=H, **kw)
-
-
-def test_fan_rule_full_pixels_match_numpy():
-    """Air-light (phase-weighted fan rule) and surfaces (cosine-weighted fan rule) together."""
-    rng = np.random.default_rng(11)
-    worst, count = 0.0, 0
-    for name in ["default", "glossy_floor", "stress_big_light", "coloured_lights"]:
-        s = small(name, N=6, light_T="fan-rule")
-        img = ltsd.render(s)
-        for _ in range(10):
-            px, py = int(rng.integers(W)), int(rng.integers(H))
-            ref = al.pixel_total(s, px, py)
-            if ref.max() > 1e-7:
-                worst = max(worst, float(np.max(np.abs(img[py, px] - ref) / np.maximum(ref, 1e-3 * ref.max()))))
-                count += 1
-    print(f"\nfan-rule full pixels vs numpy twin on {count} pixels: max rel. diff {worst:.2e}")
-    assert count >= 30 and worst <= 1e-3
 
 
 def test_scene_keys_and_defaults():

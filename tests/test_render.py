@@ -101,12 +101,15 @@ def test_accuracy_switches_match_numpy(nodes, light_T, peak, tol):
     assert count >= 40 and worst <= tol
 
 
-def test_full_pixels_match_numpy_twin_with_ltc_surfaces():
-    """Air-light + T(0, t_s) x LTC surface shading (diffuse + GGX) against the numpy twins."""
+@pytest.mark.parametrize("light_T", ["centroid", "fan-rule"])
+def test_full_pixels_match_numpy_twin_with_ltc_surfaces(light_T):
+    """Air-light + T(0, t_s) x LTC surface shading (diffuse + GGX) against the numpy twins, with
+    the paper's T(A) and with the fan rule (phase-weighted in the medium, cosine-weighted on
+    surfaces)."""
     rng = np.random.default_rng(5)
     worst, count = 0.0, 0
-    for name in ["default", "glossy_floor", "coloured_lights"]:
-        s = small(name, N=6)
+    for name in ["default", "glossy_floor", "coloured_lights", "stress_big_light"]:
+        s = small(name, N=6, light_T=light_T)
         img = ltsd.render(s)
         for _ in range(14):
             px, py = int(rng.integers(W)), int(rng.integers(H))
@@ -114,7 +117,7 @@ def test_full_pixels_match_numpy_twin_with_ltc_surfaces():
             if ref.max() > 1e-7:
                 worst = max(worst, float(np.max(np.abs(img[py, px] - ref) / np.maximum(ref, 1e-3 * ref.max()))))
                 count += 1
-    print(f"\nfull pixels vs numpy twins on {count} pixels: max rel. diff {worst:.2e}")
+    print(f"\nfull pixels (T(A) {light_T}) vs numpy twins on {count} pixels: max rel. diff {worst:.2e}")
     assert count >= 30 and worst <= 1e-3
 
 
