@@ -54,21 +54,20 @@ REFS = ("phase_fit_and_quadrature", "plus_centroid_transmittance")
 
 def _frame_times(r, scenes: dict, frames: int) -> dict:
     """{name: (wall median, cpu median)} of the LTSD pass, variants interleaved frame by frame."""
-    prog = r.program("ltsd_main.frag")
-    unis = {k: r.ltsd_uniforms(s) for k, s in scenes.items()}
+    progs = {k: r.ltsd_program(s) for k, s in scenes.items()}
 
-    def once(s, u):
+    def once(s, pu):
         c, t = time.process_time(), time.perf_counter()
-        r.draw(prog, s, s.width, s.height, u)
+        r.draw(*pu[:1], s, s.width, s.height, pu[1])
         r.ctx.finish()
         return time.perf_counter() - t, time.process_time() - c
 
     for k, s in scenes.items():
-        once(s, unis[k])  # warm-up
+        once(s, progs[k])  # warm-up
     acc = {k: [] for k in scenes}
     for _ in range(frames):
         for k, s in scenes.items():
-            acc[k].append(once(s, unis[k]))
+            acc[k].append(once(s, progs[k]))
     return {k: tuple(float(x) for x in np.median(np.array(v), axis=0)) for k, v in acc.items()}
 
 

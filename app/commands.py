@@ -147,31 +147,37 @@ def cmd_bench(args) -> int:
         from .mc_commands import cmd_bench_equal_time
 
         return cmd_bench_equal_time(args)
-    import numpy as np
-
     from .gl import describe
+    from .perf import against, cost_model, pass_ms
     from .renderer import default_renderer
 
-    scene = scene_from_args(args)
-    r = default_renderer()
     w, h = args.width or 640, args.height or 360
-    prog = r.program("ltsd_main.frag")
-    results = {"renderer": describe(r.ctx)["renderer"], "width": w, "height": h, "scene": scene.source, "frames": args.frames, "N": {}}
-    print(f"GL renderer: {results['renderer']}; {w}x{h}, {len(scene.lights)} lights, {args.frames} frames after 1 warm-up")
-    for N in args.Ns:
-        s = scene.with_overrides(N=N, width=w, height=h)
-        uni = r.ltsd_uniforms(s)
-        r.draw(prog, s, w, h, uni)
-        r.ctx.finish()  # warm-up (compilation, allocation)
-        times = []
-        for _ in range(args.frames):
-            t = time.perf_counter()
-            r.draw(prog, s, w, h, uni)
-            r.ctx.finish()
-            times.append(1000 * (time.perf_counter() - t))
-        med = float(np.median(times))
-        results["N"][str(N)] = {"median_ms": med, "min_ms": float(np.min(times)), "times_ms": times}
-        print(f"N = {N:3d}: median {med:9.1f} ms/frame (min {np.min(times):.1f})")
+    if args.against:
+        scenes = args.scenes or [args.scene or "default"]
+        print(f"interleaved: this checkout vs {args.against}; {w}x{h}, {args.frames} frames x {args.rounds} rounds, "
+              "each scene's own accuracy switches")
+        results = against(args.against, scenes, w, h, args.Ns, args.frames, args.rounds, Path.cwd())
+    else:
+        scene = scene_from_args(args).with_overrides(width=w, height=h)
+        r = default_renderer()
+        results = {"renderer": describe(r.ctx)["renderer"], "width": w, "height": h, "scene": scene.source,
+                   "frames": args.frames, "N": {}}
+        print(f"GL renderer: {results['renderer']}; {w}x{h}, {len(scene.lights)} lights, {args.frames} frames after 1 warm-up")
+        for N in args.Ns:
+            med = pass_ms(r, scene.with_overrides(N=N), args.frames)
+            results["N"][str(N)] = {"median_ms": med}
+            print(f"N = {N:3d}: median {med:9.1f} ms/frame")
+        if not args.no_cost:
+            c = results["cost"] = cost_model(r, scene, Ns=args.Ns, frames=args.frames)
+            u = c["kernel_unit_ns"]
+            print(f"calibration kernel (SPEC §9): 1 unit = {u:.2f} ns")
+            print(f"one in-scatter evaluation (slope in N): {c['in_scatter']['ns']:7.1f} ns = {c['in_scatter']['units']:5.1f} units"
+                  f"  (fit R^2 {c['in_scatter']['fit_vs_N']['r2']:.4f})")
+            print(f"surface pixel x light:                  {c['surface']['ns_per_pixel_light']:7.1f} ns = {c['surface']['units']:5.1f} units")
+            print(f"ray cast + medium interval per pixel:   {c['ray_cast']['ns_per_pixel']:7.1f} ns = {c['ray_cast']['units']:5.1f} units")
+            fl = c["lights_scaling"]["fit"]
+            print(f"frame vs lights (N = {c['N']}): {fl['intercept_ms']:.1f} ms + {fl['slope_ms']:.1f} ms per light (R^2 {fl['r2']:.4f}); "
+                  + ", ".join(f"{k}: {v:.0f} ms" for k, v in c["lights_scaling"]["frame_ms_by_lights"].items()))
     if args.json:
         from .image import atomic_write
 
@@ -195,7 +201,11 @@ def register(sub):
     b = sub.add_parser("bench", help="median frame time of the LTSD pass for several N")
     add_scene_options(b)
     b.add_argument("--Ns", type=int, nargs="+", default=[1, 4, 16, 64])
-    b.add_argument("--frames", type=int, default=5)
+    b.add_argument("--frames", type=int, default=3)
     b.add_argument("--json", default="bench.json", help="write the figures here (default bench.json)")
+    b.add_argument("--no-cost", action="store_true", help="frame times only: skip the SPEC §9 cost model")
+    b.add_argument("--against", metavar="REV", help="time this checkout and git revision REV interleaved in one run (speed-up ratios)")
+    b.add_argument("--scenes", nargs="+", help="--against: the scenes to time (default: SCENE)")
+    b.add_argument("--rounds", type=int, default=3, help="--against: alternations per case (median over them)")
     b.add_argument("--equal-time", action="store_true", help="equal-time study against Monte Carlo (see ltsd compare)")
     b.set_defaults(func=cmd_bench)

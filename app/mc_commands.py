@@ -345,8 +345,7 @@ def accuracy_markdown(doc) -> str:
 # --------------------------------------------------------------------------- equal time
 
 def _time_ltsd(r, scene, frames: int) -> float:
-    prog = r.program("ltsd_main.frag")
-    uni = r.ltsd_uniforms(scene)
+    prog, uni = r.ltsd_program(scene)
     r.draw(prog, scene, scene.width, scene.height, uni)
     r.ctx.finish()
     times = []

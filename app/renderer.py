@@ -129,9 +129,33 @@ class Renderer:
         if nodes not in NODES or light_T not in LIGHT_TRANSMITTANCE or peak not in PEAK_LOBES:
             raise ValueError(f"nodes must be one of {NODES}, light_T one of {LIGHT_TRANSMITTANCE} "
                              f"and peak one of {PEAK_LOBES}")
-        return {"u_N": int(scene.N), "u_g": float(scene.g), "u_mode": MODES.index(scene.mode),
-                "u_nodes": NODES.index(nodes), "u_light_T": LIGHT_TRANSMITTANCE.index(light_T),
-                "u_peak": int(uses_peak_table(scene, peak))}
+        return {"u_N": int(scene.N), "u_g": float(scene.g), "u_mode": MODES.index(scene.mode)}
+
+    def ltsd_defines(self, scene: Scene, nodes: str | None = None, light_T: str | None = None,
+                     peak: str | None = None) -> dict:
+        """Compile-time constants of the LTSD pass for `scene` (SPEC §9: llvmpipe pays for
+        untaken branches on uniforms, and loops with runtime bounds index arrays at run time):
+        the accuracy switches, which hemisphere's second peak lobe is non-zero at this g, and
+        the light vertex count (lights with fewer vertices are padded by repeating their last
+        vertex, so the extra edges are degenerate and add exactly 0)."""
+        from .airlight import options, uses_peak_table
+        from .peak import load_peak
+        from .scene import LIGHT_TRANSMITTANCE, NODES
+
+        nodes, light_T, peak = options(scene, nodes, light_T, peak)
+        lobe2 = 0
+        if uses_peak_table(scene, peak):
+            _, second = load_peak().params(scene.g)  # as ltsd_peak_fetch interpolates it
+            lobe2 = (1 if second[0, 1] != 0.0 else 0) + (2 if second[1, 1] != 0.0 else 0)
+        nv = max((len(light.vertices) for light in scene.lights), default=3)
+        return {"LTSD_NODES": NODES.index(nodes), "LTSD_LIGHT_T": LIGHT_TRANSMITTANCE.index(light_T),
+                "LTSD_PEAK": int(uses_peak_table(scene, peak)), "LTSD_LOBE2": lobe2, "LIGHT_NV": nv, "POLY_MAX": nv + 1}
+
+    def ltsd_program(self, scene: Scene, **options):
+        """(program, uniforms) of the LTSD pass for `scene` (options: the accuracy switches),
+        the program specialised for the scene by ltsd_defines."""
+        uniforms = self.ltsd_uniforms(scene, **options)  # validates the options first
+        return self.program("ltsd_main.frag", self.ltsd_defines(scene, **options)), uniforms
 
     def render(self, scene: Scene, **options) -> np.ndarray:
         """(H, W, 3) float32 linear radiance of `scene` by the LTSD method (Algorithm 1).
@@ -141,8 +165,8 @@ class Renderer:
         accuracy switches of airlight.glsl (issue 10); each defaults to the scene's
         render.nodes / render.light_T / render.peak."""
         w, h = scene.width, scene.height
-        prog = self.program("ltsd_main.frag")
-        fbo = self.draw(prog, scene, w, h, self.ltsd_uniforms(scene, **options))
+        prog, uniforms = self.ltsd_program(scene, **options)
+        fbo = self.draw(prog, scene, w, h, uniforms)
         return self.read(fbo, w, h)
 
 

@@ -27,7 +27,8 @@ def pack_scene_block(scene: Scene) -> bytes:
     parts = {name: np.zeros((count, 4), np.float32) for name, count in LAYOUT}
     for i, light in enumerate(scene.lights):
         V = light.vertices
-        parts["light_v"][i * MAX_LIGHT_VERTS: i * MAX_LIGHT_VERTS + len(V), :3] = V
+        # padded by repeating the last vertex: degenerate edges (scene.glsl, LIGHT_NV)
+        parts["light_v"][i * MAX_LIGHT_VERTS: (i + 1) * MAX_LIGHT_VERTS, :3] = V[np.minimum(np.arange(MAX_LIGHT_VERTS), len(V) - 1)]
         parts["light_radiance"][i] = [*light.radiance, len(V)]
         parts["light_centroid"][i] = [*light.centroid, 1.0 if light.two_sided else 0.0]
         n = light.normal

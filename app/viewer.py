@@ -149,7 +149,7 @@ class Viewer:
         self.ctx = moderngl.create_context(require=430)
         self.renderer = Renderer(ctx=self.ctx)
         self.blit = Blit(self.ctx)
-        self.renderer.program("ltsd_main.frag")  # compile now: the first frame time is then a render time
+        self.renderer.ltsd_program(self.state.scene)  # compile now: the first frame time is then a render time
         if self.auto_scale:
             self.auto_scale = _software(self.ctx)
             self.scale = 0.2 if self.auto_scale else 1.0
@@ -318,8 +318,8 @@ class Viewer:
             self._rendered_key = key
             r = self.renderer
             t = time.perf_counter()
-            prog = r.program("ltsd_main.frag")
-            fbo = r.draw(prog, scene, dw, dh, r.ltsd_uniforms(scene))  # the CLI's pass (Renderer.render)
+            prog, uniforms = r.ltsd_program(scene)
+            fbo = r.draw(prog, scene, dw, dh, uniforms)  # the CLI's pass (Renderer.render)
             if self.ltsd_tex is None or self.ltsd_tex.size != (dw, dh):
                 for x in (self.ltsd_fbo, self.ltsd_tex):
                     if x is not None:

@@ -3,7 +3,7 @@
 //   A = sigma_s * quadrature_N [ T(0,t) * sum_lights Le T(A) integral_A p(wo, wi) dwi ]
 // with the LTSD closed form for the phase integral.
 //
-// Quadrature (u_nodes): 0 = the paper's trapezoid over N equal intervals (N + 1 evaluations);
+// Quadrature (LTSD_NODES): 0 = the paper's trapezoid over N equal intervals (N + 1 evaluations);
 // 1 = N equiangular nodes per light (Kulla & Fajardo 2012 made deterministic: the midpoint
 // rule in the angle subtended at the light's centre, whose density ~ 1/distance^2 follows
 // the in-scatter's falloff; nodes per light, since the integrand is a sum over lights);
@@ -11,12 +11,14 @@
 // weighted by the balance heuristic 1 / (N_u p_u(t) + N_e p_e(t)) (Veach's multiple importance
 // sampling made deterministic): equiangular where the 1/r^2 falloff dominates, uniform where
 // the integrand is spread along the ray (backscatter, the forward peak far from the centre).
-// Light transmittance T(A) (u_light_T; light_transmittance.glsl): 0 = to the centroid (the
+// Light transmittance T(A) (LTSD_LIGHT_T; light_transmittance.glsl): 0 = to the centroid (the
 // paper); 1 = along the light's mean direction; 2 = the fan rule, a phase-weighted 3n-point
 // quadrature of the exact transmittance over the light.
 //
-// Phase integral (u_peak): 0 = the shipped one-lobe LTSD table; 1 = the two-lobe peak table
+// Phase integral (LTSD_PEAK): 0 = the shipped one-lobe LTSD table; 1 = the two-lobe peak table
 // (a second LTC lobe on the peak hemisphere for |g| >= g_on, ltsd_peak.glsl).
+// The switches are compile-time constants (Renderer.ltsd_defines): llvmpipe executes untaken
+// branches on uniforms too (SPEC §9).
 //
 // Frame: world space in, local frame z = wo = -d inside. wo is constant along the ray, so the
 // frame and the table lookup (g) are hoisted out of the loop, and a light polygon relative to
@@ -27,8 +29,12 @@
 #include "medium.glsl"
 #include "light_transmittance.glsl"
 
-uniform int u_nodes;    // 0 uniform trapezoid (paper), 1 equiangular midpoint, 2 uniform + equiangular (MIS)
-uniform int u_peak;     // 0 the shipped one-lobe table, 1 the two-lobe peak table (ltsd_peak.glsl)
+#ifndef LTSD_NODES
+#define LTSD_NODES 1    // 0 uniform trapezoid (paper), 1 equiangular midpoint, 2 uniform + equiangular (MIS)
+#endif
+#ifndef LTSD_PEAK
+#define LTSD_PEAK 1     // 0 the shipped one-lobe table, 1 the two-lobe peak table (ltsd_peak.glsl)
+#endif
 
 // Equiangular node k of N for the light centred at c, on the ray segment iv: (t, weight).
 vec2 equiangular_node(vec3 o, vec3 d, vec2 iv, vec3 c, float radius, int k, int N) {
@@ -59,10 +65,14 @@ vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
     if (iv.y <= iv.x || N < 1) return vec3(0.0);
     mat3 F = local_frame(-d);
     vec3 upper, lower, upper2 = vec3(1.0, 0.0, 0.0), lower2 = vec3(1.0, 0.0, 0.0);
-    if (u_peak == 1) ltsd_peak_fetch(g, upper, lower, upper2, lower2);
-    else ltsd_fetch(g, upper, lower);
+#if LTSD_PEAK == 1
+    ltsd_peak_fetch(g, upper, lower, upper2, lower2);
+    vec2 grid = u_ltsd_peak_grid;
+#else
+    ltsd_fetch(g, upper, lower);
+    vec2 grid = u_ltsd_grid;
+#endif
     // the fan rule's phase weight uses g as the table lookups do: clamped to the table's range
-    vec2 grid = u_peak == 1 ? u_ltsd_peak_grid : u_ltsd_grid;
     float gc = clamp(g, grid.x, grid.y);
     float dt = (iv.y - iv.x) / float(N);
     vec3 total = vec3(0.0);
@@ -73,24 +83,29 @@ vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
         for (int k = 0; k < POLY_MAX; ++k) P0[k] = to_local(P0[k], F);
         vec3 c = u_light_centroid[l].xyz;
         vec3 sum = vec3(0.0);
-        int count = u_nodes == 0 ? N + 1 : N;
+        int count = LTSD_NODES == 0 ? N + 1 : N;
         for (int s = 0; s <= N; ++s) {
             if (s >= count) break;
             float t, w;
-            if (u_nodes != 0) {
-                vec2 tw = u_nodes == 1 ? equiangular_node(o, d, iv, c, u_light_info[l].x, s, N)
-                                       : mis_node(o, d, iv, c, u_light_info[l].x, s, N);
-                t = tw.x; w = tw.y;
-            } else {
-                t = iv.x + float(s) * dt;
-                w = ((s == 0 || s == N) ? 0.5 : 1.0) * dt;  // trapezoid weights (Eq. 15)
-            }
+#if LTSD_NODES == 0
+            t = iv.x + float(s) * dt;
+            w = ((s == 0 || s == N) ? 0.5 : 1.0) * dt;  // trapezoid weights (Eq. 15)
+#elif LTSD_NODES == 1
+            vec2 tw = equiangular_node(o, d, iv, c, u_light_info[l].x, s, N);
+            t = tw.x; w = tw.y;
+#else
+            vec2 tw = mis_node(o, d, iv, c, u_light_info[l].x, s, N);
+            t = tw.x; w = tw.y;
+#endif
             vec3 x = o + t * d;
             if (!light_reaches(l, x)) continue;
             vec3 P[POLY_MAX];
             for (int k = 0; k < POLY_MAX; ++k) P[k] = P0[k] + vec3(0.0, 0.0, t);
-            float f = u_peak == 1 ? ltsd_integral_peak(P, n, upper, lower, upper2, lower2)
-                                  : ltsd_integral(P, n, upper, lower, FORM_AFFINE);
+#if LTSD_PEAK == 1
+            float f = ltsd_integral_peak(P, n, upper, lower, upper2, lower2);
+#else
+            float f = ltsd_integral(P, n, upper, lower, FORM_AFFINE);
+#endif
             sum += w * f * transmittance_ray(iv, t) * light_transmittance_T(l, x, P, n, F, d, gc, WEIGHT_PHASE);
         }
         total += u_light_radiance[l].rgb * sum;

@@ -2,7 +2,7 @@
 // in-scatter (airlight.glsl) and the LTC surface term (surface.glsl); numpy twin:
 // ltsd/airlight.py (light_transmittance and its helpers, same names).
 //
-// u_light_T selects the rule (issue 10, item 1):
+// LTSD_LIGHT_T, a compile-time constant (Renderer.ltsd_defines), selects the rule (issue 10):
 //   0 "centroid":       exp(-sigma_t |x - centroid|), the paper's;
 //   1 "mean-direction": distance to the light's plane along the light's mean direction seen
 //                       from x (normalized vector form factor), clamped to the centroid distance;
@@ -22,7 +22,9 @@
 #include "medium.glsl"
 #include "phase.glsl"
 
-uniform int u_light_T;  // 0 centroid (paper), 1 mean direction, 2 fan rule
+#ifndef LTSD_LIGHT_T
+#define LTSD_LIGHT_T 2  // 0 centroid (paper), 1 mean direction, 2 fan rule
+#endif
 
 const int LT_CENTROID = 0;
 const int LT_MEAN_DIRECTION = 1;
@@ -140,10 +142,14 @@ vec3 light_transmittance_mean(int l, vec3 x, vec3 P[POLY_MAX], int n, mat3 F) {
     return transmittance(x, x + r * w);
 }
 
-// T(A) of light l seen from x by the selected rule (u_light_T). P, n, F: the light relative to
+// T(A) of light l seen from x by the selected rule (LTSD_LIGHT_T). P, n, F: the light relative to
 // x in frame F (for the mean direction); dir, g, weighting: the fan rule's directional weight.
 vec3 light_transmittance_T(int l, vec3 x, vec3 P[POLY_MAX], int n, mat3 F, vec3 dir, float g, int weighting) {
-    if (u_light_T == LT_FAN_RULE) return light_transmittance_fan(l, x, dir, g, weighting);
-    if (u_light_T == LT_MEAN_DIRECTION) return light_transmittance_mean(l, x, P, n, F);
+#if LTSD_LIGHT_T == 2
+    return light_transmittance_fan(l, x, dir, g, weighting);
+#elif LTSD_LIGHT_T == 1
+    return light_transmittance_mean(l, x, P, n, F);
+#else
     return transmittance(x, u_light_centroid[l].xyz);
+#endif
 }

@@ -7,8 +7,8 @@
 // for |g| < g_on (the table then holds the shipped one-lobe rows). Texture u_ltsd_peak: width n
 // (the g grid over [u_ltsd_peak_grid.x, .y]), height 4: rows 0-1 (alpha, a, b) upper/lower,
 // rows 2-3 (beta, c, 0) upper/lower; texel-centre linear interpolation from texelFetch reads.
-// The second form factor is computed only when a c_h is non-zero: g is uniform, so below g_on
-// the branch costs nothing.
+// The second form factor is computed only when a c_h is non-zero; in the LTSD pass the
+// compile-time LTSD_LOBE2 (Renderer.ltsd_defines) removes it where it is zero at the frame's g.
 
 #include "ltsd_table.glsl"
 
@@ -31,11 +31,13 @@ float ltsd_integral_peak(vec3 P[POLY_MAX], int n, vec3 upper, vec3 lower, vec3 u
     vec2 E = split_form_factors(P, n, upper.x, lower.x);
     float up = upper.y * Su + upper.z * E.x;
     float lo = lower.y * Sl + lower.z * E.y;
+#if !defined(LTSD_LOBE2) || LTSD_LOBE2 != 0  // the LTSD pass knows at compile time (ltsd_defines)
     if (upper2.y != 0.0 || lower2.y != 0.0) {
         vec2 F = split_form_factors(P, n, upper2.x, lower2.x);
         up += upper2.y * F.x;
         lo += lower2.y * F.y;
     }
+#endif
     return max(up, 0.0) + max(lo, 0.0);
 }
 

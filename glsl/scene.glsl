@@ -26,8 +26,8 @@ const int OBJ_BOX = 2;
 const int OBJ_SPHERE = 3;
 
 layout(std140) uniform SceneBlock {
-    vec4 u_light_v[MAX_LIGHTS * LIGHT_VERTS];  // vertices (xyz)
-    vec4 u_light_radiance[MAX_LIGHTS];         // rgb radiance, w = vertex count
+    vec4 u_light_v[MAX_LIGHTS * LIGHT_VERTS];  // vertices (xyz), padded by repeating the last one
+    vec4 u_light_radiance[MAX_LIGHTS];         // rgb radiance, w = vertex count (unpadded)
     vec4 u_light_centroid[MAX_LIGHTS];         // xyz centroid, w = 1 if two-sided
     vec4 u_light_normal[MAX_LIGHTS];           // unit normal (emitting side), w = dot(normal, v0)
     vec4 u_light_info[MAX_LIGHTS];             // x = radius (largest centroid-vertex distance)
@@ -42,7 +42,14 @@ layout(std140) uniform SceneBlock {
 
 int num_lights() { return int(u_counts.x); }
 int num_objects() { return int(u_counts.y); }
+// LIGHT_NV (the LTSD pass): every light as LIGHT_NV vertices, the shorter ones padded in the block
+// by repeating their last vertex (degenerate edges add exactly 0), so loops over vertices have
+// compile-time trip counts and indices (SPEC §9).
+#ifdef LIGHT_NV
+int light_vertex_count(int l) { return LIGHT_NV; }
+#else
 int light_vertex_count(int l) { return int(u_light_radiance[l].w); }
+#endif
 bool light_two_sided(int l) { return u_light_centroid[l].w > 0.5; }
 
 // Light polygon relative to the point x (world orientation), padded to POLY_MAX.

@@ -212,11 +212,9 @@ def test_unwritable_destinations_are_refused_before_rendering(where, tmp_path, m
         (tmp_path / "f").write_text("x")
         target, words = tmp_path / "f" / "out.png", "is not a writable folder"
     else:
-        try:
-            import OpenEXR  # noqa: F401
-            pytest.skip("OpenEXR is installed")
-        except ImportError:
-            pass
+        # the exr extra is part of the test install: hide it (None in sys.modules makes the
+        # import raise ImportError), as on a machine without it
+        monkeypatch.setitem(sys.modules, "OpenEXR", None)
         target, words = tmp_path / "out.exr", "needs the OpenEXR package"
     before = _listing(tmp_path)
     rc = main(["render", *ARGS, "-o", str(tmp_path / "ok.png"), "--exr", str(target)])

@@ -1,0 +1,258 @@
+"""Frame-time measurement in SPEC §9's units: the calibration kernel, the cost model
+(ray cast, surface pixel x light, one in-scatter evaluation) and interleaved A/B timing.
+
+Cost model (SPEC §9): frame = pixels x (ray cast + lights x surface) + pixels x nodes x lights x
+(one in-scatter evaluation). Each term is measured on the real pass by switching parts off
+through its uniforms (u_mode, u_N) and fitted by least squares; every figure is also given in
+units of the calibration kernel run in the same process, so that machine noise cancels.
+
+`python -m ltsd.perf worker` is the timing worker `ltsd bench --against REV` starts twice (this
+checkout and REV's, one process each, driven alternately): it only uses the API that every
+revision has (load_scene, Scene.with_overrides, Renderer.render).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+# SPEC §9, verbatim in its shape: straight-line solid angle of the unit quad, two
+# Van Oosterom-Strackee triangles, four plain vec3 variables.
+CALIBRATION_KERNEL = """
+#version 430
+layout(local_size_x = 64) in;
+layout(std430, binding = 0) buffer Out { float outv[]; };
+uniform vec3 u_V[4];
+uniform int u_iters;
+float tri(vec3 a, vec3 b, vec3 c) {
+  float la = length(a), lb = length(b), lc = length(c);
+  float num = dot(a, cross(b, c));
+  float den = la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la;
+  return 2.0 * atan(num, den);
+}
+void main() {
+  uint i = gl_GlobalInvocationID.x;
+  vec3 o = vec3(float(i % 97u) * 0.01, float(i % 89u) * 0.01, -1.0);
+  float acc = 0.0;
+  for (int it = 0; it < u_iters; ++it) {
+    vec3 sh = o + vec3(0.0, 0.0, 0.001 * float(it));
+    vec3 a = u_V[0] - sh, b = u_V[1] - sh, c = u_V[2] - sh, d = u_V[3] - sh;
+    acc += tri(a, b, c) + tri(a, c, d);
+  }
+  outv[i] = acc;
+}
+"""
+CALIBRATION_INVOCATIONS = 1 << 18
+CALIBRATION_ITERS = 16
+
+
+def calibration_ns(ctx, runs: int = 3) -> float:
+    """Cost of one kernel unit (one quad solid angle) in ns: best of `runs`, after a warm-up."""
+    quad = np.array([[-.5, -.5, 0], [.5, -.5, 0], [.5, .5, 0], [-.5, .5, 0]], "f4")
+    buf = ctx.buffer(reserve=4 * CALIBRATION_INVOCATIONS)
+    buf.bind_to_storage_buffer(0)
+    cs = ctx.compute_shader(CALIBRATION_KERNEL)
+    cs["u_V"].write(quad.tobytes())
+    cs["u_iters"] = CALIBRATION_ITERS
+    groups = CALIBRATION_INVOCATIONS // 64
+    cs.run(groups)
+    ctx.finish()
+    best = float("inf")
+    for _ in range(runs):
+        t = time.perf_counter()
+        cs.run(groups)
+        ctx.finish()
+        best = min(best, time.perf_counter() - t)
+    cs.release()
+    buf.release()
+    return best / (CALIBRATION_INVOCATIONS * CALIBRATION_ITERS) * 1e9
+
+
+def _median_ms(fn, frames: int) -> float:
+    fn()  # warm-up: compilation, allocation
+    times = []
+    for _ in range(frames):
+        t = time.perf_counter()
+        fn()
+        times.append(1000 * (time.perf_counter() - t))
+    return float(np.median(times))
+
+
+def pass_ms(renderer, scene, frames: int, **uniforms) -> float:
+    """Median ms of the LTSD pass for `scene` at its size, uniforms overridden (u_N, u_mode)."""
+    prog, uni = renderer.ltsd_program(scene)
+    uni = {**uni, **uniforms}
+    w, h = scene.width, scene.height
+
+    def frame():
+        renderer.draw(prog, scene, w, h, uni)
+        renderer.ctx.finish()
+
+    return _median_ms(frame, frames)
+
+
+def with_light_count(scene, k: int):
+    """`scene` with k lights: its own lights repeated in order (same cost per light)."""
+    from dataclasses import replace
+
+    lights = tuple(scene.lights[i % len(scene.lights)] for i in range(k))
+    return replace(scene, lights=lights)
+
+
+def _fit(x, y) -> dict:
+    """Least-squares line y = a + b x, with R^2."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    b, a = np.polyfit(x, y, 1)
+    r2 = 1.0 - float(np.sum((a + b * x - y) ** 2)) / max(float(np.sum((y - y.mean()) ** 2)), 1e-30)
+    return {"intercept_ms": float(a), "slope_ms": float(b), "r2": r2}
+
+
+def hit_counts(scene, stride: int = 8) -> dict:
+    """Pixels whose camera ray hits a surface / a light / nothing, estimated from the numpy
+    ray cast of every `stride`-th pixel in x and y."""
+    from .raycast import ray_cast
+    from .scene_pack import camera_ray
+
+    kinds = [ray_cast(scene, *camera_ray(scene, scene.width, scene.height, x, y)).kind
+             for y in range(stride // 2, scene.height, stride) for x in range(stride // 2, scene.width, stride)]
+    share = np.bincount(kinds, minlength=3) / len(kinds)
+    px = scene.width * scene.height
+    return {"none": float(share[0] * px), "surface": float(share[1] * px), "light": float(share[2] * px)}
+
+
+def cost_model(renderer, scene, Ns=(1, 4, 16, 64), light_counts=(1, 2, 4, 8), frames: int = 3) -> dict:
+    """The SPEC §9 cost terms of `scene` at its size, in ns and kernel units (see module doc)."""
+    unit = calibration_ns(renderer.ctx)
+    px = scene.width * scene.height
+    nl = len(scene.lights)
+    air, surf = 1, 2  # u_mode
+    ray_ms = pass_ms(renderer, scene, frames, u_mode=air, u_N=0)  # ray cast + medium interval only
+    by_N = {N: pass_ms(renderer, scene, frames, u_mode=air, u_N=N) for N in Ns}
+    nodes_per_N = 1.0  # equiangular / mis: N nodes per light; uniform: N + 1 (the +1 goes to the intercept)
+    fitN = _fit(list(by_N), list(by_N.values()))
+    eval_ns = fitN["slope_ms"] * 1e6 / (px * nl * nodes_per_N)
+    surf_ms = pass_ms(renderer, scene, frames, u_mode=surf)
+    hits = hit_counts(scene)
+    surf_ns = (surf_ms - ray_ms) * 1e6 / max(hits["surface"] * nl, 1)
+    N_full = scene.N
+    by_lights = {}
+    for k in light_counts:
+        s = with_light_count(scene, k)
+        by_lights[k] = pass_ms(renderer, s, frames, u_N=N_full)
+    fitL = _fit(list(by_lights), list(by_lights.values()))
+    full_ms = pass_ms(renderer, scene, frames)
+    return {
+        "kernel_unit_ns": unit, "pixels": px, "lights": nl, "hits": hits, "N": N_full,
+        "frame_ms": full_ms,
+        "ray_cast": {"ms": ray_ms, "ns_per_pixel": ray_ms * 1e6 / px, "units": ray_ms * 1e6 / px / unit},
+        "in_scatter": {"ns": eval_ns, "units": eval_ns / unit, "fit_vs_N": fitN,
+                       "airlight_ms_by_N": {str(k): v for k, v in by_N.items()}},
+        "surface": {"ms": surf_ms, "ns_per_pixel_light": surf_ns, "units": surf_ns / unit},
+        "lights_scaling": {"fit": fitL, "frame_ms_by_lights": {str(k): v for k, v in by_lights.items()}},
+    }
+
+
+# ----------------------------------------------------------------------------- A/B timing
+
+def worker() -> int:
+    """Timing worker: one JSON request per stdin line, one JSON answer per stdout line.
+    {"calibrate": true} -> {"unit_ns"}; {"scene", "width", "height", "N", "frames"} -> {"ms"}."""
+    import ltsd
+    from ltsd.renderer import Renderer
+
+    r = Renderer()
+    print(json.dumps({"ready": True, "ltsd": str(Path(ltsd.__file__).parent)}), flush=True)
+    for line in sys.stdin:
+        req = json.loads(line)
+        if req.get("calibrate"):
+            out = {"unit_ns": calibration_ns(r.ctx)}  # this file's kernel, not REV's
+        else:
+            s = ltsd.load_scene(req["scene"]).with_overrides(width=req["width"], height=req["height"], N=req["N"])
+            out = {"ms": _median_ms(lambda: r.render(s), req["frames"])}
+        print(json.dumps(out), flush=True)
+    return 0
+
+
+def export_revision(rev: str, dest: Path, repo: Path) -> Path:
+    """The `ltsd` package of git revision `rev` as an importable folder under dest (the
+    pyproject's package-dir mapping: app/ -> ltsd, glsl/ scenes/ fit_tables/ inside it)."""
+    src = dest / "src"
+    src.mkdir(parents=True)
+    tar = subprocess.run(["git", "-C", str(repo), "archive", rev, "app", "glsl", "scenes", "fit_tables"],
+                         check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(src)], input=tar, check=True)
+    site = dest / "site"
+    site.mkdir()
+    pkg = site / "ltsd"
+    (src / "app").rename(pkg)
+    for sub in ("glsl", "scenes", "fit_tables"):
+        (src / sub).rename(pkg / sub)
+    return site
+
+
+class Worker:
+    def __init__(self, label: str, pythonpath: str | None):
+        import os
+
+        env = dict(os.environ)
+        if pythonpath:
+            env["PYTHONPATH"] = pythonpath
+        self.label = label
+        self.proc = subprocess.Popen([sys.executable, "-c", f"import runpy; runpy.run_path({str(Path(__file__).resolve())!r}, run_name='__ltsd_worker__')"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=tempfile.gettempdir())
+        hello = self._answer()
+        self.package = hello["ltsd"]
+
+    def _answer(self) -> dict:
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError(f"benchmark worker ({self.label}) exited: rc {self.proc.wait()}")
+        return json.loads(line)
+
+    def ask(self, **req) -> dict:
+        self.proc.stdin.write(json.dumps(req) + "\n")
+        self.proc.stdin.flush()
+        return self._answer()
+
+    def close(self):
+        self.proc.stdin.close()
+        self.proc.wait()
+
+
+def against(rev: str, scenes, width: int, height: int, Ns, frames: int, rounds: int, repo: Path) -> dict:
+    """Frame medians of this checkout and of `rev`, interleaved (A B A B ...) in one run."""
+    with tempfile.TemporaryDirectory(prefix="ltsd-against-") as tmp:
+        site = export_revision(rev, Path(tmp), repo)
+        head = Worker("this", None)
+        base = Worker(rev, str(site))
+        out = {"rev": rev, "width": width, "height": height, "frames": frames, "rounds": rounds,
+               "this_package": head.package, "rev_package": base.package, "cases": []}
+        try:
+            for scene in scenes:
+                for N in Ns:
+                    a, b, ua, ub = [], [], [], []
+                    for _ in range(rounds):
+                        for w, store, units in ((head, a, ua), (base, b, ub)):
+                            units.append(w.ask(calibrate=True)["unit_ns"])
+                            store.append(w.ask(scene=scene, width=width, height=height, N=N, frames=frames)["ms"])
+                    case = {"scene": scene, "N": N, "this_ms": float(np.median(a)), "rev_ms": float(np.median(b)),
+                            "unit_ns": float(np.median(ua + ub))}
+                    case["speedup"] = case["rev_ms"] / case["this_ms"]
+                    out["cases"].append(case)
+                    print(f"{scene:18s} N = {N:3d}: {rev} {case['rev_ms']:9.1f} ms, this {case['this_ms']:8.1f} ms, "
+                          f"speed-up {case['speedup']:5.2f}x  (kernel unit {case['unit_ns']:.2f} ns)", flush=True)
+        finally:
+            head.close()
+            base.close()
+    return out
+
+
+if __name__ == "__ltsd_worker__":
+    sys.path = [p for p in sys.path if p not in ("", ".")]
+    sys.exit(worker())
