@@ -36,14 +36,25 @@
 #define LTSD_PEAK 1     // 0 the shipped one-lobe table, 1 the two-lobe peak table (ltsd_peak.glsl)
 #endif
 
-// Equiangular node k of N for the light centred at c, on the ray segment iv: (t, weight).
-vec2 equiangular_node(vec3 o, vec3 d, vec2 iv, vec3 c, float radius, int k, int N) {
+// The equiangular rule's per-light constants on the ray segment iv, for the light centred at c:
+// (tc, D, a, b) = the ray parameter closest to c, the distance there (widened by a quarter of
+// the light's radius squared), and the angles subtended at c by the segment's ends.
+vec4 equiangular_setup(vec3 o, vec3 d, vec2 iv, vec3 c, float radius) {
     float tc = dot(c - o, d);
     float D = sqrt(max(dot(c - o, c - o) - tc * tc, 0.0) + 0.25 * radius * radius);
-    float a = atan(iv.x - tc, D), b = atan(iv.y - tc, D);
-    float th = a + (float(k) + 0.5) * (b - a) / float(N);
+    return vec4(tc, D, atan(iv.x - tc, D), atan(iv.y - tc, D));
+}
+
+// Node k of N of the equiangular rule with constants eq (equiangular_setup): (t, weight).
+vec2 equiangular_node(vec4 eq, int k, int N) {
+    float th = eq.z + (float(k) + 0.5) * (eq.w - eq.z) / float(N);
     float ct = cos(th);
-    return vec2(tc + D * tan(th), (b - a) / float(N) * D / (ct * ct));
+    return vec2(eq.x + eq.y * tan(th), (eq.w - eq.z) / float(N) * eq.y / (ct * ct));
+}
+
+// Equiangular node k of N for the light centred at c, on the ray segment iv: (t, weight).
+vec2 equiangular_node(vec3 o, vec3 d, vec2 iv, vec3 c, float radius, int k, int N) {
+    return equiangular_node(equiangular_setup(o, d, iv, c, radius), k, N);
 }
 
 // Node k of N of the "mis" rule for the light centred at c: (t, weight). Nodes 0 .. N/2 - 1 are
@@ -78,10 +89,17 @@ vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
     vec3 total = vec3(0.0);
     for (int l = 0; l < MAX_LIGHTS; ++l) {
         if (l >= num_lights()) break;
+        // per light, hoisted out of the node loop (SPEC §9): the polygon relative to o in the
+        // frame, its plane (unit normal, signed distance h(t) = h0 + t nL.z), the node rule's constants
         vec3 P0[POLY_MAX];
         int n = light_polygon(l, o, P0);
         for (int k = 0; k < POLY_MAX; ++k) P0[k] = to_local(P0[k], F);
+        vec3 nL = to_local(u_light_normal[l].xyz, F);
+        float h0 = u_light_normal[l].w - dot(u_light_normal[l].xyz, o);
         vec3 c = u_light_centroid[l].xyz;
+#if LTSD_NODES == 1
+        vec4 eq = equiangular_setup(o, d, iv, c, u_light_info[l].x);
+#endif
         vec3 sum = vec3(0.0);
         int count = LTSD_NODES == 0 ? N + 1 : N;
         for (int s = 0; s <= N; ++s) {
@@ -91,7 +109,7 @@ vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
             t = iv.x + float(s) * dt;
             w = ((s == 0 || s == N) ? 0.5 : 1.0) * dt;  // trapezoid weights (Eq. 15)
 #elif LTSD_NODES == 1
-            vec2 tw = equiangular_node(o, d, iv, c, u_light_info[l].x, s, N);
+            vec2 tw = equiangular_node(eq, s, N);
             t = tw.x; w = tw.y;
 #else
             vec2 tw = mis_node(o, d, iv, c, u_light_info[l].x, s, N);
@@ -99,14 +117,24 @@ vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
 #endif
             vec3 x = o + t * d;
             if (!light_reaches(l, x)) continue;
+            // the light relative to x(t): shifted by +t along local z (wo = -d)
             vec3 P[POLY_MAX];
-            for (int k = 0; k < POLY_MAX; ++k) P[k] = P0[k] + vec3(0.0, 0.0, t);
-#if LTSD_PEAK == 1
-            float f = ltsd_integral_peak(P, n, upper, lower, upper2, lower2);
+            float lP[POLY_MAX];
+            for (int k = 0; k < POLY_MAX; ++k) { P[k] = P0[k] + vec3(0.0, 0.0, t); lP[k] = length(P[k]); }
+            float h = h0 - t * dot(u_light_normal[l].xyz, d);
+            vec3 m = polygon_closest_point(P, n, nL, h);
+            float lm = length(m);
+            vec2 S, E, E2;
+            float Om[POLY_MAX];
+            split_measures(P, lP, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x), S, E, E2, Om);
+            float f = ltsd_combine(S, E, E2, upper, lower, upper2, lower2);
+#if LTSD_LIGHT_T == 2
+            // the fan rule shares the fan triangles of the solid angle (same apex m)
+            vec3 TA = fan_rule_T(l, x, P, lP, n, m, lm, Om, F, vec3(0.0, 0.0, -1.0), gc, WEIGHT_PHASE);
 #else
-            float f = ltsd_integral(P, n, upper, lower, FORM_AFFINE);
+            vec3 TA = light_transmittance_T(l, x, P, n, F, d, gc, WEIGHT_PHASE);
 #endif
-            sum += w * f * transmittance_ray(iv, t) * light_transmittance_T(l, x, P, n, F, d, gc, WEIGHT_PHASE);
+            sum += w * f * transmittance_ray(iv, t) * TA;
         }
         total += u_light_radiance[l].rgb * sum;
     }

@@ -21,6 +21,7 @@
 
 #include "medium.glsl"
 #include "phase.glsl"
+#include "ltsd.glsl"
 
 #ifndef LTSD_LIGHT_T
 #define LTSD_LIGHT_T 2  // 0 centroid (paper), 1 mean direction, 2 fan rule
@@ -32,44 +33,10 @@ const int LT_FAN_RULE = 2;
 const int WEIGHT_PHASE = 0;
 const int WEIGHT_COSINE = 1;
 
-// The point of light l's polygon closest to x: the foot of the perpendicular if it falls inside,
-// else the closest point of the closest edge.
-vec3 light_closest_point(int l, vec3 x) {
-    int n = light_vertex_count(l);
-    vec3 nl = u_light_normal[l].xyz;
-    vec3 foot = x + (u_light_normal[l].w - dot(nl, x)) * nl;
-    bool inside = true;
-    float best = 1e30;
-    vec3 q = foot;
-    for (int i = 0; i < LIGHT_VERTS; ++i) {
-        if (i >= n) break;
-        vec3 a = u_light_v[l * LIGHT_VERTS + i].xyz;
-        vec3 b = u_light_v[l * LIGHT_VERTS + ((i + 1 == n) ? 0 : i + 1)].xyz;
-        vec3 e = b - a;
-        if (dot(cross(e, foot - a), nl) < 0.0) inside = false;
-        float u = clamp(dot(foot - a, e) / max(dot(e, e), 1e-30), 0.0, 1.0);
-        vec3 p = a + u * e;
-        float dist = dot(p - foot, p - foot);
-        if (dist < best) { best = dist; q = p; }
-    }
-    return inside ? foot : q;
-}
-
-// Signed solid angle of the triangle (a, b, c) seen from the origin (Van Oosterom-Strackee).
-float triangle_solid_angle(vec3 a, vec3 b, vec3 c, float la, float lb, float lc) {
-    float num = dot(a, cross(b - a, c - a));
-    float den = la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la;
-    return 2.0 * atan2_safe(num, den);
-}
-
-// Length inside the medium of the segment from x to where the ray x + s u (u toward the light,
-// |u| = lu) meets light l's plane; hd = signed distance from x to the plane along the normal.
-// Unbounded: hd lu / dot(n, u), no medium_length. A ray that misses the plane (rounding, x on
-// it) takes the centroid's distance.
-float length_toward_plane(int l, vec3 x, vec3 u, float lu, float hd) {
-    float s = hd / dot(u_light_normal[l].xyz, u);
-    if (!(s > 0.0) || isinf(s)) return medium_length(x, u_light_centroid[l].xyz);
-    return medium_bounded() ? medium_length(x, x + s * u) : s * lu;
+// Length inside the medium of the segment from x (world) along the unit direction u (world) to
+// light l's plane, `len` away. The medium is unbounded, or the box (medium_length).
+float length_toward_plane(vec3 x, vec3 u, float len) {
+    return medium_bounded() ? medium_length(x, x + len * u) : len;
 }
 
 // Directional weight of the fan rule for direction u / lu: HG p(dot(wi, d)) without its constant
@@ -82,45 +49,52 @@ float fan_weight(vec3 u, float lu, vec3 dir, float g, int weighting) {
     return 1.0 / (q * sqrt(q));
 }
 
-vec3 light_transmittance_fan(int l, vec3 x, vec3 dir, float g, int weighting) {
-    int n = light_vertex_count(l);
-    vec3 nl = u_light_normal[l].xyz;
-    float hd = u_light_normal[l].w - dot(nl, x);  // signed distance to the plane along nl
-    float sgn = hd > 0.0 ? 1.0 : -1.0;            // det[a,b,c] = 2 hd area (as solid_angle)
-    vec3 m = light_closest_point(l, x) - x;
-    float lm = length(m);
+// The fan rule from the fan triangles (m, P[k], P[k+1]) of light l seen from x (world point): P,
+// lP, m, lm, Om as split_measures has them, in a frame whose axes (world space) are the columns of
+// F; dir in that frame. The distance to the light's plane along u = 4M + A + B (unit vectors
+// toward m, P[k], P[k+1], all in the plane at signed distance h) is |u| / (4/lm + 1/la + 1/lb):
+// no plane intersection needed.
+vec3 fan_rule_T(int l, vec3 x, vec3 P[POLY_MAX], float lP[POLY_MAX], int n, vec3 m, float lm,
+                float Om[POLY_MAX], mat3 F, vec3 dir, float g, int weighting) {
     if (lm == 0.0) return transmittance(x, u_light_centroid[l].xyz);
     vec3 M = m / lm;
+    float im = 1.0 / lm;
     vec3 st = sigma_t();
     bool grey = st.x == st.y && st.x == st.z;  // one exp per point instead of three
     vec3 num = vec3(0.0);
     float den = 0.0;
-    vec3 a = u_light_v[l * LIGHT_VERTS].xyz - x;
-    float la = length(a);
-    vec3 A = a / la;
-    vec3 a0 = a, A0 = A;
-    float la0 = la;
-    for (int i = 0; i < LIGHT_VERTS; ++i) {
+    for (int i = 0; i < POLY_MAX; ++i) {
         if (i >= n) break;
-        vec3 b = a0, B = A0;
-        float lb = la0;
-        if (i + 1 < n) {
-            b = u_light_v[l * LIGHT_VERTS + i + 1].xyz - x;
-            lb = length(b);
-            B = b / lb;
-        }
-        float om = sgn * triangle_solid_angle(m, a, b, lm, la, lb);
+        int j = (i + 1 == n) ? 0 : i + 1;
+        vec3 A = P[i] / lP[i], B = P[j] / lP[j];
+        float ia = 1.0 / lP[i], ib = 1.0 / lP[j];
         vec3 U[3] = vec3[3](4.0 * M + A + B, M + 4.0 * A + B, M + A + 4.0 * B);
+        float inv_cos[3] = float[3](4.0 * im + ia + ib, im + 4.0 * ia + ib, im + ia + 4.0 * ib);
         for (int k = 0; k < 3; ++k) {
             float lu = length(U[k]);
-            float w = om * fan_weight(U[k], lu, dir, g, weighting);
-            float len = length_toward_plane(l, x, U[k], lu, hd);
+            float w = Om[i] * fan_weight(U[k], lu, dir, g, weighting);
+            float len = length_toward_plane(x, F * (U[k] / lu), lu / inv_cos[k]);
             num += w * (grey ? vec3(exp(-st.x * len)) : exp(-st * len));
             den += w;
         }
-        a = b; A = B; la = lb;
     }
     return den > 0.0 ? num / den : transmittance(x, u_light_centroid[l].xyz);
+}
+
+// The fan rule for light l seen from the world point x (the surface term's entry point).
+vec3 light_transmittance_fan(int l, vec3 x, vec3 dir, float g, int weighting) {
+    vec3 P[POLY_MAX];
+    int n = light_polygon(l, x, P);
+    float lP[POLY_MAX];
+    for (int i = 0; i < POLY_MAX; ++i) lP[i] = length(P[i]);
+    vec3 nl = u_light_normal[l].xyz;
+    float h = u_light_normal[l].w - dot(nl, x);  // signed distance to the plane along nl
+    vec3 m = polygon_closest_point(P, n, nl, h);
+    float lm = length(m);
+    vec2 S, E, E2;
+    float Om[POLY_MAX];
+    split_measures(P, lP, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(1.0), vec2(1.0), S, E, E2, Om);
+    return fan_rule_T(l, x, P, lP, n, m, lm, Om, mat3(1.0), dir, g, weighting);
 }
 
 // The mean-direction rule; P = light l relative to x in the frame F (columns = axes in world

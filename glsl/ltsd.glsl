@@ -24,55 +24,112 @@ float edge_term_z(vec3 a, vec3 b) {
     return s > 0.0 ? c.z * (atan(s, dot(a, b)) / s) : 0.0;
 }
 
-// (E(M_u^-1 U), E(M_l^-1 L)) for the upper part U and mirrored lower part L of a convex polygon,
-// edge by edge, without building the clipped polygons (the parts split_at_horizon returns:
-// horizon vertices belong to both; X, Y are where the outline leaves and re-enters z >= 0).
-vec2 split_form_factors(vec3 P[POLY_MAX], int n, float alpha_u, float alpha_l) {
-    vec3 su = vec3(1.0 / alpha_u, 1.0 / alpha_u, 1.0);
-    vec3 sl = vec3(1.0 / alpha_l, 1.0 / alpha_l, -1.0);
-    float Fu = 0.0, Fl = 0.0;
+#ifndef LTSD_LOBE2
+#define LTSD_LOBE2 3  // which hemispheres' second lobe (beta) form factors to compute: bit 1 upper, bit 2 lower
+#endif
+
+// Everything the LTSD closed form needs from a convex polygon P (relative to the medium point, in
+// the frame z = wo), in one walk over its edges, without building the clipped parts (SPEC §9: no
+// runtime-indexed writes; with a compile-time n every index is a constant):
+//   S  = (solid angle of the upper part U = P clipped to z >= 0, of the whole P),
+//   E  = (E(M_u^-1 U), E(M_l^-1 L)), M_h = diag(alpha_h, alpha_h, 1), L = the lower part mirrored,
+//   E2 = the same for the second lobes' (beta_u, beta_l) where LTSD_LOBE2 asks for them, else 0,
+//   Om[k] = the solid angle of the fan triangle (m, P[k], P[k+1]).
+// Solid angles are fans from m, the point of P closest to the origin (polygon_closest_point): every
+// triangle of P's fan is then >= 0 (the upper part's pieces are signed, and sum to S(U)); sgn =
+// sign of the plane's distance h orients them (det[m, a, b] = 2 h area). lP = vertex lengths.
+// Each edge (a, b) is split at the horizon into an upper and a lower piece, one of them
+// degenerate (a, a) when the edge does not cross it; X, Y: where the outline leaves and re-enters
+// z >= 0, joined by the horizon chord that closes both parts (as split_at_horizon builds them).
+void split_measures(vec3 P[POLY_MAX], float lP[POLY_MAX], int n, vec3 m, float lm, float sgn,
+                    vec2 alpha, vec2 beta, out vec2 S, out vec2 E, out vec2 E2, out float Om[POLY_MAX]) {
+    vec3 su = vec3(1.0 / alpha.x, 1.0 / alpha.x, 1.0), sl = vec3(1.0 / alpha.y, 1.0 / alpha.y, -1.0);
+    vec3 tu = vec3(1.0 / beta.x, 1.0 / beta.x, 1.0), tl = vec3(1.0 / beta.y, 1.0 / beta.y, -1.0);
+    float Sp = 0.0, Su = 0.0, Fu = 0.0, Fl = 0.0, Gu = 0.0, Gl = 0.0;
     vec3 X = vec3(0.0), Y = vec3(0.0);
+    float lX = 0.0, lY = 0.0;
     bool crossed = false;
     for (int i = 0; i < POLY_MAX; ++i) {
+        Om[i] = 0.0;
         if (i >= n) break;
-        vec3 a = P[i];
-        vec3 b = P[(i + 1 == n) ? 0 : i + 1];
-        if (a.z >= 0.0 && b.z >= 0.0) {
-            Fu += edge_term_z(a * su, b * su);
-        } else if (a.z < 0.0 && b.z < 0.0) {
-            Fl += edge_term_z(a * sl, b * sl);
-        } else {
-            float t = a.z / (a.z - b.z);
-            vec3 q = a + t * (b - a); q.z = 0.0;
-            crossed = true;
-            if (a.z >= 0.0) {  // leaving the upper hemisphere
-                X = a.z > 0.0 ? q : a;
-                Fu += edge_term_z(a * su, X * su);
-                Fl += edge_term_z(X * sl, b * sl);
-            } else {           // entering it
-                Y = b.z > 0.0 ? q : b;
-                Fl += edge_term_z(a * sl, Y * sl);
-                Fu += edge_term_z(Y * su, b * su);
-            }
-        }
+        int j = (i + 1 == n) ? 0 : i + 1;
+        vec3 a = P[i], b = P[j];
+        float la = lP[i], lb = lP[j];
+        float om = max(sgn * triangle_solid_angle(m, a, b, lm, la, lb), 0.0);
+        Om[i] = om;
+        Sp += om;
+        bool ua = a.z >= 0.0, ub = b.z >= 0.0;
+        vec3 h = horizon_point(a, b);  // used only where ua != ub
+        float lh = length(h);
+        vec3 au = ua ? a : (ub ? h : a), bu = ub ? b : (ua ? h : a);     // upper piece
+        vec3 al = ua ? (ub ? a : h) : a, bl = ub ? (ua ? a : h) : b;     // lower piece
+        float lau = ua ? la : (ub ? lh : la), lbu = ub ? lb : (ua ? lh : la);
+        Su += ua && ub ? om : sgn * triangle_solid_angle(m, au, bu, lm, lau, lbu);
+        Fu += edge_term_z(au * su, bu * su);
+        Fl += edge_term_z(al * sl, bl * sl);
+#if (LTSD_LOBE2 & 1) != 0
+        Gu += edge_term_z(au * tu, bu * tu);
+#endif
+#if (LTSD_LOBE2 & 2) != 0
+        Gl += edge_term_z(al * tl, bl * tl);
+#endif
+        if (ua && !ub) { X = h; lX = lh; }  // leaving the upper hemisphere
+        if (!ua && ub) { Y = h; lY = lh; }  // entering it
+        crossed = crossed || ua != ub;
     }
     if (crossed) {
+        Su += sgn * triangle_solid_angle(m, X, Y, lm, lX, lY);
         Fu += edge_term_z(X * su, Y * su);
         Fl += edge_term_z(Y * sl, X * sl);
+#if (LTSD_LOBE2 & 1) != 0
+        Gu += edge_term_z(X * tu, Y * tu);
+#endif
+#if (LTSD_LOBE2 & 2) != 0
+        Gl += edge_term_z(Y * tl, X * tl);
+#endif
     }
-    return min(abs(vec2(Fu, Fl)) * INV_2PI, vec2(1.0));  // at most the hemisphere (issue 8)
+    // x on the light itself (m = origin): the limit from either side, 2 pi (as solid_angle)
+    Sp = lm == 0.0 ? 2.0 * PI : min(Sp, 2.0 * PI);
+    S = vec2(clamp(Su, 0.0, Sp), Sp);
+    E = min(abs(vec2(Fu, Fl)) * INV_2PI, vec2(1.0));  // at most the hemisphere (issue 8)
+    E2 = min(abs(vec2(Gu, Gl)) * INV_2PI, vec2(1.0));
 }
 
-// S(U) from the clipped upper part; S(L) = S(P) - S(U), exact in the solid angle's own
-// arithmetic up to float32 rounding of S(P) (an absolute error of ~1e-7 sr).
+// split_measures for a polygon given only by its vertices: lengths, plane and closest point here.
+void split_measures(vec3 P[POLY_MAX], int n, vec2 alpha, vec2 beta, out vec2 S, out vec2 E, out vec2 E2) {
+    float lP[POLY_MAX];
+    for (int i = 0; i < POLY_MAX; ++i) lP[i] = length(P[i]);
+    vec3 N = polygon_normal(P, n);
+    float nn = length(N);
+    vec3 nhat = nn > 0.0 ? N / nn : vec3(0.0, 0.0, 1.0);
+    float h = dot(nhat, P[0]);
+    vec3 m = polygon_closest_point(P, n, nhat, h);
+    float Om[POLY_MAX];
+    split_measures(P, lP, n, m, length(m), h > 0.0 ? 1.0 : -1.0, alpha, beta, S, E, E2, Om);
+    if (n < 3 || nn == 0.0) { S = vec2(0.0); E2 = vec2(0.0); }
+}
+
+// (E(M_u^-1 U), E(M_l^-1 L)) for the upper part U and mirrored lower part L of a convex polygon
+// (the parts split_at_horizon returns: horizon vertices belong to both).
+vec2 split_form_factors(vec3 P[POLY_MAX], int n, float alpha_u, float alpha_l) {
+    vec2 S, E, E2;
+    split_measures(P, n, vec2(alpha_u, alpha_l), vec2(alpha_u, alpha_l), S, E, E2);
+    return E;
+}
+
+// The LTSD closed form from split_measures: per hemisphere a S + b E (+ c E2 of a second lobe,
+// ltsd_peak.glsl; c = 0 for the one-lobe table). S(L) = S(P) - S(U). Each hemisphere's part
+// approximates an integral of p >= 0: clamp it at 0 (a S + b E with b < 0 cancels; rounding,
+// or a point on the light's plane, made it negative; issue 8).
+float ltsd_combine(vec2 S, vec2 E, vec2 E2, vec3 upper, vec3 lower, vec3 upper2, vec3 lower2) {
+    float Sl = max(S.y - S.x, 0.0);
+    return max(upper.y * S.x + upper.z * E.x + upper2.y * E2.x, 0.0)
+         + max(lower.y * Sl + lower.z * E.y + lower2.y * E2.y, 0.0);
+}
+
 float ltsd_integral(vec3 P[POLY_MAX], int n, vec3 upper, vec3 lower, int form) {
     if (form == FORM_PAPER) { upper = paper_to_affine(upper); lower = paper_to_affine(lower); }
-    vec3 U[POLY_MAX];
-    int nu = clip_to_upper(P, n, U);
-    float Su = solid_angle(U, nu);
-    float Sl = max(solid_angle(P, n) - Su, 0.0);
-    vec2 E = split_form_factors(P, n, upper.x, lower.x);
-    // Each hemisphere's part approximates an integral of p >= 0: clamp it at 0 (a S + b E with
-    // b < 0 cancels; rounding, or a point on the light's plane, made it negative; issue 8).
-    return max(upper.y * Su + upper.z * E.x, 0.0) + max(lower.y * Sl + lower.z * E.y, 0.0);
+    vec2 S, E, E2;
+    split_measures(P, n, vec2(upper.x, lower.x), vec2(upper.x, lower.x), S, E, E2);
+    return ltsd_combine(S, E, vec2(0.0), upper, lower, vec3(0.0), vec3(0.0));
 }

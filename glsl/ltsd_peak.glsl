@@ -7,8 +7,9 @@
 // for |g| < g_on (the table then holds the shipped one-lobe rows). Texture u_ltsd_peak: width n
 // (the g grid over [u_ltsd_peak_grid.x, .y]), height 4: rows 0-1 (alpha, a, b) upper/lower,
 // rows 2-3 (beta, c, 0) upper/lower; texel-centre linear interpolation from texelFetch reads.
-// The second form factor is computed only when a c_h is non-zero; in the LTSD pass the
-// compile-time LTSD_LOBE2 (Renderer.ltsd_defines) removes it where it is zero at the frame's g.
+// The second lobes' form factors are walked with the first (split_measures); in the LTSD pass
+// the compile-time LTSD_LOBE2 (Renderer.ltsd_defines) keeps only the hemisphere whose c_h is
+// non-zero at the frame's g (none below g_on).
 
 #include "ltsd_table.glsl"
 
@@ -24,21 +25,9 @@ void ltsd_peak_fetch(float g, out vec3 upper, out vec3 lower, out vec3 upper2, o
 
 // As ltsd_integral (affine rows), plus the second lobes (beta, c) of upper2 / lower2.
 float ltsd_integral_peak(vec3 P[POLY_MAX], int n, vec3 upper, vec3 lower, vec3 upper2, vec3 lower2) {
-    vec3 U[POLY_MAX];
-    int nu = clip_to_upper(P, n, U);
-    float Su = solid_angle(U, nu);
-    float Sl = max(solid_angle(P, n) - Su, 0.0);
-    vec2 E = split_form_factors(P, n, upper.x, lower.x);
-    float up = upper.y * Su + upper.z * E.x;
-    float lo = lower.y * Sl + lower.z * E.y;
-#if !defined(LTSD_LOBE2) || LTSD_LOBE2 != 0  // the LTSD pass knows at compile time (ltsd_defines)
-    if (upper2.y != 0.0 || lower2.y != 0.0) {
-        vec2 F = split_form_factors(P, n, upper2.x, lower2.x);
-        up += upper2.y * F.x;
-        lo += lower2.y * F.y;
-    }
-#endif
-    return max(up, 0.0) + max(lo, 0.0);
+    vec2 S, E, E2;
+    split_measures(P, n, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x), S, E, E2);
+    return ltsd_combine(S, E, E2, upper, lower, upper2, lower2);
 }
 
 // analytic_in_scatter (ltsd_table.glsl) with the two-lobe peak table; numpy twin:

@@ -21,6 +21,42 @@ float atan2_safe(float y, float x) {
     return (x == 0.0 && y == 0.0) ? 0.0 : atan(y, x);
 }
 
+// Signed solid angle of the triangle (a, b, c) seen from the origin (Van Oosterom-Strackee),
+// vertex lengths given: 2 atan(det[a, b, c], |a||b||c| + (a.b)|c| + (a.c)|b| + (b.c)|a|).
+float triangle_solid_angle(vec3 a, vec3 b, vec3 c, float la, float lb, float lc) {
+    float num = dot(a, cross(b - a, c - a));
+    float den = la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la;
+    return 2.0 * atan2_safe(num, den);
+}
+
+// Where the edge (a, b) meets the horizon z = 0, for a and b on different sides (z >= 0 counts
+// as upper, as in clip_to_upper): a or b itself when it lies on the horizon.
+vec3 horizon_point(vec3 a, vec3 b) {
+    vec3 q = a + (a.z / (a.z - b.z)) * (b - a);
+    q.z = 0.0;
+    return a.z == 0.0 ? a : (b.z == 0.0 ? b : q);
+}
+
+// The point of a convex polygon closest to the origin: the foot h nhat of the perpendicular
+// if it falls inside, else the closest point of the closest edge (nhat: unit normal by the
+// right-hand rule, h = dot(nhat, P[0]) the plane's signed distance).
+vec3 polygon_closest_point(vec3 P[POLY_MAX], int n, vec3 nhat, float h) {
+    vec3 foot = h * nhat;
+    bool inside = true;
+    float best = 1e30;
+    vec3 q = foot;
+    for (int i = 0; i < POLY_MAX; ++i) {
+        if (i >= n) break;
+        vec3 a = P[i], e = P[(i + 1 == n) ? 0 : i + 1] - a;
+        if (dot(cross(e, foot - a), nhat) < 0.0) inside = false;
+        float u = clamp(dot(foot - a, e) / max(dot(e, e), 1e-30), 0.0, 1.0);
+        vec3 p = a + u * e;
+        float dist = dot(p - foot, p - foot);
+        if (dist < best) { best = dist; q = p; }
+    }
+    return inside ? foot : q;
+}
+
 // Sutherland-Hodgman clip against z >= 0. Vertices on the horizon count as inside; an
 // intersection is added only on a strict sign change. Returns the vertex count (0 or 3..n+1).
 int clip_to_upper(vec3 P[POLY_MAX], int n, out vec3 Q[POLY_MAX]) {
