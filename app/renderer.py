@@ -137,7 +137,8 @@ class Renderer:
         untaken branches on uniforms, and loops with runtime bounds index arrays at run time):
         the accuracy switches, which hemisphere's second peak lobe is non-zero at this g, and
         the light vertex count (lights with fewer vertices are padded by repeating their last
-        vertex, so the extra edges are degenerate and add exactly 0)."""
+        vertex, so the extra edges are degenerate and add exactly 0), whether the medium is
+        bounded and whether sigma_t is grey (one exp per transmittance instead of three)."""
         from .airlight import options, uses_peak_table
         from .peak import load_peak
         from .scene import LIGHT_TRANSMITTANCE, NODES
@@ -148,8 +149,10 @@ class Renderer:
             _, second = load_peak().params(scene.g)  # as ltsd_peak_fetch interpolates it
             lobe2 = (1 if second[0, 1] != 0.0 else 0) + (2 if second[1, 1] != 0.0 else 0)
         nv = max((len(light.vertices) for light in scene.lights), default=3)
+        st = np.float32(scene.medium.sigma_s) + np.float32(scene.medium.sigma_a)  # as the shader sums them
         return {"LTSD_NODES": NODES.index(nodes), "LTSD_LIGHT_T": LIGHT_TRANSMITTANCE.index(light_T),
-                "LTSD_PEAK": int(uses_peak_table(scene, peak)), "LTSD_LOBE2": lobe2, "LIGHT_NV": nv, "POLY_MAX": nv + 1}
+                "LTSD_PEAK": int(uses_peak_table(scene, peak)), "LTSD_LOBE2": lobe2, "LIGHT_NV": nv, "POLY_MAX": nv + 1,
+                "MEDIUM_BOUNDED": int(scene.medium.bounded), "MEDIUM_GREY": int(st[0] == st[1] == st[2])}
 
     def ltsd_program(self, scene: Scene, **options):
         """(program, uniforms) of the LTSD pass for `scene` (options: the accuracy switches),

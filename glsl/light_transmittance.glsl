@@ -59,8 +59,6 @@ vec3 fan_rule_T(int l, vec3 x, vec3 P[POLY_MAX], float lP[POLY_MAX], int n, vec3
     if (lm == 0.0) return transmittance(x, u_light_centroid[l].xyz);
     vec3 M = m / lm;
     float im = 1.0 / lm;
-    vec3 st = sigma_t();
-    bool grey = st.x == st.y && st.x == st.z;  // one exp per point instead of three
     vec3 num = vec3(0.0);
     float den = 0.0;
     for (int i = 0; i < POLY_MAX; ++i) {
@@ -74,7 +72,7 @@ vec3 fan_rule_T(int l, vec3 x, vec3 P[POLY_MAX], float lP[POLY_MAX], int n, vec3
             float lu = length(U[k]);
             float w = Om[i] * fan_weight(U[k], lu, dir, g, weighting);
             float len = length_toward_plane(x, F * (U[k] / lu), lu / inv_cos[k]);
-            num += w * (grey ? vec3(exp(-st.x * len)) : exp(-st * len));
+            num += w * extinction(len);
             den += w;
         }
     }

@@ -36,56 +36,58 @@ float edge_term_z(vec3 a, vec3 b) {
 //   E2 = the same for the second lobes' (beta_u, beta_l) where LTSD_LOBE2 asks for them, else 0,
 //   Om[k] = the solid angle of the fan triangle (m, P[k], P[k+1]).
 // Solid angles are fans from m, the point of P closest to the origin (polygon_closest_point): every
-// triangle of P's fan is then >= 0 (the upper part's pieces are signed, and sum to S(U)); sgn =
-// sign of the plane's distance h orients them (det[m, a, b] = 2 h area). lP = vertex lengths.
-// Each edge (a, b) is split at the horizon into an upper and a lower piece, one of them
-// degenerate (a, a) when the edge does not cross it; X, Y: where the outline leaves and re-enters
-// z >= 0, joined by the horizon chord that closes both parts (as split_at_horizon builds them).
+// triangle of P's fan is then >= 0; sgn = sign of the plane's distance h orients them
+// (det[m, a, b] = 2 h area). lP = vertex lengths.
+// The outline leaves z >= 0 at X on edge (a_X, b_X) and re-enters at Y on edge (a_Y, b_Y) (at most
+// once each, P being convex); the horizon chord X -> Y closes both parts (as split_at_horizon
+// builds them). Each edge adds its piece on its first vertex's side, (a, b) or (a, X|Y), to that
+// hemisphere; after the walk come the two far pieces (X, b_X) below and (Y, b_Y) above and the
+// chord. U's solid angle: the fan triangles of the edges wholly in z >= 0, plus (m, a_X, X),
+// (m, Y, b_Y) and the chord's (m, X, Y), signed.
 void split_measures(vec3 P[POLY_MAX], float lP[POLY_MAX], int n, vec3 m, float lm, float sgn,
                     vec2 alpha, vec2 beta, out vec2 S, out vec2 E, out vec2 E2, out float Om[POLY_MAX]) {
     vec3 su = vec3(1.0 / alpha.x, 1.0 / alpha.x, 1.0), sl = vec3(1.0 / alpha.y, 1.0 / alpha.y, -1.0);
     vec3 tu = vec3(1.0 / beta.x, 1.0 / beta.x, 1.0), tl = vec3(1.0 / beta.y, 1.0 / beta.y, -1.0);
     float Sp = 0.0, Su = 0.0, Fu = 0.0, Fl = 0.0, Gu = 0.0, Gl = 0.0;
-    vec3 X = vec3(0.0), Y = vec3(0.0);
-    float lX = 0.0, lY = 0.0;
+    vec3 X = vec3(0.0), Y = vec3(0.0), aX = vec3(0.0), bX = vec3(0.0), bY = vec3(0.0);
+    float laX = 0.0, lbY = 0.0;
     bool crossed = false;
     for (int i = 0; i < POLY_MAX; ++i) {
         Om[i] = 0.0;
         if (i >= n) break;
         int j = (i + 1 == n) ? 0 : i + 1;
         vec3 a = P[i], b = P[j];
-        float la = lP[i], lb = lP[j];
-        float om = max(sgn * triangle_solid_angle(m, a, b, lm, la, lb), 0.0);
+        float om = max(sgn * triangle_solid_angle(m, a, b, lm, lP[i], lP[j]), 0.0);
         Om[i] = om;
         Sp += om;
         bool ua = a.z >= 0.0, ub = b.z >= 0.0;
         vec3 h = horizon_point(a, b);  // used only where ua != ub
-        float lh = length(h);
-        vec3 au = ua ? a : (ub ? h : a), bu = ub ? b : (ua ? h : a);     // upper piece
-        vec3 al = ua ? (ub ? a : h) : a, bl = ub ? (ua ? a : h) : b;     // lower piece
-        float lau = ua ? la : (ub ? lh : la), lbu = ub ? lb : (ua ? lh : la);
-        Su += ua && ub ? om : sgn * triangle_solid_angle(m, au, bu, lm, lau, lbu);
-        Fu += edge_term_z(au * su, bu * su);
-        Fl += edge_term_z(al * sl, bl * sl);
+        vec3 e = ua == ub ? b : h;     // the end of this edge's piece on a's side
+        float Fe = edge_term_z(a * (ua ? su : sl), e * (ua ? su : sl));
+        Fu += ua ? Fe : 0.0;
+        Fl += ua ? 0.0 : Fe;
 #if (LTSD_LOBE2 & 1) != 0
-        Gu += edge_term_z(au * tu, bu * tu);
+        Gu += ua ? edge_term_z(a * tu, e * tu) : 0.0;
 #endif
 #if (LTSD_LOBE2 & 2) != 0
-        Gl += edge_term_z(al * tl, bl * tl);
+        Gl += ua ? 0.0 : edge_term_z(a * tl, e * tl);
 #endif
-        if (ua && !ub) { X = h; lX = lh; }  // leaving the upper hemisphere
-        if (!ua && ub) { Y = h; lY = lh; }  // entering it
+        Su += ua && ub ? om : 0.0;
+        if (ua && !ub) { X = h; aX = a; bX = b; laX = lP[i]; }   // leaving the upper hemisphere
+        if (!ua && ub) { Y = h; bY = b; lbY = lP[j]; }           // entering it
         crossed = crossed || ua != ub;
     }
     if (crossed) {
-        Su += sgn * triangle_solid_angle(m, X, Y, lm, lX, lY);
-        Fu += edge_term_z(X * su, Y * su);
-        Fl += edge_term_z(Y * sl, X * sl);
+        float lX = length(X), lY = length(Y);
+        Su += sgn * (triangle_solid_angle(m, aX, X, lm, laX, lX) + triangle_solid_angle(m, Y, bY, lm, lY, lbY)
+                     + triangle_solid_angle(m, X, Y, lm, lX, lY));
+        Fu += edge_term_z(Y * su, bY * su) + edge_term_z(X * su, Y * su);
+        Fl += edge_term_z(X * sl, bX * sl) + edge_term_z(Y * sl, X * sl);
 #if (LTSD_LOBE2 & 1) != 0
-        Gu += edge_term_z(X * tu, Y * tu);
+        Gu += edge_term_z(Y * tu, bY * tu) + edge_term_z(X * tu, Y * tu);
 #endif
 #if (LTSD_LOBE2 & 2) != 0
-        Gl += edge_term_z(Y * tl, X * tl);
+        Gl += edge_term_z(X * tl, bX * tl) + edge_term_z(Y * tl, X * tl);
 #endif
     }
     // x on the light itself (m = origin): the limit from either side, 2 pi (as solid_angle)

@@ -7,7 +7,25 @@
 #include "scene.glsl"
 
 vec3 sigma_t() { return u_sigma_s.rgb + u_sigma_a.rgb; }
+// MEDIUM_BOUNDED / MEDIUM_GREY: compile-time facts of the scene in the LTSD pass
+// (Renderer.ltsd_defines; llvmpipe executes untaken branches on uniforms too, SPEC §9).
+#ifdef MEDIUM_BOUNDED
+bool medium_bounded() { return MEDIUM_BOUNDED == 1; }
+#else
 bool medium_bounded() { return u_box_min.w > 0.5; }
+#endif
+// exp(-sigma_t L) with one exp when sigma_t is grey
+vec3 extinction(float L) {
+#ifdef MEDIUM_GREY
+#if MEDIUM_GREY == 1
+    return vec3(exp(-sigma_t().x * L));
+#else
+    return exp(-sigma_t() * L);
+#endif
+#else
+    return exp(-sigma_t() * L);
+#endif
+}
 
 // The part [t0, t1] of the segment o + t d, t in [0, t_end], inside the medium (t1 <= t0: none).
 vec2 medium_interval(vec3 o, vec3 d, float t_end) {
@@ -37,7 +55,7 @@ float medium_length(vec3 a, vec3 b) {
     return max(iv.y - iv.x, 0.0);
 }
 
-vec3 transmittance(vec3 a, vec3 b) { return exp(-sigma_t() * medium_length(a, b)); }
+vec3 transmittance(vec3 a, vec3 b) { return extinction(medium_length(a, b)); }
 
 // Camera-side transmittance to o + t d, given the ray's medium interval.
-vec3 transmittance_ray(vec2 iv, float t) { return exp(-sigma_t() * max(min(t, iv.y) - iv.x, 0.0)); }
+vec3 transmittance_ray(vec2 iv, float t) { return extinction(max(min(t, iv.y) - iv.x, 0.0)); }
