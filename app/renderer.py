@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .gl import create_context, describe
-from .scene import MAX_LIGHTS, MAX_OBJECTS, MODES, Scene, check_g_range, check_image_size
+from .scene import MAX_LIGHTS, MAX_OBJECTS, MODES, OBJECT_TYPES, Scene, check_g_range, check_image_size
 from .scene_pack import camera_uniforms, pack_scene_block
 from .shaders import Source, build_program, compose, read_glsl
 from .tables import load_ltc, load_ltsd
@@ -138,7 +138,8 @@ class Renderer:
         the accuracy switches, which hemisphere's second peak lobe is non-zero at this g, and
         the light vertex count (lights with fewer vertices are padded by repeating their last
         vertex, so the extra edges are degenerate and add exactly 0), whether the medium is
-        bounded and whether sigma_t is grey (one exp per transmittance instead of three)."""
+        bounded and whether sigma_t is grey (one exp per transmittance instead of three), the
+        light count and the object types (each object intersected by its own primitive only)."""
         from .airlight import options, uses_peak_table
         from .peak import load_peak
         from .scene import LIGHT_TRANSMITTANCE, NODES
@@ -152,7 +153,9 @@ class Renderer:
         st = np.float32(scene.medium.sigma_s) + np.float32(scene.medium.sigma_a)  # as the shader sums them
         return {"LTSD_NODES": NODES.index(nodes), "LTSD_LIGHT_T": LIGHT_TRANSMITTANCE.index(light_T),
                 "LTSD_PEAK": int(uses_peak_table(scene, peak)), "LTSD_LOBE2": lobe2, "LIGHT_NV": nv, "POLY_MAX": nv + 1,
-                "MEDIUM_BOUNDED": int(scene.medium.bounded), "MEDIUM_GREY": int(st[0] == st[1] == st[2])}
+                "MEDIUM_BOUNDED": int(scene.medium.bounded), "MEDIUM_GREY": int(st[0] == st[1] == st[2]),
+                "LIGHT_COUNT": len(scene.lights),
+                "OBJECT_TYPES": ", ".join(str(OBJECT_TYPES.index(o.type)) for o in scene.objects) + (", -1" if scene.objects else "-1")}
 
     def ltsd_program(self, scene: Scene, **options):
         """(program, uniforms) of the LTSD pass for `scene` (options: the accuracy switches),

@@ -89,9 +89,11 @@ vec3 light_transmittance_fan(int l, vec3 x, vec3 dir, float g, int weighting) {
     float h = u_light_normal[l].w - dot(nl, x);  // signed distance to the plane along nl
     vec3 m = polygon_closest_point(P, n, nl, h);
     float lm = length(m);
-    vec2 S, E, E2;
-    float Om[POLY_MAX];
-    split_measures(P, lP, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(1.0), vec2(1.0), S, E, E2, Om);
+    float Om[POLY_MAX];  // the fan triangles, as split_measures computes them
+    for (int i = 0; i < POLY_MAX; ++i) {
+        int j = (i + 1 == n) ? 0 : i + 1;
+        Om[i] = i < n ? max((h > 0.0 ? 1.0 : -1.0) * triangle_solid_angle(m, P[i], P[j], lm, lP[i], lP[j]), 0.0) : 0.0;
+    }
     return fan_rule_T(l, x, P, lP, n, m, lm, Om, mat3(1.0), dir, g, weighting);
 }
 

@@ -122,7 +122,7 @@ float ltc_evaluate(vec3 P[POLY_MAX], int n, vec4 minv, bool two_sided) {
 float ltc_diffuse(vec3 P[POLY_MAX], int n, bool two_sided) {
     if (n < 3) return 0.0;
     if (!two_sided && !faces_origin(P, n)) return 0.0;
-    return form_factor(P, n);
+    return min(ltc_clipped_form_factor(P, n), 1.0);  // form_factor(P, n), the clip streamed
 }
 
 // Tangent frame (columns T, B, N) with V in the T-N plane; to_local(v, F) expresses v in it.

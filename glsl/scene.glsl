@@ -40,8 +40,22 @@ layout(std140) uniform SceneBlock {
     vec4 u_counts;                             // (lights, objects, 0, 0)
 };
 
+// LIGHT_COUNT, OBJECT_TYPES (the LTSD pass, Renderer.ltsd_defines): the scene's light count and
+// object types as compile-time constants, so the loops over them have constant trip counts and
+// each object is intersected by its own primitive only (llvmpipe executes untaken branches).
+#ifdef LIGHT_COUNT
+int num_lights() { return LIGHT_COUNT; }
+#else
 int num_lights() { return int(u_counts.x); }
+#endif
+#ifdef OBJECT_TYPES
+const int OBJECT_TYPE[] = int[](OBJECT_TYPES);  // one entry more than the objects (never 0 long)
+int num_objects() { return OBJECT_TYPE.length() - 1; }
+int object_type(int i) { return OBJECT_TYPE[i]; }
+#else
 int num_objects() { return int(u_counts.y); }
+int object_type(int i) { return int(u_obj[i * 5].x); }
+#endif
 // LIGHT_NV (the LTSD pass): every light as LIGHT_NV vertices, the shorter ones padded in the block
 // by repeating their last vertex (degenerate edges add exactly 0), so loops over vertices have
 // compile-time trip counts and indices (SPEC §9).
@@ -121,7 +135,7 @@ bool hit_sphere(vec3 c, float r, vec3 o, vec3 d, out float t, out vec3 n) {
 }
 
 bool hit_object(int i, vec3 o, vec3 d, out float t, out vec3 n) {
-    int type = int(u_obj[i * 5].x);
+    int type = object_type(i);
     vec4 p0 = u_obj[i * 5 + 1], p1 = u_obj[i * 5 + 2], p2 = u_obj[i * 5 + 3], p3 = u_obj[i * 5 + 4];
     n = vec3(0.0, 1.0, 0.0);
     t = -1.0;
