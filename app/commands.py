@@ -12,7 +12,8 @@ from .scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 
 
 # scene keys that have their own command-line option (add_scene_options)
-SCENE_OPTIONS = ("width", "height", "N", "g", "exposure", "tone", "form", "mode", "nodes", "light_T", "peak")
+SCENE_OPTIONS = ("width", "height", "N", "g", "exposure", "tone", "form", "mode", "nodes", "light_T", "peak",
+                 "airlight_scale")
 
 
 def parse_set(items) -> dict:
@@ -63,6 +64,8 @@ def add_scene_options(p):
                         "or the fan rule over the light")
     p.add_argument("--peak", choices=PEAK_LOBES, help="LTC lobes on the HG peak side (affine form): one (the "
                                                        "shipped table) or two (ltsd_hg_peak2.npz, |g| >= 0.64)")
+    p.add_argument("--airlight-scale", dest="airlight_scale", type=int, choices=(1, 2, 4),
+                   help="air-light at 1/s resolution, upsampled by a depth-aware filter (render.airlight_scale; default 1)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override any scene key, e.g. --set medium.sigma_s=0.3")
 
 
@@ -152,7 +155,15 @@ def cmd_bench(args) -> int:
     from .renderer import default_renderer
 
     w, h = args.width or 640, args.height or 360
-    if args.against:
+    if args.airlight_study:
+        from .perf import airlight_scale_study
+        from .scene import scenes_dir
+
+        names = args.scenes or sorted(p.stem for p in scenes_dir().glob("*.toml"))
+        print(f"render.airlight_scale 2 and 4 vs 1: {w}x{h}, N = {args.Ns[0]}, each scene's own accuracy switches")
+        results = {"width": w, "height": h, "N": args.Ns[0],
+                   "scenes": airlight_scale_study(default_renderer(), names, w, h, args.Ns[0], args.frames)}
+    elif args.against:
         scenes = args.scenes or [args.scene or "default"]
         print(f"interleaved: this checkout vs {args.against}; {w}x{h}, {args.frames} frames x {args.rounds} rounds, "
               "each scene's own accuracy switches")
@@ -205,7 +216,9 @@ def register(sub):
     b.add_argument("--json", default="bench.json", help="write the figures here (default bench.json)")
     b.add_argument("--no-cost", action="store_true", help="frame times only: skip the SPEC §9 cost model")
     b.add_argument("--against", metavar="REV", help="time this checkout and git revision REV interleaved in one run (speed-up ratios)")
-    b.add_argument("--scenes", nargs="+", help="--against: the scenes to time (default: SCENE)")
+    b.add_argument("--scenes", nargs="+", help="--against / --airlight-study: the scenes (default: SCENE / all shipped)")
+    b.add_argument("--airlight-study", action="store_true",
+                   help="error and speed-up of render.airlight_scale 2 and 4 on every shipped scene (N = first of --Ns)")
     b.add_argument("--rounds", type=int, default=3, help="--against: alternations per case (median over them)")
     b.add_argument("--equal-time", action="store_true", help="equal-time study against Monte Carlo (see ltsd compare)")
     b.set_defaults(func=cmd_bench)

@@ -256,3 +256,40 @@ def against(rev: str, scenes, width: int, height: int, Ns, frames: int, rounds: 
 if __name__ == "__ltsd_worker__":
     sys.path = [p for p in sys.path if p not in ("", ".")]
     sys.exit(worker())
+
+
+def airlight_scale_study(renderer, scenes, width: int, height: int, N: int, frames: int = 3) -> list[dict]:
+    """Per scene: the error render.airlight_scale = 2 and 4 add against the full-resolution image
+    (rel. RMSE over pixels x channels, linear; whole image and air-light alone) and their speed-up
+    (median frame of Renderer.draw_ltsd, interleaved)."""
+    from dataclasses import replace
+
+    import ltsd
+
+    out = []
+    for name in scenes:
+        base = ltsd.load_scene(name).with_overrides(width=width, height=height, N=N)
+        row = {"scene": name}
+        imgs = {}
+        for mode in ("full", "airlight"):
+            for s in (1, 2, 4):
+                imgs[mode, s] = renderer.render(replace(base, airlight_scale=s, mode=mode))
+        times = {s: [] for s in (1, 2, 4)}
+        for _ in range(frames):
+            for s in times:
+                sc = replace(base, airlight_scale=s)
+                t = time.perf_counter()
+                renderer.draw_ltsd(sc)
+                renderer.ctx.finish()
+                times[s].append(1000 * (time.perf_counter() - t))
+        for s in (2, 4):
+            for mode in ("full", "airlight"):
+                ref = imgs[mode, 1]
+                row[f"rel_rmse_{mode}_s{s}"] = float(np.sqrt(np.mean((imgs[mode, s] - ref) ** 2)) / np.mean(imgs["full", 1]))
+            row[f"speedup_s{s}"] = float(np.median(times[1]) / np.median(times[s]))
+        row["ms_s1"] = float(np.median(times[1]))
+        out.append(row)
+        print(f"{name:18s} s=2: +{row['rel_rmse_full_s2']:.2%} rel. RMSE (air-light {row['rel_rmse_airlight_s2']:.2%}), "
+              f"{row['speedup_s2']:.2f}x;  s=4: +{row['rel_rmse_full_s4']:.2%} ({row['rel_rmse_airlight_s4']:.2%}), "
+              f"{row['speedup_s4']:.2f}x  (s=1: {row['ms_s1']:.0f} ms)", flush=True)
+    return out

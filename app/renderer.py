@@ -28,6 +28,7 @@ class Renderer:
         self._programs: dict = {}
         self._textures: dict = {}
         self._targets: dict = {}
+        self._mrts: dict = {}
         self._ubo = self.ctx.buffer(reserve=len(pack_scene_block_dummy()))
         self._vao = None
 
@@ -63,6 +64,21 @@ class Renderer:
                 old_tex.release()
             self._targets[key] = (fbo, tex)
         return self._targets[key][0]
+
+    def guided_target(self, purpose: str, width: int, height: int):
+        """A framebuffer with two float attachments (radiance, guide) for the reduced-resolution
+        air-light; one per purpose, reallocated when the size changes."""
+        old = self._mrts.get(purpose)
+        if old is None or old[1][0].size != (width, height):
+            texs = [self.ctx.texture((width, height), 4, dtype="f4") for _ in range(2)]
+            fbo = self.ctx.framebuffer(color_attachments=texs)
+            fbo.use()
+            if old is not None:
+                old[0].release()
+                for t in old[1]:
+                    t.release()
+            self._mrts[purpose] = (fbo, texs)
+        return self._mrts[purpose]
 
     def check_size(self, scene: Scene, width: int, height: int) -> None:
         """SceneError (bad input, exit 2) for an image beyond this context's
@@ -129,7 +145,7 @@ class Renderer:
         if nodes not in NODES or light_T not in LIGHT_TRANSMITTANCE or peak not in PEAK_LOBES:
             raise ValueError(f"nodes must be one of {NODES}, light_T one of {LIGHT_TRANSMITTANCE} "
                              f"and peak one of {PEAK_LOBES}")
-        return {"u_N": int(scene.N), "u_g": float(scene.g), "u_mode": MODES.index(scene.mode)}
+        return {"u_N": int(scene.N), "u_g": float(scene.g), "u_mode": MODES.index(scene.mode), "u_pixel_scale": 1.0}
 
     def ltsd_defines(self, scene: Scene, nodes: str | None = None, light_T: str | None = None,
                      peak: str | None = None) -> dict:
@@ -170,10 +186,35 @@ class Renderer:
         "mean-direction" | "fan-rule"), peak ("one" | "two" lobes on the peak side): the
         accuracy switches of airlight.glsl (issue 10); each defaults to the scene's
         render.nodes / render.light_T / render.peak."""
-        w, h = scene.width, scene.height
+        return self.read(self.draw_ltsd(scene, **options), scene.width, scene.height)
+
+    def draw_ltsd(self, scene: Scene, **options):
+        """The LTSD image of `scene` drawn into the float target (no read-back; the viewer
+        displays it from there): one pass, or three with render.airlight_scale > 1."""
         prog, uniforms = self.ltsd_program(scene, **options)
-        fbo = self.draw(prog, scene, w, h, uniforms)
-        return self.read(fbo, w, h)
+        if scene.airlight_scale == 1 or scene.mode == "surface":
+            return self.draw(prog, scene, scene.width, scene.height, uniforms)
+        return self.draw_scaled_airlight(prog, scene, uniforms, scene.airlight_scale)
+
+    def draw_scaled_airlight(self, prog, scene: Scene, uniforms: dict, s: int):
+        """render.airlight_scale = s: the air-light at the centres of s x s pixel blocks, the
+        surface term and the guides at full resolution (with the air-light of the pixels whose
+        coarse neighbours see something else: AIRLIGHT_REFINE), joined by airlight_upsample.frag."""
+        w, h = scene.width, scene.height
+        cw, ch = -(-w // s), -(-h // s)
+        coarse, (air, air_guide) = self.guided_target("airlight", cw, ch)
+        self.draw(prog, scene, cw, ch, {**uniforms, "u_mode": MODES.index("airlight"), "u_pixel_scale": float(s),
+                                         "u_resolution": (float(w), float(h))}, fbo=coarse)
+        full, (surface, guide) = self.guided_target("surface", w, h)
+        refine = self.program("ltsd_main.frag", {**self.ltsd_defines(scene), "AIRLIGHT_REFINE": 1})
+        air_guide.use(location=15)  # above the table textures' units (_bind)
+        self.draw(refine, scene, w, h, {**uniforms, "u_mode": 3 if scene.mode == "airlight" else MODES.index("surface"), "u_air_guide": 15,
+                                         "u_scale": float(s)}, fbo=full)
+        up = self.program("airlight_upsample.frag")
+        samplers = {"u_air": air, "u_air_guide": air_guide, "u_guide": guide, "u_surface": surface}
+        for unit, tex in enumerate(samplers.values()):
+            tex.use(location=unit)
+        return self.draw(up, scene, w, h, {**{k: i for i, k in enumerate(samplers)}, "u_scale": float(s)})
 
 
 def pack_scene_block_dummy() -> bytes:

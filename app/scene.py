@@ -53,6 +53,7 @@ NODES = ("uniform", "equiangular", "mis")                     # render.nodes
 LIGHT_TRANSMITTANCE = ("centroid", "mean-direction", "fan-rule")  # render.light_T
 PEAK_LOBES = ("one", "two")                                   # render.peak (affine form only)
 ACCURACY_DEFAULTS = {"nodes": "equiangular", "light_T": "fan-rule", "peak": "two"}  # docs/accuracy.md
+AIRLIGHT_SCALES = (1, 2, 4)  # render.airlight_scale: the air-light at 1/s resolution (docs/performance.md)
 TONE_CURVES = ("linear", "reinhard", "aces")
 OBJECT_TYPES = ("plane", "rectangle", "box", "sphere")
 
@@ -268,6 +269,7 @@ class Scene:
     nodes: str = ACCURACY_DEFAULTS["nodes"]
     light_T: str = ACCURACY_DEFAULTS["light_T"]
     peak: str = ACCURACY_DEFAULTS["peak"]
+    airlight_scale: int = 1
     source: str = "<scene>"
     raw: dict = field(default_factory=dict, repr=False, compare=False)
 
@@ -288,7 +290,8 @@ class Scene:
 
 SHORTHANDS = {"width": "render.width", "height": "render.height", "N": "render.N", "g": "medium.g",
               "exposure": "render.exposure", "tone": "render.tone", "form": "render.form", "mode": "render.mode",
-              "nodes": "render.nodes", "light_T": "render.light_T", "peak": "render.peak"}
+              "nodes": "render.nodes", "light_T": "render.light_T", "peak": "render.peak",
+              "airlight_scale": "render.airlight_scale"}
 
 
 def set_dotted(raw: dict, key: str, value, source="<overrides>") -> None:
@@ -374,7 +377,8 @@ def _parse_scene(raw: dict, source: str) -> Scene:
     r = raw.get("render", {})
     rv = v.at("render")
     rv.table(r, {"width": False, "height": False, "N": False, "exposure": False, "tone": False,
-                 "form": False, "mode": False, "nodes": False, "light_T": False, "peak": False})
+                 "form": False, "mode": False, "nodes": False, "light_T": False, "peak": False,
+                 "airlight_scale": False})
     return Scene(
         camera=camera, medium=medium, lights=lights, objects=objects,
         width=rv.at("width").integer(r.get("width", 640), 1, MAX_IMAGE_DIM),
@@ -387,8 +391,15 @@ def _parse_scene(raw: dict, source: str) -> Scene:
         nodes=rv.at("nodes").choice(r.get("nodes", ACCURACY_DEFAULTS["nodes"]), NODES),
         light_T=rv.at("light_T").choice(r.get("light_T", ACCURACY_DEFAULTS["light_T"]), LIGHT_TRANSMITTANCE),
         peak=rv.at("peak").choice(r.get("peak", ACCURACY_DEFAULTS["peak"]), PEAK_LOBES),
+        airlight_scale=_airlight_scale(r.get("airlight_scale", 1), rv.at("airlight_scale")),
         source=source, raw=copy.deepcopy(raw),
     )
+
+
+def _airlight_scale(x, v: _V) -> int:
+    if isinstance(x, bool) or not isinstance(x, int) or x not in AIRLIGHT_SCALES:
+        v.fail(f"{_show(x)} is not allowed; choose one of {', '.join(map(str, AIRLIGHT_SCALES))}")
+    return x
 
 
 def _parse_camera(d, v: _V) -> Camera:

@@ -87,6 +87,7 @@ class Viewer:
                 raise UserError(self.state.error)
         self.size, self.panel, self.title = size, panel, title
         self.scale = 1.0 if scale is None else float(scale)
+        self.auto_airlight_scale = 1  # auto scale's air-light scale (render.airlight_scale is the floor)
         self.auto_scale = scale is None  # decided once the GL renderer is known
         self.target_ms = 250.0
         self.display = display
@@ -299,7 +300,11 @@ class Viewer:
         raw = json.loads(json.dumps(self.state.scene.raw, default=float))
         r = raw.get("render", {})
         r.pop("exposure", None), r.pop("tone", None)  # display-only: no re-render
-        return json.dumps(raw, sort_keys=True), self.display_size()
+        return json.dumps(raw, sort_keys=True), self.display_size(), self.airlight_scale()
+
+    def airlight_scale(self) -> int:
+        """The air-light's scale: the scene's render.airlight_scale, raised by auto scale."""
+        return max(self.state.scene.airlight_scale, self.auto_airlight_scale)
 
     def _needs_ltsd(self) -> bool:
         return self.display != "mc" or self.mc is None
@@ -313,13 +318,12 @@ class Viewer:
     def _update_images(self):
         key = self._render_key()
         dw, dh = key[1]
-        scene = dataclasses.replace(self.state.scene, width=dw, height=dh)
+        scene = dataclasses.replace(self.state.scene, width=dw, height=dh, airlight_scale=self.airlight_scale())
         if key != self._rendered_key and self._needs_ltsd():  # (MC-only display: LTSD waits)
             self._rendered_key = key
             r = self.renderer
             t = time.perf_counter()
-            prog, uniforms = r.ltsd_program(scene)
-            fbo = r.draw(prog, scene, dw, dh, uniforms)  # the CLI's pass (Renderer.render)
+            fbo = r.draw_ltsd(scene)  # the CLI's passes (Renderer.render)
             if self.ltsd_tex is None or self.ltsd_tex.size != (dw, dh):
                 for x in (self.ltsd_fbo, self.ltsd_tex):
                     if x is not None:
@@ -355,8 +359,13 @@ class Viewer:
         if not self.auto_scale:
             return
         ms, t = self.render_ms, self.target_ms
-        if ms > 2.0 * t or (ms < 0.4 * t and self.scale < 1.0):
+        if ms > 2.0 * t and self.auto_airlight_scale < 4:
+            # first the air-light at a lower resolution (surfaces stay sharp), then the whole image
+            self.auto_airlight_scale *= 2
+        elif ms > 2.0 * t or (ms < 0.4 * t and self.scale < 1.0):
             self.scale = float(np.clip(self.scale * math.sqrt(t / max(ms, 1e-3)), 0.05, 1.0))
+        elif ms < 0.4 * t and self.auto_airlight_scale > 1:
+            self.auto_airlight_scale //= 2
 
     # ================================================================== screenshots / saving
     def next_shot_paths(self) -> list[Path]:
@@ -587,7 +596,7 @@ class Viewer:
         imgui.text_disabled("F1 or ? : keys and mouse")
         dw, dh = self.display_size()
         imgui.text(f"LTSD render {self.render_ms:7.1f} ms   loop {self.ui_ms:6.1f} ms")
-        imgui.text(f"render {dw}x{dh} = {self.scale:.2f} x {s.width}x{s.height}")
+        imgui.text(f"render {dw}x{dh} = {self.scale:.2f} x {s.width}x{s.height}, air-light 1/{self.airlight_scale()}")
         ch, v = imgui.slider_float("render scale", self.scale, 0.05, 1.0, "%.2f", imgui.SliderFlags_.logarithmic)
         if ch:
             self.scale, self.auto_scale = v, False
