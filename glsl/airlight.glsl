@@ -130,7 +130,7 @@ vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
             float f = ltsd_combine(S, E, E2, upper, lower, upper2, lower2);
 #if LTSD_LIGHT_T == 2
             // the fan rule shares the fan triangles of the solid angle (same apex m)
-            vec3 TA = fan_rule_T(l, x, P, lP, n, m, lm, Om, F, vec3(0.0, 0.0, -1.0), gc, WEIGHT_PHASE);
+            vec3 TA = fan_rule_T(l, x, P, lP, n, m, lm, Om, F, vec3(0.0, 0.0, -1.0), gc, WEIGHT_PHASE, true);
 #else
             vec3 TA = light_transmittance_T(l, x, P, n, F, d, gc, WEIGHT_PHASE);
 #endif

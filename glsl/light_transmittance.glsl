@@ -35,8 +35,15 @@ const int WEIGHT_COSINE = 1;
 
 // Length inside the medium of the segment from x (world) along the unit direction u (world) to
 // light l's plane, `len` away. The medium is unbounded, or the box (medium_length).
-float length_toward_plane(vec3 x, vec3 u, float len) {
-    return medium_bounded() ? medium_length(x, x + len * u) : len;
+// x_inside: x is a node of a camera ray's medium interval, so inside the box: the segment can
+// only leave it (min(len, exit distance), medium_length's result without the entry test).
+float length_toward_plane(vec3 x, vec3 u, float len, bool x_inside) {
+    if (!medium_bounded()) return len;
+    if (!x_inside) return medium_length(x, x + len * u);
+    vec3 bound = mix(u_box_min.xyz, u_box_max.xyz, greaterThan(u, vec3(0.0)));
+    vec3 t = vec3(u.x != 0.0 ? (bound.x - x.x) / u.x : 1e30, u.y != 0.0 ? (bound.y - x.y) / u.y : 1e30,
+                  u.z != 0.0 ? (bound.z - x.z) / u.z : 1e30);
+    return clamp(min(t.x, min(t.y, t.z)), 0.0, len);
 }
 
 // Directional weight of the fan rule for direction u / lu: HG p(dot(wi, d)) without its constant
@@ -55,7 +62,7 @@ float fan_weight(vec3 u, float lu, vec3 dir, float g, int weighting) {
 // toward m, P[k], P[k+1], all in the plane at signed distance h) is |u| / (4/lm + 1/la + 1/lb):
 // no plane intersection needed.
 vec3 fan_rule_T(int l, vec3 x, vec3 P[POLY_MAX], float lP[POLY_MAX], int n, vec3 m, float lm,
-                float Om[POLY_MAX], mat3 F, vec3 dir, float g, int weighting) {
+                float Om[POLY_MAX], mat3 F, vec3 dir, float g, int weighting, bool x_inside) {
     if (lm == 0.0) return transmittance(x, u_light_centroid[l].xyz);
     vec3 M = m / lm;
     float im = 1.0 / lm;
@@ -71,7 +78,7 @@ vec3 fan_rule_T(int l, vec3 x, vec3 P[POLY_MAX], float lP[POLY_MAX], int n, vec3
         for (int k = 0; k < 3; ++k) {
             float lu = length(U[k]);
             float w = Om[i] * fan_weight(U[k], lu, dir, g, weighting);
-            float len = length_toward_plane(x, F * (U[k] / lu), lu / inv_cos[k]);
+            float len = length_toward_plane(x, F * (U[k] / lu), lu / inv_cos[k], x_inside);
             num += w * extinction(len);
             den += w;
         }
@@ -94,7 +101,7 @@ vec3 light_transmittance_fan(int l, vec3 x, vec3 dir, float g, int weighting) {
         int j = (i + 1 == n) ? 0 : i + 1;
         Om[i] = i < n ? max((h > 0.0 ? 1.0 : -1.0) * triangle_solid_angle(m, P[i], P[j], lm, lP[i], lP[j]), 0.0) : 0.0;
     }
-    return fan_rule_T(l, x, P, lP, n, m, lm, Om, mat3(1.0), dir, g, weighting);
+    return fan_rule_T(l, x, P, lP, n, m, lm, Om, mat3(1.0), dir, g, weighting, false);
 }
 
 // The mean-direction rule; P = light l relative to x in the frame F (columns = axes in world
