@@ -49,8 +49,13 @@ class Renderer:
 
             t, ltc, pk = load_ltsd(form), load_ltc(), load_peak()  # pk: the two-lobe peak table (issue 10)
             self._textures[form] = ({**t.textures(self.ctx), **ltc.textures(self.ctx), "u_ltsd_peak": pk.texture(self.ctx)},
-                                    {**t.uniforms(), **ltc.uniforms(), "u_ltsd_peak_grid": (float(pk.g[0]), float(pk.g[-1]))})
-        return self._textures[form]
+                                    {**t.uniforms(), **ltc.uniforms(), "u_ltsd_peak_grid": (float(pk.g[0]), float(pk.g[-1]))}, pk)
+        return self._textures[form][:2]
+
+    def peak_table(self, form: str):
+        """The two-lobe peak table whose texture the pass samples (loaded with the textures)."""
+        self.table_textures(form)
+        return self._textures[form][2]
 
     def target(self, width: int, height: int):
         key = (width, height)
@@ -157,13 +162,12 @@ class Renderer:
         bounded and whether sigma_t is grey (one exp per transmittance instead of three), the
         light count and the object types (each object intersected by its own primitive only)."""
         from .airlight import options, uses_peak_table
-        from .peak import load_peak
         from .scene import LIGHT_TRANSMITTANCE, NODES
 
         nodes, light_T, peak = options(scene, nodes, light_T, peak)
         lobe2 = 0
         if uses_peak_table(scene, peak):
-            _, second = load_peak().params(scene.g)  # as ltsd_peak_fetch interpolates it
+            _, second = self.peak_table(scene.form).params(scene.g)  # as ltsd_peak_fetch interpolates it
             lobe2 = (1 if second[0, 1] != 0.0 else 0) + (2 if second[1, 1] != 0.0 else 0)
         nv = max((len(light.vertices) for light in scene.lights), default=3)
         st = np.float32(scene.medium.sigma_s) + np.float32(scene.medium.sigma_a)  # as the shader sums them
@@ -171,6 +175,7 @@ class Renderer:
                 "LTSD_PEAK": int(uses_peak_table(scene, peak)), "LTSD_LOBE2": lobe2, "LIGHT_NV": nv, "POLY_MAX": nv + 1,
                 "MEDIUM_BOUNDED": int(scene.medium.bounded), "MEDIUM_GREY": int(st[0] == st[1] == st[2]),
                 "LIGHT_COUNT": len(scene.lights),
+                "AIRLIGHT_LIGHTS": " ".join(f"AIRLIGHT_LIGHT({i}, {len(light.vertices)})" for i, light in enumerate(scene.lights)),
                 "OBJECT_TYPES": ", ".join(str(OBJECT_TYPES.index(o.type)) for o in scene.objects) + (", -1" if scene.objects else "-1")}
 
     def ltsd_program(self, scene: Scene, **options):

@@ -72,6 +72,61 @@ vec2 mis_node(vec3 o, vec3 d, vec2 iv, vec3 c, float radius, int k, int N) {
     return vec2(t, 1.0 / (float(Nu) / L + float(Ne) * D / ((b - a) * (D * D + u * u))));
 }
 
+// Light l's share of the air-light, Le sum_nodes w T(0,t) T(A) integral_A p; n = its vertex count
+// (a compile-time constant at each call of airlight: AIRLIGHT_LIGHTS).
+vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 upper, vec3 lower,
+                    vec3 upper2, vec3 lower2, float gc) {
+    float dt = (iv.y - iv.x) / float(N);
+            // per light, hoisted out of the node loop (SPEC §9): the polygon relative to o in the
+            // frame, its plane (unit normal, signed distance h(t) = h0 + t nL.z), the node rule's constants
+            vec3 P0[POLY_MAX];
+            light_polygon(l, o, P0);
+            for (int k = 0; k < POLY_MAX; ++k) P0[k] = to_local(P0[k], F);
+            vec3 nL = to_local(u_light_normal[l].xyz, F);
+            float h0 = u_light_normal[l].w - dot(u_light_normal[l].xyz, o);
+            vec3 c = u_light_centroid[l].xyz;
+    #if LTSD_NODES == 1
+            vec4 eq = equiangular_setup(o, d, iv, c, u_light_info[l].x);
+    #endif
+            vec3 sum = vec3(0.0);
+            int count = LTSD_NODES == 0 ? N + 1 : N;
+            for (int s = 0; s <= N; ++s) {
+                if (s >= count) break;
+                float t, w;
+    #if LTSD_NODES == 0
+                t = iv.x + float(s) * dt;
+                w = ((s == 0 || s == N) ? 0.5 : 1.0) * dt;  // trapezoid weights (Eq. 15)
+    #elif LTSD_NODES == 1
+                vec2 tw = equiangular_node(eq, s, N);
+                t = tw.x; w = tw.y;
+    #else
+                vec2 tw = mis_node(o, d, iv, c, u_light_info[l].x, s, N);
+                t = tw.x; w = tw.y;
+    #endif
+                vec3 x = o + t * d;
+                if (!light_reaches(l, x)) continue;
+                // the light relative to x(t): shifted by +t along local z (wo = -d)
+                vec3 P[POLY_MAX];
+                float lP[POLY_MAX];
+                for (int k = 0; k < POLY_MAX; ++k) { P[k] = P0[k] + vec3(0.0, 0.0, t); lP[k] = length(P[k]); }
+                float h = h0 - t * dot(u_light_normal[l].xyz, d);
+                vec3 m = polygon_closest_point(P, n, nL, h);
+                float lm = length(m);
+                vec2 S, E, E2;
+                float Om[POLY_MAX];
+                split_measures(P, lP, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x), S, E, E2, Om);
+                float f = ltsd_combine(S, E, E2, upper, lower, upper2, lower2);
+    #if LTSD_LIGHT_T == 2
+                // the fan rule shares the fan triangles of the solid angle (same apex m)
+                vec3 TA = fan_rule_T(l, x, P, lP, n, m, lm, Om, F, vec3(0.0, 0.0, -1.0), gc, WEIGHT_PHASE, true);
+    #else
+                vec3 TA = light_transmittance_T(l, x, P, n, F, d, gc, WEIGHT_PHASE);
+    #endif
+                sum += w * f * transmittance_ray(iv, t) * TA;
+            }
+    return u_light_radiance[l].rgb * sum;
+}
+
 vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
     if (iv.y <= iv.x || N < 1) return vec3(0.0);
     mat3 F = local_frame(-d);
@@ -85,58 +140,17 @@ vec3 airlight(vec3 o, vec3 d, vec2 iv, int N, float g) {
 #endif
     // the fan rule's phase weight uses g as the table lookups do: clamped to the table's range
     float gc = clamp(g, grid.x, grid.y);
-    float dt = (iv.y - iv.x) / float(N);
     vec3 total = vec3(0.0);
+#ifdef AIRLIGHT_LIGHTS
+    // one call per light, each with its own vertex count (Renderer.ltsd_defines), so a triangle
+    // does not pay for a hexagon's edges
+#define AIRLIGHT_LIGHT(l, nv) total += airlight_light(l, nv, o, d, iv, N, F, upper, lower, upper2, lower2, gc);
+    AIRLIGHT_LIGHTS
+#else
     for (int l = 0; l < MAX_LIGHTS; ++l) {
         if (l >= num_lights()) break;
-        // per light, hoisted out of the node loop (SPEC §9): the polygon relative to o in the
-        // frame, its plane (unit normal, signed distance h(t) = h0 + t nL.z), the node rule's constants
-        vec3 P0[POLY_MAX];
-        int n = light_polygon(l, o, P0);
-        for (int k = 0; k < POLY_MAX; ++k) P0[k] = to_local(P0[k], F);
-        vec3 nL = to_local(u_light_normal[l].xyz, F);
-        float h0 = u_light_normal[l].w - dot(u_light_normal[l].xyz, o);
-        vec3 c = u_light_centroid[l].xyz;
-#if LTSD_NODES == 1
-        vec4 eq = equiangular_setup(o, d, iv, c, u_light_info[l].x);
-#endif
-        vec3 sum = vec3(0.0);
-        int count = LTSD_NODES == 0 ? N + 1 : N;
-        for (int s = 0; s <= N; ++s) {
-            if (s >= count) break;
-            float t, w;
-#if LTSD_NODES == 0
-            t = iv.x + float(s) * dt;
-            w = ((s == 0 || s == N) ? 0.5 : 1.0) * dt;  // trapezoid weights (Eq. 15)
-#elif LTSD_NODES == 1
-            vec2 tw = equiangular_node(eq, s, N);
-            t = tw.x; w = tw.y;
-#else
-            vec2 tw = mis_node(o, d, iv, c, u_light_info[l].x, s, N);
-            t = tw.x; w = tw.y;
-#endif
-            vec3 x = o + t * d;
-            if (!light_reaches(l, x)) continue;
-            // the light relative to x(t): shifted by +t along local z (wo = -d)
-            vec3 P[POLY_MAX];
-            float lP[POLY_MAX];
-            for (int k = 0; k < POLY_MAX; ++k) { P[k] = P0[k] + vec3(0.0, 0.0, t); lP[k] = length(P[k]); }
-            float h = h0 - t * dot(u_light_normal[l].xyz, d);
-            vec3 m = polygon_closest_point(P, n, nL, h);
-            float lm = length(m);
-            vec2 S, E, E2;
-            float Om[POLY_MAX];
-            split_measures(P, lP, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x), S, E, E2, Om);
-            float f = ltsd_combine(S, E, E2, upper, lower, upper2, lower2);
-#if LTSD_LIGHT_T == 2
-            // the fan rule shares the fan triangles of the solid angle (same apex m)
-            vec3 TA = fan_rule_T(l, x, P, lP, n, m, lm, Om, F, vec3(0.0, 0.0, -1.0), gc, WEIGHT_PHASE, true);
-#else
-            vec3 TA = light_transmittance_T(l, x, P, n, F, d, gc, WEIGHT_PHASE);
-#endif
-            sum += w * f * transmittance_ray(iv, t) * TA;
-        }
-        total += u_light_radiance[l].rgb * sum;
+        total += airlight_light(l, light_vertex_count(l), o, d, iv, N, F, upper, lower, upper2, lower2, gc);
     }
+#endif
     return u_sigma_s.rgb * total;
 }
