@@ -50,7 +50,8 @@ def _registrars():
     import importlib
 
     out = []
-    for mod in ("ltsd.commands", "ltsd.mc_commands", "ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc", "ltsd.viewer"):
+    for mod in ("ltsd.commands", "ltsd.mc_commands", "ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc", "ltsd.viewer",
+                "ltsd.web", "ltsd.export"):
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as exc:

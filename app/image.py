@@ -84,7 +84,8 @@ def _write_exr(path, img):
         import OpenEXR
     except ImportError:
         raise RuntimeError("writing .exr needs the OpenEXR package: pip install 'ltsd[exr]' (or write .npy)") from None
-    channels = {"RGB": np.ascontiguousarray(img[..., :3], dtype=np.float32)}
+    key = "RGBA" if img.shape[-1] == 4 else "RGB"  # RGBA: exported tables (ltsd export-tables)
+    channels = {key: np.ascontiguousarray(img[..., :len(key)], dtype=np.float32)}
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     with OpenEXR.File(header, channels) as f:
         f.write(str(path))
@@ -94,4 +95,5 @@ def read_exr(path) -> np.ndarray:
     import OpenEXR
 
     with OpenEXR.File(str(path)) as f:
-        return np.asarray(f.channels()["RGB"].pixels, np.float32)
+        ch = f.channels()
+        return np.asarray(ch["RGBA" if "RGBA" in ch else "RGB"].pixels, np.float32)

@@ -495,16 +495,19 @@ class LTCTable:
         """Non-sampler uniforms of glsl/ltc.glsl."""
         return {"u_ltc_grid": self.grid}
 
+    def texture_arrays(self) -> dict:
+        """Sampler uniform name -> float32 texel data (height = s, width = roughness, channels)."""
+        return {name: np.ascontiguousarray(np.transpose(data, (1, 0, 2)).astype(np.float32))  # rows = s
+                for name, data in (("u_ltc_minv", self.minv), ("u_ltc_amp", self.amp))}
+
     def textures(self, ctx) -> dict:
         """Sampler uniform name -> texture, for glsl/ltc.glsl (nearest filtering; the shader
         reads texels with texelFetch and interpolates in float)."""
         import moderngl
 
         out = {}
-        for name, data in (("u_ltc_minv", self.minv), ("u_ltc_amp", self.amp)):
-            k = data.shape[2]
-            texels = np.ascontiguousarray(np.transpose(data, (1, 0, 2)).astype(np.float32))  # rows = s
-            tex = ctx.texture((data.shape[0], data.shape[1]), k, texels.tobytes(), dtype="f4")
+        for name, texels in self.texture_arrays().items():
+            tex = ctx.texture((texels.shape[1], texels.shape[0]), texels.shape[2], texels.tobytes(), dtype="f4")
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
             tex.repeat_x = tex.repeat_y = False
             out[name] = tex

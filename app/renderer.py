@@ -154,29 +154,8 @@ class Renderer:
 
     def ltsd_defines(self, scene: Scene, nodes: str | None = None, light_T: str | None = None,
                      peak: str | None = None) -> dict:
-        """Compile-time constants of the LTSD pass for `scene` (SPEC §9: llvmpipe pays for
-        untaken branches on uniforms, and loops with runtime bounds index arrays at run time):
-        the accuracy switches, which hemisphere's second peak lobe is non-zero at this g, and
-        the light vertex count (lights with fewer vertices are padded by repeating their last
-        vertex, so the extra edges are degenerate and add exactly 0), whether the medium is
-        bounded and whether sigma_t is grey (one exp per transmittance instead of three), the
-        light count and the object types (each object intersected by its own primitive only)."""
-        from .airlight import options, uses_peak_table
-        from .scene import LIGHT_TRANSMITTANCE, NODES
-
-        nodes, light_T, peak = options(scene, nodes, light_T, peak)
-        lobe2 = 0
-        if uses_peak_table(scene, peak):
-            _, second = self.peak_table(scene.form).params(scene.g)  # as ltsd_peak_fetch interpolates it
-            lobe2 = (1 if second[0, 1] != 0.0 else 0) + (2 if second[1, 1] != 0.0 else 0)
-        nv = max((len(light.vertices) for light in scene.lights), default=3)
-        st = np.float32(scene.medium.sigma_s) + np.float32(scene.medium.sigma_a)  # as the shader sums them
-        return {"LTSD_NODES": NODES.index(nodes), "LTSD_LIGHT_T": LIGHT_TRANSMITTANCE.index(light_T),
-                "LTSD_PEAK": int(uses_peak_table(scene, peak)), "LTSD_LOBE2": lobe2, "LIGHT_NV": nv, "POLY_MAX": nv + 1,
-                "MEDIUM_BOUNDED": int(scene.medium.bounded), "MEDIUM_GREY": int(st[0] == st[1] == st[2]),
-                "LIGHT_COUNT": len(scene.lights),
-                "AIRLIGHT_LIGHTS": " ".join(f"AIRLIGHT_LIGHT({i}, {len(light.vertices)})" for i, light in enumerate(scene.lights)),
-                "OBJECT_TYPES": ", ".join(str(OBJECT_TYPES.index(o.type)) for o in scene.objects) + (", -1" if scene.objects else "-1")}
+        """pass_defines with the peak table whose texture this renderer samples."""
+        return pass_defines(scene, self.peak_table(scene.form), nodes, light_T, peak)
 
     def ltsd_program(self, scene: Scene, **options):
         """(program, uniforms) of the LTSD pass for `scene` (options: the accuracy switches),
@@ -220,6 +199,35 @@ class Renderer:
         for unit, tex in enumerate(samplers.values()):
             tex.use(location=unit)
         return self.draw(up, scene, w, h, {**{k: i for i, k in enumerate(samplers)}, "u_scale": float(s)})
+
+
+def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: str | None = None,
+                 peak: str | None = None) -> dict:
+    """Compile-time constants of the LTSD pass for `scene` (SPEC §9: llvmpipe pays for
+    untaken branches on uniforms, and loops with runtime bounds index arrays at run time):
+    the accuracy switches, which hemisphere's second peak lobe is non-zero at this g, and
+    the light vertex count (lights with fewer vertices are padded by repeating their last
+    vertex, so the extra edges are degenerate and add exactly 0), whether the medium is
+    bounded and whether sigma_t is grey (one exp per transmittance instead of three), the
+    light count and the object types (each object intersected by its own primitive only);
+    the air-light loop unrolled over the lights with each one's own vertex count. The web page
+    (ltsd.web, ltsd.js) follows the same rules."""
+    from .airlight import options, uses_peak_table
+    from .scene import LIGHT_TRANSMITTANCE, NODES
+
+    nodes, light_T, peak = options(scene, nodes, light_T, peak)
+    lobe2 = 0
+    if uses_peak_table(scene, peak):
+        _, second = peak_table.params(scene.g)  # as ltsd_peak_fetch interpolates it
+        lobe2 = (1 if second[0, 1] != 0.0 else 0) + (2 if second[1, 1] != 0.0 else 0)
+    nv = max((len(light.vertices) for light in scene.lights), default=3)
+    st = np.float32(scene.medium.sigma_s) + np.float32(scene.medium.sigma_a)  # as the shader sums them
+    return {"LTSD_NODES": NODES.index(nodes), "LTSD_LIGHT_T": LIGHT_TRANSMITTANCE.index(light_T),
+            "LTSD_PEAK": int(uses_peak_table(scene, peak)), "LTSD_LOBE2": lobe2, "LIGHT_NV": nv, "POLY_MAX": nv + 1,
+            "MEDIUM_BOUNDED": int(scene.medium.bounded), "MEDIUM_GREY": int(st[0] == st[1] == st[2]),
+            "LIGHT_COUNT": len(scene.lights),
+            "AIRLIGHT_LIGHTS": " ".join(f"AIRLIGHT_LIGHT({i}, {len(light.vertices)})" for i, light in enumerate(scene.lights)),
+            "OBJECT_TYPES": ", ".join(str(OBJECT_TYPES.index(o.type)) for o in scene.objects) + (", -1" if scene.objects else "-1")}
 
 
 def pack_scene_block_dummy() -> bytes:

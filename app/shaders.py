@@ -21,6 +21,7 @@ _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
 PRELUDES = {
     "430": "#version 430 core\n",
     "es300": "#version 300 es\nprecision highp float;\nprecision highp int;\nprecision highp sampler2D;\n",
+    "none": "",  # a file to paste after someone else's #version line (ltsd export-tables)
 }
 
 
@@ -60,13 +61,14 @@ class Source:
 
 
 def compose(main: str, *, defines: dict[str, object] | None = None, prelude: str = "430",
-            main_name: str = "<main>") -> Source:
-    """Compose `main` (GLSL text, may #include files from glsl/) into one source string."""
+            main_name: str = "<main>", line_directives: bool = True) -> Source:
+    """Compose `main` (GLSL text, may #include files from glsl/) into one source string.
+    line_directives=False marks each file with a comment instead of #line (standalone files)."""
     files = [main_name]
     seen: set[str] = set()
 
     def expand(text: str, file_index: int, stack: tuple[str, ...]) -> list[str]:
-        out = [f"#line 1 {file_index}"]
+        out = [f"#line 1 {file_index}" if line_directives else f"// ---- {files[file_index]}"]
         for lineno, line in enumerate(text.splitlines(), start=1):
             m = _INCLUDE.match(line)
             if not m:
@@ -79,10 +81,11 @@ def compose(main: str, *, defines: dict[str, object] | None = None, prelude: str
                 seen.add(name)
                 files.append(name)
                 out.extend(expand(read_glsl(name), len(files) - 1, stack + (name,)))
-            out.append(f"#line {lineno + 1} {file_index}")
+            if line_directives:
+                out.append(f"#line {lineno + 1} {file_index}")
         return out
 
-    head = [PRELUDES[prelude].rstrip("\n")]
+    head = [PRELUDES[prelude].rstrip("\n")] if PRELUDES[prelude] else []
     for key, value in (defines or {}).items():
         head.append(f"#define {key} {value}")
     body = expand(main, 0, (main_name,))

@@ -343,9 +343,20 @@ def test_mirror_symmetry(tables, form, peak):
 N_GLSL = 10_000
 
 
-def _run_with_table(ctx, body, inputs, outputs, table, peak=None):
+# the GLSL under test: the project's files, or the standalone file `ltsd export-tables` writes
+SOURCES = {"files": '#include "ltsd_table.glsl"\n#include "ltsd_peak.glsl"',
+           "standalone ltsd_inscatter.glsl": None}
+
+
+def _source(which):
+    from ltsd.export import inscatter_glsl
+
+    return SOURCES[which] if SOURCES[which] is not None else inscatter_glsl()
+
+
+def _run_with_table(ctx, body, inputs, outputs, table, peak=None, source="files"):
     """Like ltsd.compute.run_kernel, plus the LTSD table texture and grid uniform bound (and the
-    two-lobe peak table's, if given)."""
+    two-lobe peak table's, if given); `source` picks the GLSL under test (SOURCES)."""
     arrays = {k: np.ascontiguousarray(np.asarray(v, np.float32).reshape(len(v), -1)) for k, v in inputs.items()}
     n = len(next(iter(arrays.values())))
     decl, binding = [], 0
@@ -357,7 +368,7 @@ def _run_with_table(ctx, body, inputs, outputs, table, peak=None):
         decl += [f"layout(std430, binding={binding}) writeonly buffer Out_{name} {{ float out_{name}[]; }};",
                  f"const int K_out_{name} = {k};"]
         binding += 1
-    main = "\n".join(["layout(local_size_x = 64) in;", '#include "ltsd_table.glsl"', '#include "ltsd_peak.glsl"'] + decl + [
+    main = "\n".join(["layout(local_size_x = 64) in;", _source(source)] + decl + [
         "#define IN(name, i, j) in_##name[int(i) * K_in_##name + (j)]",
         "#define OUT(name, i, j) out_##name[int(i) * K_out_##name + (j)]",
         f"const uint N_ITEMS = {n}u;", body,
@@ -397,8 +408,9 @@ def _run_with_table(ctx, body, inputs, outputs, table, peak=None):
     return res
 
 
+@pytest.mark.parametrize("source", list(SOURCES))
 @pytest.mark.parametrize("form", FORMS)
-def test_glsl_fetch_and_in_scatter(ctx, tables, form):
+def test_glsl_fetch_and_in_scatter(ctx, tables, form, source):
     t = tables[form]
     rng = np.random.default_rng(40 + FORMS.index(form))
     P = polygon_family(seed=41, count=N_GLSL) + degenerate_polygons()
@@ -420,7 +432,7 @@ def test_glsl_fetch_and_in_scatter(ctx, tables, form):
         OUT(par, i, 3) = lo.x; OUT(par, i, 4) = lo.y; OUT(par, i, 5) = lo.z;
         OUT(y, i, 0) = analytic_in_scatter(P, n, wo, g);
     }"""
-    r = _run_with_table(ctx, body, {"poly": packed, "x": x}, {"par": 6, "y": 1}, t)
+    r = _run_with_table(ctx, body, {"poly": packed, "x": x}, {"par": 6, "y": 1}, t, source=source)
     x64 = x.astype(np.float64)
     par_ref = np.array([t.params(gi).reshape(-1) for gi in x64[:, 3]])
     # float32: texels are the rows rounded (6e-8 relative); the weight t comes from u = (g - lo) /
@@ -453,7 +465,8 @@ def test_glsl_fetch_and_in_scatter(ctx, tables, form):
         assert np.all(gl[well] >= -atol)
 
 
-def test_glsl_in_scatter_two_lobe_peak(ctx, tables):
+@pytest.mark.parametrize("source", list(SOURCES))
+def test_glsl_in_scatter_two_lobe_peak(ctx, tables, source):
     """analytic_in_scatter_peak (ltsd_peak.glsl) vs ltsd_integral(P_world, wo, g, peak="two") on
     >= 10,000 random (polygon, wo, g), half of them in the two-lobe range |g| >= g_on; criterion as
     for analytic_in_scatter above."""
@@ -475,7 +488,7 @@ def test_glsl_in_scatter_two_lobe_peak(ctx, tables):
         vec3 wo = vec3(IN(x, i, 0), IN(x, i, 1), IN(x, i, 2));
         OUT(y, i, 0) = analytic_in_scatter_peak(P, n, wo, IN(x, i, 3));
     }"""
-    r = _run_with_table(ctx, body, {"poly": packed, "x": x}, {"y": 1}, tables["affine"], peak=pk)
+    r = _run_with_table(ctx, body, {"poly": packed, "x": x}, {"y": 1}, tables["affine"], peak=pk, source=source)
     x64 = x.astype(np.float64)
     ref = np.array([ph.ltsd_integral(p, xi[:3], xi[3], peak="two") for p, xi in zip(P, x64)])
     gl = r["y"][:, 0].astype(np.float64)

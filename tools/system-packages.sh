@@ -1,13 +1,14 @@
 #!/bin/sh
 # Debian/Ubuntu system packages the README's set-up needs, installed only where missing.
 #   sh tools/system-packages.sh render   headless OpenGL: Mesa's EGL and llvmpipe (ltsd render)
-#   sh tools/system-packages.sh test     + a virtual X server for the viewer tests
+#   sh tools/system-packages.sh test     + a virtual X server for the viewer tests and a headless
+#                                         Chromium (WebGL2 by SwiftShader) for the browser page's tests
 # Runs apt-get as root, or through sudo; prints what it installs; does nothing when all are there.
 set -eu
 render="libegl1 libegl-mesa0 libgl1-mesa-dri"
 case "${1:-}" in
   render) want="$render" ;;
-  test) want="$render xvfb xauth libxtst6" ;;
+  test) want="$render xvfb xauth libxtst6 chromium-headless-shell" ;;
   *) echo "usage: sh tools/system-packages.sh render|test" >&2; exit 2 ;;
 esac
 missing=""

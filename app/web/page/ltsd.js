@@ -1,0 +1,386 @@
+// ltsd.js — the LTSD pass in a browser (WebGL2). Written by `ltsd web`, next to:
+//   ltsd_main.frag / fullscreen.vert / viewer_blit.frag  the same GLSL files the Python renderer
+//       composes, composed here for GLSL ES 3.00 (only the prelude differs); this script adds the
+//       scene's compile-time #defines (Renderer.ltsd_defines' rules) after the prelude;
+//   scene.json  the scene: the packed std140 SceneBlock, its layout, camera, medium, lights;
+//   tables/*.bin  float32 texture data of the LTSD, peak and LTC tables (manifest in scene.json).
+// One fullscreen pass renders linear radiance into an RGBA32F target; viewer_blit.frag tone-maps
+// it (glsl/tonemap.glsl, as the PNG writer) onto the canvas.
+// Test hooks: ?embed=1&width=W&height=H draws only the canvas, W x H, at the top-left corner with
+// the scene's camera; &N= &g= override; after the first complete frame document.title is
+// "ltsd:ready".
+
+const q = new URLSearchParams(location.search);
+const EMBED = q.get("embed") === "1";
+const $ = (id) => document.getElementById(id);
+
+function fail(msg) {
+  const e = $("error");
+  if (e) e.textContent = msg;
+  document.title = "ltsd:error";
+  console.error("ltsd: " + msg);
+  throw new Error(msg);
+}
+
+async function fetchText(url) {
+  const r = await fetch(url);
+  if (!r.ok) fail(`${url}: ${r.status} ${r.statusText}`);
+  return r.text();
+}
+
+async function fetchFloats(url) {
+  const r = await fetch(url);
+  if (!r.ok) fail(`${url}: ${r.status} ${r.statusText}`);
+  return new Float32Array(await r.arrayBuffer());
+}
+
+// ------------------------------------------------------------------ scene state and packing
+const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+const add = (a, b) => [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
+const scale = (a, s) => [a[0] * s, a[1] * s, a[2] * s];
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+const norm = (a) => scale(a, 1 / Math.hypot(a[0], a[1], a[2]));
+
+// The light's fields of the SceneBlock, as ltsd.scene_pack packs them (vertices padded by
+// repeating the last one; centroid = vertex mean; normal by the right-hand rule; w = dot(n, mean)).
+function packLight(block, layout, S, i, light) {
+  const V = light.vertices, n = V.length, mv = S.max_light_verts;
+  const at = (name, k) => 4 * (layout[name][0] + k);
+  for (let k = 0; k < mv; ++k) block.set(V[Math.min(k, n - 1)], at("light_v", i * mv + k));
+  const mean = scale(V.reduce(add, [0, 0, 0]), 1 / n);
+  let N = [0, 0, 0];
+  for (let k = 1; k + 1 < n; ++k) N = add(N, cross(sub(V[k], V[0]), sub(V[k + 1], V[0])));
+  N = norm(N);
+  const rad = scale(light.radiance, light.gain);
+  block.set([...rad, n], at("light_radiance", i));
+  block.set([...mean, light.two_sided ? 1 : 0], at("light_centroid", i));
+  block.set([...N, dot(N, mean)], at("light_normal", i));
+}
+
+function packMedium(block, layout, st) {
+  block.set(st.sigma_s, 4 * layout.sigma_s[0]);
+  block.set(st.sigma_a, 4 * layout.sigma_a[0]);
+}
+
+// Renderer.ltsd_defines, for the page's state.
+function defines(S, st) {
+  const d = { ...S.defines_fixed };
+  d.LTSD_NODES = S.choices.nodes.indexOf(st.nodes);
+  d.LTSD_LIGHT_T = S.choices.light_T.indexOf(st.light_T);
+  const usesPeak = st.peak === "two" && S.form === "affine";
+  d.LTSD_PEAK = usesPeak ? 1 : 0;
+  let lobe2 = 0;
+  if (usesPeak) {  // which hemisphere's second lobe is non-zero at g (the table's interpolation)
+    const g = S.peak_table.g, c = S.peak_table.c, n = g.length;
+    const u = Math.min(Math.max((st.g - g[0]) / (g[n - 1] - g[0]), 0), 1) * (n - 1);
+    const i0 = Math.min(Math.floor(u), n - 2), t = u - i0;
+    for (let h = 0; h < 2; ++h) {
+      if ((1 - t) * c[i0][h] + t * c[i0 + 1][h] !== 0) lobe2 |= 1 << h;
+    }
+  }
+  d.LTSD_LOBE2 = lobe2;
+  const f = Math.fround;
+  const t = [0, 1, 2].map((k) => f(f(st.sigma_s[k]) + f(st.sigma_a[k])));
+  d.MEDIUM_GREY = t[0] === t[1] && t[1] === t[2] ? 1 : 0;
+  return d;
+}
+
+// ------------------------------------------------------------------ GL helpers
+function compile(gl, type, text, name) {
+  const s = gl.createShader(type);
+  gl.shaderSource(s, text);
+  gl.compileShader(s);
+  if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) fail(`${name}: ${gl.getShaderInfoLog(s)}`);
+  return s;
+}
+
+function program(gl, vert, frag, name) {
+  const p = gl.createProgram();
+  gl.attachShader(p, compile(gl, gl.VERTEX_SHADER, vert, "fullscreen.vert"));
+  gl.attachShader(p, compile(gl, gl.FRAGMENT_SHADER, frag, name));
+  gl.linkProgram(p);
+  if (!gl.getProgramParameter(p, gl.LINK_STATUS)) fail(`${name}: ${gl.getProgramInfoLog(p)}`);
+  return p;
+}
+
+function withDefines(text, d) {
+  const lines = text.split("\n");
+  const at = lines.findIndex((l) => l.startsWith("#line"));
+  const defs = Object.entries(d).map(([k, v]) => `#define ${k} ${v}`);
+  return [...lines.slice(0, at), ...defs, ...lines.slice(at)].join("\n");
+}
+
+const FORMATS = { 1: ["R32F", "RED"], 2: ["RG32F", "RG"], 3: ["RGB32F", "RGB"], 4: ["RGBA32F", "RGBA"] };
+
+function floatTexture(gl, w, h, channels, data) {
+  const t = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, t);
+  const [internal, format] = FORMATS[channels];
+  gl.texImage2D(gl.TEXTURE_2D, 0, gl[internal], w, h, 0, gl[format], gl.FLOAT, data);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+  return t;
+}
+
+function setUniform(gl, p, name, v) {
+  const loc = gl.getUniformLocation(p, name);
+  if (loc === null) return;
+  if (typeof v === "number") gl.uniform1f(loc, v);
+  else if (v.int !== undefined) gl.uniform1i(loc, v.int);
+  else if (v.length === 2) gl.uniform2fv(loc, v);
+  else if (v.length === 3) gl.uniform3fv(loc, v);
+  else gl.uniform4fv(loc, v);
+}
+
+// ------------------------------------------------------------------ the page
+async function main() {
+  if (EMBED) document.body.classList.add("embed");
+  const S = JSON.parse(await fetchText("scene.json"));
+  const [mainFrag, vert, blitFrag] = await Promise.all(
+    ["ltsd_main.frag", "fullscreen.vert", "viewer_blit.frag"].map((f) => fetchText("shaders/" + f)));
+  const tableData = {};
+  for (const [name, t] of Object.entries(S.tables)) tableData[name] = await fetchFloats("tables/" + t.file);
+
+  const canvas = $("view");
+  const W = +(q.get("width") || S.width), H = +(q.get("height") || S.height);
+  canvas.width = W; canvas.height = H;
+  canvas.style.width = W + "px"; canvas.style.height = H + "px";
+  const gl = canvas.getContext("webgl2", { antialias: false, preserveDrawingBuffer: true, alpha: false });
+  if (!gl) fail("WebGL2 is not available in this browser: the LTSD pass needs it (GLSL ES 3.00, uniform blocks, float textures).");
+  if (!gl.getExtension("EXT_color_buffer_float")) fail("This browser's WebGL2 cannot render to float targets (EXT_color_buffer_float is missing).");
+  const floatLinear = !!gl.getExtension("OES_texture_float_linear");
+  const timer = gl.getExtension("EXT_disjoint_timer_query_webgl2");
+
+  const st = {
+    N: +(q.get("N") || S.N), g: +(q.get("g") || S.g), nodes: S.nodes, light_T: S.light_T, peak: S.peak,
+    sigma_s: [...S.medium.sigma_s], sigma_a: [...S.medium.sigma_a], exposure: S.exposure, tone: S.tone,
+    cam: { ...S.camera }, lights: S.lights.map((l) => ({ ...l, vertices: l.vertices.map((v) => [...v]), gain: 1 })),
+  };
+  const block = new Float32Array(S.block);
+  const ubo = gl.createBuffer();
+  gl.bindBuffer(gl.UNIFORM_BUFFER, ubo);
+  gl.bufferData(gl.UNIFORM_BUFFER, block, gl.DYNAMIC_DRAW);
+  gl.bindBufferBase(gl.UNIFORM_BUFFER, 0, ubo);
+
+  const textures = {};
+  let unit = 0;
+  for (const [name, t] of Object.entries(S.tables)) {
+    gl.activeTexture(gl.TEXTURE0 + unit);
+    textures[name] = { tex: floatTexture(gl, t.width, t.height, t.channels, tableData[name]), unit: unit++ };
+  }
+  const vao = gl.createVertexArray();
+  const blit = program(gl, vert, blitFrag, "viewer_blit.frag");
+  const programs = new Map();
+  function ltsdProgram() {
+    const d = defines(S, st);
+    const key = JSON.stringify(d);
+    if (!programs.has(key)) {
+      const p = program(gl, vert, withDefines(mainFrag, d), "ltsd_main.frag");
+      const bi = gl.getUniformBlockIndex(p, "SceneBlock");
+      if (bi !== gl.INVALID_INDEX) gl.uniformBlockBinding(p, bi, 0);
+      programs.set(key, p);
+    }
+    return programs.get(key);
+  }
+
+  let target = null;
+  function renderTarget(w, h) {
+    if (target && target.w === w && target.h === h) return target;
+    const tex = floatTexture(gl, w, h, 4, null);
+    if (floatLinear) {
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+    }
+    const fbo = gl.createFramebuffer();
+    gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+    if (gl.checkFramebufferStatus(gl.FRAMEBUFFER) !== gl.FRAMEBUFFER_COMPLETE) fail("cannot render to an RGBA32F target");
+    target = { w, h, tex, fbo };
+    return target;
+  }
+
+  function cameraUniforms(w, h) {
+    const c = st.cam;
+    const f = norm(sub(c.look_at, c.position)), r = norm(cross(f, c.up)), u = cross(r, f);
+    return { u_cam_pos: c.position, u_cam_right: r, u_cam_up: u, u_cam_fwd: f,
+             u_tan_half_fov: Math.tan(c.fov * Math.PI / 360), u_resolution: [w, h] };
+  }
+
+  let dirty = true, reduced = false, readySent = false;
+  const redraw = () => { dirty = true; };
+  function frame() {
+    const s = reduced ? 0.25 : 1.0;
+    const w = Math.max(1, Math.round(W * s)), h = Math.max(1, Math.round(H * s));
+    st.lights.forEach((l, i) => packLight(block, S.layout, S, i, l));
+    packMedium(block, S.layout, st);
+    gl.bindBuffer(gl.UNIFORM_BUFFER, ubo);
+    gl.bufferSubData(gl.UNIFORM_BUFFER, 0, block);
+    const p = ltsdProgram();
+    const tgt = renderTarget(w, h);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, tgt.fbo);
+    gl.viewport(0, 0, w, h);
+    gl.useProgram(p);
+    for (const [name, t] of Object.entries(textures)) {
+      gl.activeTexture(gl.TEXTURE0 + t.unit);
+      gl.bindTexture(gl.TEXTURE_2D, t.tex);
+      setUniform(gl, p, name, { int: t.unit });
+    }
+    const uni = { ...S.uniforms, ...cameraUniforms(w, h), u_g: st.g, u_pixel_scale: 1.0 };
+    for (const [k, v] of Object.entries(uni)) setUniform(gl, p, k, v);
+    setUniform(gl, p, "u_N", { int: st.N });
+    setUniform(gl, p, "u_mode", { int: 0 });
+    gl.bindVertexArray(vao);
+    const t0 = performance.now();
+    let query = null;
+    if (timer) { query = gl.createQuery(); gl.beginQuery(timer.TIME_ELAPSED_EXT, query); }
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    if (query) gl.endQuery(timer.TIME_ELAPSED_EXT);
+    // display: tone map onto the canvas
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    gl.viewport(0, 0, W, H);
+    gl.useProgram(blit);
+    gl.activeTexture(gl.TEXTURE0 + unit);
+    gl.bindTexture(gl.TEXTURE_2D, tgt.tex);
+    setUniform(gl, blit, "u_left", { int: unit });
+    setUniform(gl, blit, "u_right", { int: unit });
+    setUniform(gl, blit, "u_rect", [0, 0, W, H]);
+    setUniform(gl, blit, "u_split", 1.0);
+    setUniform(gl, blit, "u_exposure", st.exposure);
+    setUniform(gl, blit, "u_curve", { int: st.tone });
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    const err = gl.getError();
+    if (err !== gl.NO_ERROR) console.error(`ltsd: WebGL error 0x${err.toString(16)}`);
+    // completion by a fence (no read-back stall): the frame's wall time, then the GPU timer's
+    const fence = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
+    gl.flush();
+    const full = !reduced;
+    pending = true;
+    const show = (ms, how) => {
+      const el = $("frame");
+      if (el) el.textContent = `frame: ${ms.toFixed(1)} ms (${how}), ${w}x${h}, N = ${st.N}`;
+    };
+    const poll = () => {
+      const s = gl.clientWaitSync(fence, 0, 0);
+      if (s === gl.TIMEOUT_EXPIRED) return requestAnimationFrame(poll);
+      gl.deleteSync(fence);
+      const wallMs = performance.now() - t0;
+      window.ltsdLastFrameMs = wallMs;
+      show(wallMs, "wall, to completion");
+      if (query) {
+        if (gl.getQueryParameter(query, gl.QUERY_RESULT_AVAILABLE) && !gl.getParameter(timer.GPU_DISJOINT_EXT))
+          show(gl.getQueryParameter(query, gl.QUERY_RESULT) / 1e6, "GPU timer query");
+        gl.deleteQuery(query);
+      }
+      pending = false;
+      if (full && !readySent) { readySent = true; document.title = "ltsd:ready"; }
+    };
+    poll();
+  }
+  let pending = false;
+  window.ltsdRedraw = redraw;            // test and benchmark hooks (ltsd.web.browser)
+  window.ltsdPending = () => pending || dirty;
+  function loop() {
+    if (dirty && !pending) { dirty = false; frame(); }
+    requestAnimationFrame(loop);
+  }
+
+  // ---------------------------------------------------------------- mouse: orbit, pan, dolly
+  let drag = null;
+  canvas.addEventListener("contextmenu", (e) => e.preventDefault());
+  canvas.addEventListener("mousedown", (e) => {
+    drag = { x: e.clientX, y: e.clientY, pan: e.button !== 0 || e.shiftKey };
+    reduced = true;
+  });
+  window.addEventListener("mouseup", () => { if (drag) { drag = null; reduced = false; redraw(); } });
+  window.addEventListener("mousemove", (e) => {
+    if (!drag) return;
+    const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
+    drag.x = e.clientX; drag.y = e.clientY;
+    const c = st.cam, off = sub(c.position, c.look_at), dist = Math.hypot(...off);
+    const f = norm(scale(off, -1)), r = norm(cross(f, c.up)), u = cross(r, f);
+    if (drag.pan) {
+      const k = dist * 2 * Math.tan(c.fov * Math.PI / 360) / H;
+      const m = add(scale(r, -dx * k), scale(u, dy * k));
+      c.position = add(c.position, m); c.look_at = add(c.look_at, m);
+    } else {  // orbit about the look-at point, around the up axis and the right axis
+      const yaw = -dx * 0.005, pitch = -dy * 0.005;
+      const up = norm(c.up);
+      const rot = (v, axis, a) => add(add(scale(v, Math.cos(a)), scale(cross(axis, v), Math.sin(a))),
+                                      scale(axis, dot(axis, v) * (1 - Math.cos(a))));
+      let o = rot(off, up, yaw);
+      const o2 = rot(o, norm(cross(up, o)), pitch);
+      if (Math.abs(dot(norm(o2), up)) < 0.995) o = o2;
+      c.position = add(c.look_at, o);
+    }
+    redraw();
+  });
+  canvas.addEventListener("wheel", (e) => {
+    e.preventDefault();
+    const c = st.cam, off = sub(c.position, c.look_at);
+    c.position = add(c.look_at, scale(off, Math.exp(e.deltaY * 0.001)));
+    reduced = true; redraw();
+    clearTimeout(canvas._wheel);
+    canvas._wheel = setTimeout(() => { reduced = false; redraw(); }, 200);
+  }, { passive: false });
+
+  // ---------------------------------------------------------------- panel
+  if (!EMBED) buildPanel(S, st, redraw, () => { reduced = true; redraw(); }, () => { reduced = false; redraw(); });
+  loop();
+}
+
+function slider(parent, label, value, min, max, step, onInput, fmt = (v) => v.toFixed(3)) {
+  const l = document.createElement("label");
+  const out = document.createElement("output");
+  const inp = Object.assign(document.createElement("input"), { type: "range", min, max, step, value });
+  out.textContent = fmt(+value);
+  inp.addEventListener("input", () => { out.textContent = fmt(+inp.value); onInput(+inp.value, true); });
+  inp.addEventListener("change", () => onInput(+inp.value, false));
+  l.append(label, inp, out);
+  parent.append(l);
+  return inp;
+}
+
+function select(parent, label, options, value, onChange) {
+  const l = document.createElement("label");
+  const s = document.createElement("select");
+  options.forEach((o, i) => s.append(new Option(o, typeof value === "number" ? i : o)));
+  s.value = value;
+  s.addEventListener("change", () => onChange(typeof value === "number" ? +s.value : s.value));
+  l.append(label, s);
+  parent.append(l);
+}
+
+function buildPanel(S, st, redraw, dragging, released) {
+  $("title").textContent = S.title || "LTSD single scattering";
+  const live = (set) => (v, moving) => { set(v); moving ? dragging() : released(); };
+  const m = $("method");
+  slider(m, "N", st.N, 1, 64, 1, live((v) => { st.N = v; }), (v) => String(v));
+  slider(m, "g", st.g, -0.95, 0.95, 0.01, live((v) => { st.g = v; }), (v) => v.toFixed(2));
+  select(m, "nodes", S.choices.nodes, st.nodes, (v) => { st.nodes = v; redraw(); });
+  select(m, "T(A)", S.choices.light_T, st.light_T, (v) => { st.light_T = v; redraw(); });
+  select(m, "peak lobes", S.choices.peak, st.peak, (v) => { st.peak = v; redraw(); });
+  const md = $("medium");
+  const ss = st.sigma_s.reduce((a, b) => Math.max(a, b), 0) || 1, sa = st.sigma_a.reduce((a, b) => Math.max(a, b), 0) || 1;
+  const baseS = [...st.sigma_s], baseA = [...st.sigma_a];
+  slider(md, "sigma_s", ss, 0, 4 * ss, ss / 100, live((v) => { st.sigma_s = baseS.map((c) => c * v / ss); }));
+  slider(md, "sigma_a", sa, 0, 4 * sa, sa / 100, live((v) => { st.sigma_a = baseA.map((c) => c * v / sa); }));
+  const lt = $("lights");
+  st.lights.forEach((light, i) => {
+    const base = light.vertices.map((v) => [...v]);
+    const c = scale(base.reduce(add, [0, 0, 0]), 1 / base.length);
+    const pos = [...c];
+    const move = () => { light.vertices = base.map((v) => add(v, sub(pos, c))); };
+    slider(lt, `light ${i} intensity`, 1, 0, 4, 0.01, live((v) => { light.gain = v; }), (v) => `${v.toFixed(2)}x`);
+    ["x", "y", "z"].forEach((axis, k) => {
+      slider(lt, `light ${i} ${axis}`, c[k], c[k] - 4, c[k] + 4, 0.01, live((v) => { pos[k] = v; move(); }), (v) => v.toFixed(2));
+    });
+  });
+  const d = $("display");
+  slider(d, "exposure", st.exposure, -6, 6, 0.1, (v) => { st.exposure = v; redraw(); }, (v) => v.toFixed(1));
+  select(d, "tone curve", S.choices.tone, st.tone, (v) => { st.tone = v; redraw(); });
+}
+
+main().catch((e) => { console.error(e); if (document.title !== "ltsd:error") { document.title = "ltsd:error"; } });

@@ -1,0 +1,90 @@
+"""`ltsd web` (issue 17): the LTSD pass in a real browser.
+
+Debian's chromium-headless-shell (WebGL2 in software through SwiftShader), driven by Playwright
+(ltsd.web.browser: it launches the system binary), loads the written page from a server on
+127.0.0.1. The embed view of default and halo at 160x90 is compared with
+`ltsd render SCENE --width 160 --height 90` (8-bit sRGB): mean |difference| <= 2/255, 99th
+percentile <= 10/255; the browser's log has no WebGL error; a changed g changes the image (to
+the CLI's image at that g). Both tone-map through glsl/tonemap.glsl / its numpy twin."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from ltsd.cli import main
+from ltsd.scene import load_scene
+from ltsd.web import write_site
+from ltsd.web.browser import browser as open_browser
+from ltsd.web.browser import chromium_path, open_page, screenshot, served
+
+W, H = 160, 90
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    root = tmp_path_factory.mktemp("site")
+    for name in ("default", "halo"):
+        write_site(load_scene(name), root / name)
+    with served(root) as url:
+        yield url
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if not chromium_path():
+        pytest.fail("no headless Chromium: README command 2 installs Debian's chromium-headless-shell "
+                    "(sh tools/system-packages.sh test), or set LTSD_CHROMIUM")
+    with open_browser() as b:
+        yield b
+
+
+def shoot(b, url):
+    page, log = open_page(b, url, W, H)
+    img = screenshot(page, clip={"x": 0, "y": 0, "width": W, "height": H})
+    page.close()
+    return img, log
+
+
+def cli_png(name, tmp_path, *extra):
+    out = tmp_path / f"{name}.png"
+    assert main(["render", name, "--width", str(W), "--height", str(H), *extra, "-o", str(out)]) == 0
+    return np.asarray(Image.open(out).convert("RGB"))
+
+
+def webgl_errors(log):
+    return [m for m in log if m[0] in ("error", "pageerror") or "GL_INVALID" in m[1] or "WebGL: " in m[1]
+            or "CONTEXT_LOST" in m[1]]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["default", "halo"])
+def test_embed_view_matches_cli_render(site, browser, tmp_path, name):
+    img, log = shoot(browser, f"{site}/{name}/index.html?embed=1&width={W}&height={H}")
+    ref = cli_png(name, tmp_path)
+    d = np.abs(img.astype(int) - ref.astype(int))
+    mean, p99 = d.mean(), np.percentile(d, 99)
+    print(f"\n{name}: browser vs ltsd render, mean |diff| {mean:.3f}/255, 99th pct {p99:.1f}/255, max {d.max()}/255; log {log}")
+    assert not webgl_errors(log), log
+    assert mean <= 2.0 and p99 <= 10.0
+
+
+@pytest.mark.slow
+def test_changed_g_changes_the_image(site, browser, tmp_path):
+    a, _ = shoot(browser, f"{site}/default/index.html?embed=1&width={W}&height={H}")
+    b, log = shoot(browser, f"{site}/default/index.html?embed=1&width={W}&height={H}&g=0.9")
+    ref = cli_png("default", tmp_path, "--g", "0.9")
+    assert not webgl_errors(log), log
+    assert np.abs(a.astype(int) - b.astype(int)).mean() > 1.0
+    assert np.abs(b.astype(int) - ref.astype(int)).mean() <= 2.0  # and it is the g = 0.9 image
+
+
+@pytest.mark.slow
+def test_full_page_draws_with_its_panel(site, browser):
+    """The page without embed: the panel's controls are there and the frame time is shown."""
+    page, log = open_page(browser, f"{site}/default/index.html", 960, 400)
+    assert page.locator("#panel input[type=range]").count() >= 8 and page.locator("#panel select").count() == 4
+    assert "ms" in page.locator("#frame").inner_text()
+    page.close()
+    assert not webgl_errors(log), log
