@@ -9,7 +9,7 @@ __version__ = "0.1.0"
 
 def load_scene(path=None):
     """Read and validate a scene file (path or shipped scene name; None = the default scene)."""
-    from .scene import load_scene as _load
+    from ltsd.scene.model import load_scene as _load
 
     return _load(path)
 
@@ -20,8 +20,8 @@ def render(scene=None, method="ltsd", spp=None, **overrides):
     method: "ltsd" (Algorithm 1) or "mc" (the Monte Carlo reference, `spp` samples per pixel).
     overrides: width, height, N, g, exposure, tone, form, mode, or dotted TOML keys as in
     `ltsd render --set` (e.g. **{"medium.sigma_s": 0.2})."""
-    from .commands import render_with_method
-    from .scene import Scene
+    from ltsd.cli.render import render_with_method
+    from ltsd.scene.model import Scene
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)

@@ -19,7 +19,7 @@ Optimizer: Nelder-Mead (scipy) on (log m00, log m11, m02, phi), walking the grid
 smooth and, per roughness, from normal to grazing incidence, warm-starting each node from its
 neighbour. Normal incidence is fitted isotropic (m00 = m11, m02 = phi = 0).
 Per node also A = integral_H f_r cos, B = integral_H f_r cos (1 - v.h)^5 (Schlick split) by a
-deterministic VNDF-space quadrature (ltsd.ltc.directional_moments).
+deterministic VNDF-space quadrature (ltsd.maths.ltc.directional_moments).
 Deterministic: fixed point sets, no random state.
 """
 
@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
-from .. import ltc as L
+from ltsd import __version__
+from ltsd.maths import ltc as L
 
 GENERATOR = "ltsd.fit_tables.fit_ltc"
 GENERATOR_VERSION = 1
@@ -285,7 +285,7 @@ def run(args) -> int:
     settings = dict(QUICK if args.quick else FULL)
     size = args.size if args.size is not None else settings["size"]
     if size < 2:
-        from ..cli import UserError
+        from ltsd.cli.main import UserError
 
         raise UserError(f"--size must be at least 2, got {size}")
     settings["size"] = size

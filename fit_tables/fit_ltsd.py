@@ -32,9 +32,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from .. import __version__
+from ltsd import __version__
 from ..errors import UserError
-from ..tables import LTSD_KIND, ltsd_table_path, save_table
+from ltsd.maths.tables import LTSD_KIND, ltsd_table_path, save_table
 from . import ltsd_model as M
 
 GENERATOR = "ltsd.fit_tables.fit_ltsd"
@@ -125,7 +125,7 @@ def build_meta(form, g, rows, g_max, tail_scale, tail_measured, info, quick, arg
         "g_max": g_max,
         "grid": {"n": len(g), "lo": float(g[0]), "hi": float(g[-1]), "spacing": float(g[1] - g[0]),
                  "uniform": True, "contains_zero": bool(np.any(g == 0.0)),
-                 "lookup": "texel-centre linear interpolation in g, clamped to [-g_max, g_max] (ltsd.tables.LTSDTable.params, glsl ltsd_fetch)"},
+                 "lookup": "texel-centre linear interpolation in g, clamped to [-g_max, g_max] (ltsd.maths.tables.LTSDTable.params, glsl ltsd_fetch)"},
         "model": model,
         "rows": "params[i, 0]: upper hemisphere z > 0 (z = wo); params[i, 1]: lower hemisphere mirrored into z > 0; "
                 "each (alpha, a, b)",

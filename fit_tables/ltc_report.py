@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import ltc as L
+from ltsd.maths import ltc as L
 from . import ltc_validate as V
 
 REPORT_DIR = Path(__file__).parent / "reports"
@@ -271,7 +271,7 @@ need more than one lobe, or another base distribution near the horizon.
 
 
 def _fit_error(table):
-    from ..tables import read_table
+    from ltsd.maths.tables import read_table
 
     arrays, _ = read_table(table.path, L.LTC_KIND, ("fit_error",), L.HINT)
     return arrays["fit_error"]

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import ltc as L
+from ltsd.maths import ltc as L
 
 UNIFORM_SEED = 20250614
 LOBE_SEED = 20250615

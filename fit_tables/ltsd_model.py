@@ -11,7 +11,7 @@ that hemisphere (the lower one mirrored, z -> -z):
 so f_u(c; g) = f_l(c; -g): the table for g < 0 is the table for |g| with the rows swapped.
 
 Model per hemisphere (SPEC §4): q(w) = a + b D_alpha(w), D_alpha the LTC with
-M = diag(alpha, alpha, 1) over max(cos, 0)/pi (ltsd.phase.ltc_eval). Energy share conserved
+M = diag(alpha, alpha, 1) over max(cos, 0)/pi (ltsd.maths.phase.ltc_eval). Energy share conserved
 exactly: integral_H q = 2 pi a + b = W_h, the HG energy in that hemisphere (closed form below).
 
 Norm (decided by measurement, see the fit report): the relative pointwise L2 error over the
@@ -37,7 +37,7 @@ import numpy as np
 from numpy.polynomial.legendre import leggauss
 from scipy.optimize import minimize_scalar
 
-from ..phase import hg, ltc_eval
+from ltsd.maths.phase import hg, ltc_eval
 
 TWO_PI = 2.0 * np.pi
 N_THETA = 1024  # Gauss-Legendre nodes of the hemisphere quadrature
@@ -75,7 +75,7 @@ class Quadrature:
     dw: np.ndarray  # solid-angle weights (sum = 2 pi)
 
     def lobe(self, alpha) -> np.ndarray:
-        """D_alpha at the nodes (the shipped ltsd.phase.ltc_eval, the shader's twin)."""
+        """D_alpha at the nodes (the shipped ltsd.maths.phase.ltc_eval, the shader's twin)."""
         return ltc_eval(np.stack([self.s, np.zeros_like(self.s), self.c], axis=-1), alpha)
 
 
@@ -228,7 +228,7 @@ def fit_g(g: float, form: str, *, warm=None, tail_scale: str = "fitted", beta: f
 
     warm: previous rows (2, 3) for the warm start (alpha of each hemisphere), or None.
     Paper rows are (alpha, amplitude, tail_scale) with tail_scale = -1 marking the peak lobe
-    (ltsd.phase.paper_to_affine). At g = 0 HG is the constant 1/4pi: the affine fit is exact
+    (ltsd.maths.phase.paper_to_affine). At g = 0 HG is the constant 1/4pi: the affine fit is exact
     with b = 0 (alpha is then arbitrary and kept at the g -> 0 limit 1, where D_1 = cos/pi is
     HG's first-order term); the paper form still fits its peak lobe.
     """

@@ -5,7 +5,7 @@ its cost?
     python -m ltsd.fit_tables.ltsd_peak [--count 1200] [--out fit_tables/reports/ltsd_peak.md]
 
 Models of the peak hemisphere (the lower one for g > 0; the tail hemisphere keeps the shipped
-row in every variant), c = cos(theta) there, D_alpha the LTC of ltsd.phase.ltc_eval:
+row in every variant), c = cos(theta) there, D_alpha the LTC of ltsd.maths.phase.ltc_eval:
 
 - shipped   a + b D_alpha1, fitted on the relative pointwise L2 norm (the shipped table, read
             through LTSDTable.params exactly as the shader interpolates it);
@@ -19,7 +19,7 @@ row in every variant), c = cos(theta) there, D_alpha the LTC of ltsd.phase.ltc_e
 - two-polyfit  the two-lobe model fitted the same way on polygon-integral error.
 
 Validation: the fit report's quad family (ltsd.fit_tables.ltsd_validate.quad_family, seed
-2025) against the brute-force ltsd.phase.hg_integral_reference, relative error per quad:
+2025) against the brute-force ltsd.maths.phase.hg_integral_reference, relative error per quad:
 median and 95th percentile, overall and for quads on the peak side (entirely below the
 horizon) and straddling it. The polygon integrals use the same per-hemisphere parts and batched
 form factors as the fit report (ltsd_validate.Prepared / form_factor_batch), so the figures for
@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
-from ..tables import load_ltsd
+from ltsd.maths.tables import load_ltsd
 from . import ltsd_model as M
 from . import ltsd_validate as V
 
@@ -125,9 +125,9 @@ def fit_peak_table(progress: bool = True):
 
 
 def save_peak_table(path=None, progress: bool = True) -> dict:
-    from .. import __version__
-    from ..peak import PEAK_KIND, peak_table_path
-    from ..tables import save_table
+    from ltsd import __version__
+    from ltsd.maths.ltsd_peak import PEAK_KIND, peak_table_path
+    from ltsd.maths.tables import save_table
 
     t0 = time.perf_counter()
     g, rows, lobe2, info = fit_peak_table(progress)
@@ -238,7 +238,7 @@ def summarize(err, kinds):
 
 
 def study(count: int = 1200, fit_count: int = 600, progress: bool = True, peak_path=None) -> dict:
-    from ..peak import load_peak
+    from ltsd.maths.ltsd_peak import load_peak
 
     t0 = time.perf_counter()
     table = load_ltsd("affine")
@@ -302,7 +302,7 @@ REPORT_NAME = "ltsd_peak.md"
 def report_markdown(res: dict, render: dict | None) -> str:
     """fit_tables/reports/ltsd_peak.md: the before/after table, the render-level effect and cost,
     the decision."""
-    from ..peak import load_peak
+    from ltsd.maths.ltsd_peak import load_peak
 
     pk = load_peak()
     L = ["# Peak lobe at high |g| (issue 10, item 3)", "",
@@ -365,7 +365,7 @@ def main(argv=None):
     ap.add_argument("--count", type=int, default=1200, help="validation quads (the fit report's family)")
     ap.add_argument("--fit-count", type=int, default=600, help="fitting quads for the polygon-error fits")
     ap.add_argument("--render-json", default="docs/accuracy_study.json",
-                    help="render-level figures to quote (python -m ltsd.accuracy_study)")
+                    help="render-level figures to quote (python -m ltsd.studies.accuracy_study)")
     args = ap.parse_args(argv)
     if args.fit:
         meta = save_peak_table(args.out)

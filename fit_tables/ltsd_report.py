@@ -4,7 +4,7 @@ Writes fit_tables/reports/ltsd_hg.md and PNG plots. Every number in it is measur
 the tables as shipped (through LTSDTable.params, i.e. as the shader interpolates them):
 - pointwise errors per g at the grid points and between them (grid midpoints);
 - the relative error of integral_A p over a fixed random family of quads against the brute-force
-  reference (ltsd.phase.hg_integral_reference), at g values between grid points;
+  reference (ltsd.maths.phase.hg_integral_reference), at g values between grid points;
 - curves of HG and both fits along a great circle through wo;
 - the norm study and the paper tail-scale study behind the fit's decisions;
 - the accuracy of the reference and of the fit's quadrature.
@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ..phase import hg, hg_integral_reference, ltsd_integral
-from ..polygon import solid_angle
-from ..tables import load_ltsd
+from ltsd.maths.phase import hg, hg_integral_reference, ltsd_integral
+from ltsd.maths.polygon import solid_angle
+from ltsd.maths.tables import load_ltsd
 from . import ltsd_model as M
 from . import ltsd_validate as V
 
@@ -371,8 +371,8 @@ def write_report(tables_dir=None, out_dir=None, count: int = 1200, progress: boo
     add(f"- `hg_integral_reference` (defaults n_phi = 16 per panel, n_theta = 64) against n_phi = 32, n_theta = 160 on "
         f"{len(sub)} quads of the family: max relative difference "
         + ", ".join(f"{v:.1e} at g = {g}" for g, v in zip(acc_g, ref_acc)) + ".")
-    add(f"- At g = 0 it equals S/4pi (exact solid angle, ltsd.polygon) to {g0_acc:.1e} (max relative, all {count} quads).")
-    add(f"- Batched closed form used here vs the shipped `ltsd.phase.ltsd_integral`: max relative difference {cons:.1e}.")
+    add(f"- At g = 0 it equals S/4pi (exact solid angle, ltsd.maths.polygon) to {g0_acc:.1e} (max relative, all {count} quads).")
+    add(f"- Batched closed form used here vs the shipped `ltsd.maths.phase.ltsd_integral`: max relative difference {cons:.1e}.")
     add("")
     add("## Timings")
     add("")
@@ -396,7 +396,7 @@ def add_peak_section(add, out_dir) -> None:
     written by `python -m ltsd.fit_tables.ltsd_peak --report`)."""
     import json
 
-    from ..peak import load_peak
+    from ltsd.maths.ltsd_peak import load_peak
     from .ltsd_peak import markdown as peak_markdown
 
     pk = load_peak()
@@ -433,6 +433,6 @@ def add_peak_section(add, out_dir) -> None:
 
 
 def _lobe(w, alpha):
-    from ..phase import ltc_eval
+    from ltsd.maths.phase import ltc_eval
 
     return ltc_eval(w, alpha)

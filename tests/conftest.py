@@ -11,6 +11,6 @@ def ctx():
     """The shared renderer's GL context. A second standalone context would become current and
     the renderer's later draws would then run against the wrong context's state (seen as
     non-finite pixels when the suite ran in one process), so the tests use one context."""
-    from ltsd.renderer import default_renderer
+    from ltsd.gpu.renderer import default_renderer
 
     yield default_renderer().ctx

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ltsd import airlight as al
-from ltsd import phase as ph
-from ltsd import raycast as rc
-from ltsd.tables import LTSD_KIND, load_ltsd, save_table
+from ltsd.maths import airlight as al
+from ltsd.maths import phase as ph
+from ltsd.maths import raycast as rc
+from ltsd.maths.tables import LTSD_KIND, load_ltsd, save_table
 
 SYNTH_G_MAX = 0.99
 
@@ -40,7 +40,7 @@ def write_synthetic_tables(folder, n=67) -> None:
     """Synthetic LTSD tables of both forms and a synthetic two-lobe peak table: for |g| >=
     SYNTH_G_ON the peak hemisphere's lobe b D_alpha is split into 0.7 b D_alpha + 0.3 b D_(alpha/3)
     (same energy)."""
-    from ltsd.peak import PEAK_FILE, PEAK_KIND
+    from ltsd.maths.ltsd_peak import PEAK_FILE, PEAK_KIND
 
     g = np.linspace(-SYNTH_G_MAX, SYNTH_G_MAX, n)
     rows = np.array([synthetic_rows(x) for x in g])
@@ -62,7 +62,7 @@ def phase_tables(scene):
     """((2, 3) rows, (2, 3) second lobes) the renderer uses for scene.g: the two-lobe peak table
     if the scene selects it, else the LTSD table with no second lobe."""
     if al.uses_peak_table(scene, scene.peak):
-        from ltsd.peak import load_peak
+        from ltsd.maths.ltsd_peak import load_peak
 
         return load_peak().params(scene.g)
     lobe2 = np.zeros((2, 3))
@@ -140,7 +140,7 @@ def make_polygon(kind, k, u, jitter, dist_exp, size_exp, j):
 # --------------------------------------------------------------------------- numpy twin of a pixel
 
 def airlight_for_ray(scene, o, d):
-    """numpy twin of the shader's air-light for the ray (o, d) (ltsd.airlight.pixel without the camera)."""
+    """numpy twin of the shader's air-light for the ray (o, d) (ltsd.maths.airlight.pixel without the camera)."""
     h = rc.ray_cast(scene, o, d)
     t_end = scene.medium.max_distance if h.kind == 0 else h.t
     iv = rc.medium_interval(scene, o, d, t_end)
@@ -161,13 +161,13 @@ def perturbed(scene, rng, eps):
 
 
 def nodes_conditioned(scene, o, d, params, cond, cond_clip) -> bool:
-    """True if at every quadrature node of the ray (ltsd.airlight.quadrature_nodes, the scene's
+    """True if at every quadrature node of the ray (ltsd.maths.airlight.quadrature_nodes, the scene's
     node rule) each light that reaches it is a well-conditioned polygon for float32 — its plane
     at least `cond` x its vertex distance from the node, and `cond_clip` x after the LTSD's M^-1
     scaling, for each lobe (the criteria of tests/test_glsl_twins.py and test_properties.py's
     polygon test). A node in a light's plane (seen edge-on) makes the shader's polygon measures
     float32 noise. params: phase_tables(scene)."""
-    from ltsd.polygon import local_frame, polygon_normal
+    from ltsd.maths.polygon import local_frame, polygon_normal
 
     h = rc.ray_cast(scene, o, d)
     iv = rc.medium_interval(scene, o, d, scene.medium.max_distance if h.kind == 0 else h.t)
@@ -208,7 +208,7 @@ def phase_integral_magnitude(P_local, params) -> float:
     """|a_u| S_u + |b_u| E^_u + |c_u| F^_u + (the same for the lower part), E^ / F^ the edge-sum
     magnitudes of E(M^-1 part) / E(N^-1 part): the size of the terms the LTSD integral cancels,
     which sets its float32 error. params: phase_tables(scene)."""
-    from ltsd.polygon import clip_to_upper, mirror_z, solid_angle
+    from ltsd.maths.polygon import clip_to_upper, mirror_z, solid_angle
 
     rows, lobe2 = (np.asarray(p, dtype=np.float64).reshape(2, 3) for p in params)
     total = 0.0
@@ -221,10 +221,10 @@ def phase_integral_magnitude(P_local, params) -> float:
 
 
 def airlight_magnitude(scene, o, d, params) -> np.ndarray:
-    """The air-light quadrature of ltsd.airlight (the scene's node and T(A) rules) with each
+    """The air-light quadrature of ltsd.maths.airlight (the scene's node and T(A) rules) with each
     phase integral replaced by its phase_integral_magnitude: what the pixel's float32 error is
     relative to (RGB). params: phase_tables(scene)."""
-    from ltsd.polygon import local_frame
+    from ltsd.maths.polygon import local_frame
 
     h = rc.ray_cast(scene, o, d)
     iv = rc.medium_interval(scene, o, d, scene.medium.max_distance if h.kind == 0 else h.t)

@@ -1,7 +1,7 @@
 """render.airlight_scale (issue 14): the air-light at 1/s resolution, upsampled by the joint
 bilateral filter of glsl/airlight_upsample.frag, surfaces at full resolution.
 
-- GLSL twin: the upsampling pass against ltsd.upsample.upsample_airlight on the renderer's own
+- GLSL twin: the upsampling pass against ltsd.maths.airlight_upsample.upsample_airlight on the renderer's own
   intermediate images (coarse air-light and guides, full-resolution surface term and guide).
 - The coarse pass draws the centres of s x s pixel blocks: at a pixel that is the centre of its
   block (odd s has one; here s = 1 is the check) the camera rays agree, so the air-light at
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import ltsd
-from ltsd.renderer import default_renderer
-from ltsd.upsample import upsample_airlight
+from ltsd.gpu.renderer import default_renderer
+from ltsd.maths.airlight_upsample import upsample_airlight
 
 
 def _gl_order(img):  # the renderer reads images top-down; the shader's textures are bottom-up

@@ -55,7 +55,7 @@ def test_bad_scene_process_exit_status_and_debug_traceback(name, tmp_path):
 
 
 def test_g_beyond_table_gmax_is_clamped_with_a_warning(tmp_path, capsys):
-    from ltsd.tables import load_ltsd
+    from ltsd.maths.tables import load_ltsd
 
     g_max = load_ltsd("affine").g_max
     g = round(g_max + 0.5 * (1 - g_max), 6)  # inside (-1, 1), beyond the table

@@ -7,11 +7,11 @@ import json
 import numpy as np
 
 from ltsd.cli import main
-from ltsd.export import load_exported, table_manifest
+from ltsd.web.export import load_exported, table_manifest
 from ltsd.image import read_exr
-from ltsd.ltc import load_ltc
-from ltsd.peak import load_peak
-from ltsd.tables import load_ltsd
+from ltsd.maths.ltc import load_ltc
+from ltsd.maths.ltsd_peak import load_peak
+from ltsd.maths.tables import load_ltsd
 
 
 def test_exported_tables_load_back_bit_for_bit(tmp_path):

@@ -13,9 +13,9 @@ the outline); for those only finiteness and signs are asserted and the differenc
 import numpy as np
 import pytest
 
-from ltsd import phase as ph
-from ltsd import polygon as pg
-from ltsd.compute import run_kernel
+from ltsd.maths import phase as ph
+from ltsd.maths import polygon as pg
+from ltsd.gpu.compute import run_kernel
 from polygon_cases import GLSL_READ_POLY, POLY_MAX, degenerate_polygons, pack, polygon_family, unpack_row
 
 N = 10_000

@@ -15,13 +15,13 @@ float32 method).
 import numpy as np
 import pytest
 
-from ltsd import ltc as L
-from ltsd import polygon as pg
-from ltsd.compute import run_kernel
+from ltsd.maths import ltc as L
+from ltsd.maths import polygon as pg
+from ltsd.gpu.compute import run_kernel
 from ltsd.fit_tables import fit_ltc as F
 from ltsd.fit_tables import ltc_validate as V
 from ltsd.fit_tables.ltc_report import CUBE, brute_force_albedo
-from ltsd.tables import TableError, save_table
+from ltsd.maths.tables import TableError, save_table
 from polygon_cases import GLSL_READ_POLY, degenerate_polygons, pack, polygon_family, unpack_row
 
 N_GLSL = 10_000
@@ -221,7 +221,7 @@ def test_one_sided(table):
 
 def _bind_tables(monkeypatch, table):
     """run_kernel builds the program itself; set the table's uniforms and textures on it."""
-    import ltsd.compute as C
+    import ltsd.gpu.compute as C
 
     orig = C.build_program
 
@@ -425,7 +425,7 @@ def test_loader_errors(tmp_path, table):
 
 
 def test_uniforms_and_textures(ctx, table):
-    from ltsd.tables import load_ltc as tables_load_ltc
+    from ltsd.maths.tables import load_ltc as tables_load_ltc
 
     assert tables_load_ltc() is table
     assert table.meta["kind"] == L.LTC_KIND and table.meta["generator"] == F.GENERATOR

@@ -4,7 +4,7 @@
   and a closed-form polar antiderivative (HG's CDF) — none of them share its code;
 - pointwise errors of the affine table *between* grid points, with scipy quad in theta;
 - median relative error of integral_A p over a random quad family, through the public
-  ltsd.phase.ltsd_integral(P_world, wo, g) against hg_integral_reference;
+  ltsd.maths.phase.ltsd_integral(P_world, wo, g) against hg_integral_reference;
 - g = 0 reproduces S/4pi; mirror symmetry g <-> -g; energy shares; metadata;
 - GLSL ltsd_fetch and analytic_in_scatter against their numpy twins (LTSDTable.params and
   ltsd_integral) on >= 10,000 random (polygon, wo, g), through a compute shader with the table
@@ -25,11 +25,11 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from ltsd import phase as ph
-from ltsd import polygon as pg
+from ltsd.maths import phase as ph
+from ltsd.maths import polygon as pg
 from ltsd.fit_tables import ltsd_validate as V
-from ltsd.shaders import build_program, compose
-from ltsd.tables import LTSD_KIND, TableError, lerp_index, load_ltsd, save_table
+from ltsd.gpu.shaders import build_program, compose
+from ltsd.maths.tables import LTSD_KIND, TableError, lerp_index, load_ltsd, save_table
 from polygon_cases import GLSL_READ_POLY, degenerate_polygons, pack, polygon_family, unpack_row
 from test_glsl_twins import RTOL, THRESHOLD, _well_conditioned
 
@@ -234,7 +234,7 @@ def pointwise_between(tables):
 def pointwise_between_two_lobes(tables):
     """(g, peak, tail) errors of the affine form with the two-lobe peak table (ltsd_hg_peak2.npz,
     render.peak = "two", the default), at the same g between grid points."""
-    from ltsd.peak import load_peak
+    from ltsd.maths.ltsd_peak import load_peak
 
     pk = load_peak()
     return [(float(g), *_peak_tail(g, _pointwise(float(g), *pk.params(float(g))))) for g in _between_grid(tables["affine"], 0.95)]
@@ -349,13 +349,13 @@ SOURCES = {"files": '#include "ltsd_table.glsl"\n#include "ltsd_peak.glsl"',
 
 
 def _source(which):
-    from ltsd.export import inscatter_glsl
+    from ltsd.web.export import inscatter_glsl
 
     return SOURCES[which] if SOURCES[which] is not None else inscatter_glsl()
 
 
 def _run_with_table(ctx, body, inputs, outputs, table, peak=None, source="files"):
-    """Like ltsd.compute.run_kernel, plus the LTSD table texture and grid uniform bound (and the
+    """Like ltsd.gpu.compute.run_kernel, plus the LTSD table texture and grid uniform bound (and the
     two-lobe peak table's, if given); `source` picks the GLSL under test (SOURCES)."""
     arrays = {k: np.ascontiguousarray(np.asarray(v, np.float32).reshape(len(v), -1)) for k, v in inputs.items()}
     n = len(next(iter(arrays.values())))
@@ -470,7 +470,7 @@ def test_glsl_in_scatter_two_lobe_peak(ctx, tables, source):
     """analytic_in_scatter_peak (ltsd_peak.glsl) vs ltsd_integral(P_world, wo, g, peak="two") on
     >= 10,000 random (polygon, wo, g), half of them in the two-lobe range |g| >= g_on; criterion as
     for analytic_in_scatter above."""
-    from ltsd.peak import load_peak
+    from ltsd.maths.ltsd_peak import load_peak
 
     pk = load_peak()
     rng = np.random.default_rng(47)
@@ -505,7 +505,7 @@ def test_glsl_in_scatter_two_lobe_peak(ctx, tables, source):
 def test_peak_table_refit_reproduces_shipped(tmp_path, tables):
     """The whole two-lobe fit (about 30 s) rerun reproduces the shipped ltsd_hg_peak2.npz."""
     from ltsd.fit_tables.ltsd_peak import save_peak_table
-    from ltsd.peak import load_peak
+    from ltsd.maths.ltsd_peak import load_peak
 
     out = tmp_path / "peak2.npz"
     save_peak_table(out, progress=False)

@@ -20,8 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from ltsd.mc_commands import pinned_figures, shipped_scenes
-from ltsd.renderer import default_renderer
+from ltsd.studies.reference_runs import pinned_figures, shipped_scenes
+from ltsd.gpu.renderer import default_renderer
 
 ACCURACY_JSON = Path(__file__).resolve().parent.parent / "docs" / "accuracy.json"
 DOC = json.loads(ACCURACY_JSON.read_text()) if ACCURACY_JSON.is_file() else None

@@ -4,7 +4,7 @@ Runs when the `mitsuba` package imports in this interpreter, or when LTSD_MITSUB
 another Python that has it (e.g. a separate venv: `python -m venv /tmp/mi && /tmp/mi/bin/pip
 install mitsuba numpy`); skipped otherwise. Select or deselect with `-m mitsuba` / `-m "not mitsuba"`.
 
-Same scene both sides, as ltsd.mitsuba_export writes it: volpath max_depth 2 (single scattering +
+Same scene both sides, as ltsd.reference.mitsuba_export writes it: volpath max_depth 2 (single scattering +
 direct lighting), shadows (Mitsuba always traces them), diffuse surfaces, box pixel filter.
 Both renderers are unbiased estimators of the same pixel values, so with independent batches of
 each: the image means agree within 3 combined standard errors, and the per-pixel z-scores have
@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 
 import ltsd
-from ltsd.mc import render_mc_batches
-from ltsd.mitsuba_export import export_scene, have_mitsuba, render_mitsuba, render_mitsuba_subprocess
-from ltsd.renderer import default_renderer
+from ltsd.reference.mc import render_mc_batches
+from ltsd.reference.mitsuba_export import export_scene, have_mitsuba, render_mitsuba, render_mitsuba_subprocess
+from ltsd.gpu.renderer import default_renderer
 
 pytestmark = pytest.mark.mitsuba
 LUMA = np.array([0.2126, 0.7152, 0.0722])

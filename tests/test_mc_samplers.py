@@ -10,9 +10,9 @@
 import numpy as np
 import pytest
 
-from ltsd import brdf as nb
-from ltsd.compute import run_kernel
-from ltsd.phase import hg
+from ltsd.maths import brdf as nb
+from ltsd.gpu.compute import run_kernel
+from ltsd.maths.phase import hg
 
 N = 20_000
 
@@ -21,7 +21,7 @@ N = 20_000
 def ctx():
     """The shared renderer's context: a second standalone context created after it would become
     current and silently break the renderer's later draws (moderngl does not switch contexts)."""
-    from ltsd.renderer import default_renderer
+    from ltsd.gpu.renderer import default_renderer
 
     return default_renderer().ctx
 

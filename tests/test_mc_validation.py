@@ -1,5 +1,5 @@
 """The Monte Carlo reference (glsl/mc_main.frag) against brute-force numpy quadrature
-(ltsd.reference): on a few pixels of several scenes and estimator configurations, the converged
+(ltsd.reference.quadrature): on a few pixels of several scenes and estimator configurations, the converged
 MC value agrees with the quadrature within 3 standard errors (SPEC §6, issue 6).
 
 The standard error comes from 16 independent batches (distinct seeds) of the MC render. The
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import ltsd
-from ltsd.mc import render_mc_batches
-from ltsd.reference import pixel_reference
-from ltsd.renderer import default_renderer
+from ltsd.reference.mc import render_mc_batches
+from ltsd.reference.quadrature import pixel_reference
+from ltsd.gpu.renderer import default_renderer
 
 W, H = 16, 9
 SPP, BATCHES = 4096, 16
@@ -73,7 +73,7 @@ def test_shadow_and_centroid_switches_change_the_estimate():
     the estimate (a little); the brute force agrees (checked above) — here the size."""
     scene = ltsd.load_scene("default").with_overrides(width=W, height=H)
     r = default_renderer()
-    from ltsd.mc import render_mc
+    from ltsd.reference.mc import render_mc
 
     a = render_mc(r, scene, spp=256, seed=1).sum(-1)
     s = render_mc(r, scene, spp=256, seed=1, shadows=True).sum(-1)

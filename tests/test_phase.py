@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import integrate, stats
 
-from ltsd import phase as ph
+from ltsd.maths import phase as ph
 
 
 @pytest.mark.parametrize("g", [-0.99, -0.5, 0.0, 0.5, 0.99])
@@ -63,7 +63,7 @@ def test_pdfs_integrate_to_one(sampler, pdf):
 
 def test_split_form_factors_equal_the_clipped_parts():
     """The shader's edge-by-edge E of both hemispheres equals E of the explicitly split parts."""
-    from ltsd.polygon import solid_angle, split_at_horizon
+    from ltsd.maths.polygon import solid_angle, split_at_horizon
     from polygon_cases import degenerate_polygons, polygon_family
 
     rng = np.random.default_rng(4)

@@ -10,7 +10,7 @@ the tolerance is 1% of the value plus 5 of those bounds (1.1e-3 of the sampled c
 import numpy as np
 import pytest
 
-from ltsd import polygon as pg
+from ltsd.maths import polygon as pg
 from polygon_cases import polygon_family
 
 G = 192

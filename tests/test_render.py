@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 import ltsd
-from ltsd import airlight as al
-from ltsd import raycast as rc
-from ltsd.polygon import solid_angle
+from ltsd.maths import airlight as al
+from ltsd.maths import raycast as rc
+from ltsd.maths.polygon import solid_angle
 from ltsd.scene import parse_scene
-from ltsd.scene_pack import camera_ray
+from ltsd.scene.pack import camera_ray
 
 W, H = 48, 27
 SCENES = ["default", "halo", "backscatter", "coloured_lights", "glossy_floor"]  # the showcase scenes
@@ -24,7 +24,7 @@ def small(name, **kw):
 
 
 def _isotropic_airlight(scene, px, py):
-    """The scene's quadrature (ltsd.airlight.quadrature_nodes) and T(A) rule with the exact
+    """The scene's quadrature (ltsd.maths.airlight.quadrature_nodes) and T(A) rule with the exact
     isotropic in-scatter Le T(A) S(A) / (4 pi) in place of the LTSD closed form."""
     o, d = camera_ray(scene, W, H, px, py)
     h = rc.ray_cast(scene, o, d)
@@ -84,7 +84,7 @@ def test_airlight_matches_numpy_algorithm1_on_many_pixels():
     ("uniform", "centroid", "two", 1e-3),  # two-lobe peak table (measured 3.6e-4 at g = 0.95)
 ])
 def test_accuracy_switches_match_numpy(nodes, light_T, peak, tol):
-    from ltsd.renderer import default_renderer
+    from ltsd.gpu.renderer import default_renderer
 
     rng = np.random.default_rng(3)
     worst, count = 0.0, 0

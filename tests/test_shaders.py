@@ -2,7 +2,7 @@
 
 import pytest
 
-from ltsd.shaders import ShaderError, build_program, compose, glsl_dir
+from ltsd.gpu.shaders import ShaderError, build_program, compose, glsl_dir
 
 
 def test_includes_each_file_once_and_maps_lines():

@@ -1,10 +1,10 @@
-"""Volumetric shadows by the ratio estimator (issue 9, ltsd.shadows).
+"""Volumetric shadows by the ratio estimator (issue 9, ltsd.reference.shadows).
 
 - shadow-free scene: numerator and denominator take the same samples, so the ratio is exactly 1
   and the estimate equals the unshadowed LTSD image bit for bit (with and without the denoiser);
 - shaft scene: the numerator never exceeds the denominator (same samples, occluded ones zeroed),
   and the ratio estimate converges to LTSD_term x (true shadowed / unshadowed) with the true
-  ratio from the numpy quadrature (ltsd.reference, shadows=True/False), within 4 jackknife
+  ratio from the numpy quadrature (ltsd.reference.quadrature, shadows=True/False), within 4 jackknife
   standard errors on pixels in and at the edge of the shafts, for air-light and surface;
 - the CLI: `ltsd render --shadows ratio`.
 """
@@ -15,10 +15,10 @@ import sys
 import numpy as np
 import pytest
 
-from ltsd.reference import pixel_reference
-from ltsd.renderer import default_renderer
+from ltsd.reference.quadrature import pixel_reference
+from ltsd.gpu.renderer import default_renderer
 from ltsd.scene import load_scene
-from ltsd.shadows import RatioEstimator, joint_bilateral, safe_ratio
+from ltsd.reference.shadows import RatioEstimator, joint_bilateral, safe_ratio
 
 FINE = dict(n_light=8, panels=24, quality=2.0, n_light_surface=64)
 COARSE = dict(n_light=4, panels=16, quality=1.0, n_light_surface=32)
@@ -133,7 +133,7 @@ def test_cli_compare_shadows_ratio(tmp_path):
 
 
 def test_viewer_progress_channel_accumulates(r):
-    from ltsd.shadows import ShadowProgress
+    from ltsd.reference.shadows import ShadowProgress
 
     s = load_scene("shafts").with_overrides(width=32, height=18)
     p = ShadowProgress(denoise=False)

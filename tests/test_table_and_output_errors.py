@@ -25,7 +25,7 @@ import pytest
 
 from ltsd import image
 from ltsd.cli import main
-from ltsd.tables import FORMAT_VERSION, LTSD_KIND, TABLE_DIR_ENV, TableError, load_ltsd, ltsd_table_path, save_table
+from ltsd.maths.tables import FORMAT_VERSION, LTSD_KIND, TABLE_DIR_ENV, TableError, load_ltsd, ltsd_table_path, save_table
 
 ARGS = ["--width", "8", "--height", "6", "--N", "2"]
 
@@ -122,7 +122,7 @@ def test_regeneration_command_exists_and_real_process_exit_status(tmp_path):
 
 
 def test_a_good_copy_in_the_table_folder_is_used(tmp_path, monkeypatch, capsys):
-    from ltsd.peak import peak_table_path
+    from ltsd.maths.ltsd_peak import peak_table_path
 
     shutil.copy(_shipped("affine"), tmp_path / "ltsd_hg_affine.npz")
     shutil.copy(peak_table_path(), tmp_path / "ltsd_hg_peak2.npz")  # the default render uses both
@@ -139,7 +139,7 @@ def _listing(folder):
 
 @pytest.mark.parametrize("ext", [".png", ".npy"])
 def test_renderer_failing_midway_leaves_no_file(ext, tmp_path, monkeypatch, capsys):
-    from ltsd.renderer import Renderer, RenderError
+    from ltsd.gpu.renderer import Renderer, RenderError
 
     calls = []
 
@@ -204,7 +204,7 @@ def test_written_files_get_the_normal_mode_not_mkstemps_0600(tmp_path):
 
 @pytest.mark.parametrize("where", ["is_a_directory", "parent_is_a_file", "exr_without_openexr"])
 def test_unwritable_destinations_are_refused_before_rendering(where, tmp_path, monkeypatch, capsys):
-    import ltsd.commands as commands
+    import ltsd.cli.render as commands
 
     rendered = []
     monkeypatch.setattr(commands, "render_with_method", lambda *a, **k: rendered.append(1))

@@ -44,7 +44,7 @@ def png(path) -> np.ndarray:
 def test_display_tone_map_is_the_png_writers(ctx):
     """The window's tone map + sRGB (GLSL) against image.to_png8 (numpy), every curve."""
     from ltsd.image import TONE_CURVES, to_png8
-    from ltsd.viewer_display import Blit
+    from ltsd.viewer.display import Blit
 
     # the session's shared context may come with an error flag or a released framebuffer still
     # bound from an earlier test: start from a valid binding and a clear flag
@@ -73,7 +73,7 @@ def test_display_tone_map_is_the_png_writers(ctx):
 
 # ====================================================================== headless: state logic
 def test_camera_orbit_pan_dolly_fly_reset():
-    from ltsd.viewer_state import ViewerState
+    from ltsd.viewer.state import ViewerState
 
     st = ViewerState("default")
     c0 = st.scene.camera
@@ -103,7 +103,7 @@ def test_camera_orbit_pan_dolly_fly_reset():
 
 
 def test_light_transforms():
-    from ltsd.viewer_state import ViewerState, euler_matrix
+    from ltsd.viewer.state import ViewerState, euler_matrix
 
     st = ViewerState("default")
     L0 = st.scene.lights[0]
@@ -130,7 +130,7 @@ def test_light_transforms():
 
 def test_edits_save_to_toml_that_loads_as_the_same_scene(tmp_path):
     from ltsd.scene import load_scene
-    from ltsd.viewer_state import ViewerState
+    from ltsd.viewer.state import ViewerState
 
     st = ViewerState("default")
     assert st.set("g", 0.8) and st.set("N", 7) and st.set("exposure", -1.25) and st.set("tone", "reinhard")
@@ -153,7 +153,7 @@ def test_edits_save_to_toml_that_loads_as_the_same_scene(tmp_path):
 
 def test_reload_rereads_the_file_and_drops_edits(tmp_path):
     from ltsd.scene import resolve_scene_path
-    from ltsd.viewer_state import ViewerState
+    from ltsd.viewer.state import ViewerState
 
     f = tmp_path / "s.toml"
     f.write_text(resolve_scene_path("halo").read_text())
@@ -168,15 +168,15 @@ def test_reload_rereads_the_file_and_drops_edits(tmp_path):
 
 
 def test_mc_mode_degrades_with_a_message_when_ltsd_mc_is_missing(monkeypatch):
-    import ltsd.viewer_display as vd
+    import ltsd.viewer.display as vd
 
-    monkeypatch.setitem(sys.modules, "ltsd.mc", None)  # import now raises ImportError
+    monkeypatch.setitem(sys.modules, "ltsd.reference.mc", None)  # import now raises ImportError
     fn, msg = vd.load_mc()
-    assert fn is None and "ltsd.mc" in msg and "unavailable" in msg
+    assert fn is None and "ltsd.reference.mc" in msg and "unavailable" in msg
 
 
 def test_progressive_mc_is_the_spp_weighted_mean_of_independent_batches():
-    from ltsd.viewer_display import MCProgress
+    from ltsd.viewer.display import MCProgress
 
     calls = []
 
@@ -299,7 +299,7 @@ def test_viewer_screenshot_equals_cli_render_and_saved_toml_reproduces_it(xdispl
 
 
 def test_viewer_monte_carlo_screenshot_equals_cli_mc_render(xdisplay, tmp_path):
-    from ltsd.viewer_display import load_mc
+    from ltsd.viewer.display import load_mc
 
     fn, why = load_mc()
     if fn is None:

@@ -3,7 +3,7 @@
 The page (page/index.html, page/ltsd.js: a plain ES module, nothing fetched from outside) runs
 the same GLSL files as the Python renderer, composed for GLSL ES 3.00 by the same include
 preprocessor (only the prelude differs); the tables travel as float32 .bin files and the scene
-as JSON, holding the std140 SceneBlock packed by ltsd.scene_pack and the compile-time constants of
+as JSON, holding the std140 SceneBlock packed by ltsd.scene.pack and the compile-time constants of
 Renderer.ltsd_defines that the page does not change itself.
 """
 
@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scene import LIGHT_TRANSMITTANCE, MAX_LIGHT_VERTS, MAX_LIGHTS, MAX_OBJECTS, NODES, PEAK_LOBES, TONE_CURVES, Scene
-from ..scene_pack import LAYOUT, pack_scene_block
-from ..shaders import compose, read_glsl
+from ltsd.scene.model import LIGHT_TRANSMITTANCE, MAX_LIGHT_VERTS, MAX_LIGHTS, MAX_OBJECTS, NODES, PEAK_LOBES, TONE_CURVES, Scene
+from ltsd.scene.pack import LAYOUT, pack_scene_block
+from ltsd.gpu.shaders import compose, read_glsl
 
 SHADERS = ("ltsd_main.frag", "fullscreen.vert", "viewer_blit.frag")
 # defines the page computes itself from its state (ltsd.js: defines)
@@ -33,9 +33,9 @@ def es_shader(name: str, defines: dict | None = None) -> str:
 def table_arrays(form: str) -> dict:
     """{sampler name: (float32 array (height, width, channels), uniforms)} of every table the
     LTSD pass samples, exactly as the renderer uploads them."""
-    from ..ltc import load_ltc
-    from ..peak import load_peak
-    from ..tables import load_ltsd
+    from ltsd.maths.ltc import load_ltc
+    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_ltsd
 
     t, pk, ltc = load_ltsd(form), load_peak(), load_ltc()
     out = {"u_ltsd_table": t.texture_data(), "u_ltsd_peak": pk.texture_data()}
@@ -44,17 +44,17 @@ def table_arrays(form: str) -> dict:
 
 
 def table_uniforms(form: str) -> dict:
-    from ..ltc import load_ltc
-    from ..peak import load_peak
-    from ..tables import load_ltsd
+    from ltsd.maths.ltc import load_ltc
+    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_ltsd
 
     pk = load_peak()
     return {**load_ltsd(form).uniforms(), **load_ltc().uniforms(), "u_ltsd_peak_grid": (float(pk.g[0]), float(pk.g[-1]))}
 
 
 def scene_json(scene: Scene) -> dict:
-    from ..peak import load_peak
-    from ..renderer import pass_defines
+    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.gpu.renderer import pass_defines
 
     pk = load_peak()
     offsets, at = {}, 0
@@ -121,7 +121,7 @@ def serve(folder: Path, port: int = 8000) -> None:
 
 
 def cmd_web(args) -> int:
-    from ..commands import scene_from_args
+    from ltsd.cli.render import scene_from_args
 
     scene = scene_from_args(args)
     out = write_site(scene, Path(args.output))
@@ -133,7 +133,7 @@ def cmd_web(args) -> int:
 
 
 def register(sub):
-    from ..commands import add_scene_options
+    from ltsd.cli.render import add_scene_options
 
     p = sub.add_parser("web", help="write a self-contained WebGL2 page of the LTSD pass (and optionally serve it)")
     add_scene_options(p)

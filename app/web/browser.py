@@ -102,8 +102,8 @@ def main(argv=None) -> int:
 
     from PIL import Image
 
-    from ..scene import load_scene
-    from . import write_site
+    from ltsd.scene.model import load_scene
+    from ltsd.web import write_site
 
     with tempfile.TemporaryDirectory() as tmp:
         site = write_site(load_scene(args.scene), Path(tmp) / "site")

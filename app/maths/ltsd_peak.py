@@ -14,7 +14,7 @@ pointwise norm and exact energy share 2 pi a + b + c = W_h as the shipped fit.
 
 Table file `ltsd_hg_peak2.npz`, kind "ltsd-hg-peak2": `g` (n,) (the shipped grid), `params`
 (n, 2, 3) rows (alpha, a, b) as the shipped table, `lobe2` (n, 2, 3) rows (beta, c, 0).
-Interpolation: texel-centre linear in g, as ltsd.tables.LTSDTable. GPU texture: RGB32F, width n,
+Interpolation: texel-centre linear in g, as ltsd.maths.tables.LTSDTable. GPU texture: RGB32F, width n,
 height 4 (rows 0-1 params upper/lower, rows 2-3 lobe2 upper/lower), read by texelFetch.
 """
 
@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .tables import TABLE_DIR_ENV, TableError, data_dir, lerp_index, read_table
+from ltsd.maths.tables import TABLE_DIR_ENV, TableError, data_dir, lerp_index, read_table
 
 PEAK_KIND = "ltsd-hg-peak2"
 PEAK_FILE = "ltsd_hg_peak2.npz"
@@ -93,8 +93,8 @@ def ltsd_integral_peak_local(P_local, rows, lobe2) -> float:
 
     The second lobe's form factors are evaluated only where a c_h is non-zero (as the shader,
     whose branch on the uniform g skips them below g_on)."""
-    from .phase import split_form_factors
-    from .polygon import clip_to_upper, solid_angle
+    from ltsd.maths.phase import split_form_factors
+    from ltsd.maths.polygon import clip_to_upper, solid_angle
 
     P = np.asarray(P_local, dtype=np.float64)
     r, q = np.asarray(rows, float), np.asarray(lobe2, float)

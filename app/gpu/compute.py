@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .shaders import build_program, compose
+from ltsd.gpu.shaders import build_program, compose
 
 LOCAL_SIZE = 64
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .polygon import clip_to_upper, solid_angle, vector_form_factor
+from ltsd.maths.polygon import clip_to_upper, solid_angle, vector_form_factor
 
 FORMS = ("affine", "paper")
 
@@ -131,18 +131,18 @@ def ltsd_integral(P, params_or_wo, g=None, form: str = "affine", peak: str | Non
     """
     if g is None or isinstance(g, str):
         return ltsd_integral_local(P, params_or_wo, g if isinstance(g, str) else form)
-    from .polygon import to_local
-    from .scene import ACCURACY_DEFAULTS, PEAK_LOBES
+    from ltsd.maths.polygon import to_local
+    from ltsd.scene.model import ACCURACY_DEFAULTS, PEAK_LOBES
 
     peak = ACCURACY_DEFAULTS["peak"] if peak is None else peak
     if peak not in PEAK_LOBES:
         raise ValueError(f"peak must be one of {PEAK_LOBES}, got {peak!r}")
     if peak == "two" and form == "affine":
-        from .peak import load_peak, ltsd_integral_peak_local
+        from ltsd.maths.ltsd_peak import load_peak, ltsd_integral_peak_local
 
         rows, lobe2 = load_peak().params(g)
         return ltsd_integral_peak_local(to_local(P, params_or_wo), rows, lobe2)
-    from .tables import load_ltsd
+    from ltsd.maths.tables import load_ltsd
 
     params = load_ltsd(form).params(g)
     # table rows are affine (paper-form tables store their affine equivalents), as in the shader
@@ -248,7 +248,7 @@ def hg_integral_reference(P_world, wo, g, *, n_phi: int = 16, n_theta: int = 64)
     g in {0, 0.5, 0.9, 0.99, -0.999}; at g = 0 it equals the exact S/4pi to ~1e-9. Stated
     bound: 1e-8 relative for non-degenerate polygons and |g| <= 0.999.
     """
-    from .polygon import to_local
+    from ltsd.maths.polygon import to_local
 
     P = to_local(P_world, wo)
     gs = np.atleast_1d(np.asarray(g, dtype=np.float64))

@@ -37,8 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .polygon import clip_to_upper, faces_origin, form_factor, polygon_normal, vector_form_factor
-from .tables import TableError, lerp_index, read_table, save_table  # noqa: F401  (save_table re-exported for the fitter)
+from ltsd.maths.polygon import clip_to_upper, faces_origin, form_factor, polygon_normal, vector_form_factor
+from ltsd.maths.tables import TableError, lerp_index, read_table, save_table  # noqa: F401  (save_table re-exported for the fitter)
 
 LTC_KIND = "ltc-ggx"
 ALPHA_MIN = 1e-4      # GGX alpha used for roughness < 0.01 (a mirror is outside the model)
@@ -453,7 +453,7 @@ def diffuse_evaluate(P_local, two_sided=True) -> float:
 # The shipped table
 
 def ltc_table_path() -> Path:
-    from .tables import data_dir
+    from ltsd.maths.tables import data_dir
 
     return data_dir() / "ltc_ggx.npz"
 
@@ -554,7 +554,7 @@ def shading_frame(N, V) -> np.ndarray:
     if lt > 1e-6:
         T = T / lt
     else:
-        from .polygon import local_frame
+        from ltsd.maths.polygon import local_frame
 
         T = local_frame(N)[0]
     return np.stack([T, np.cross(N, T), N])

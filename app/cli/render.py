@@ -7,8 +7,8 @@ import time
 import tomllib
 from pathlib import Path
 
-from .errors import UserError
-from .scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
+from ltsd.errors import UserError
+from ltsd.scene.model import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 
 
 # scene keys that have their own command-line option (add_scene_options)
@@ -32,7 +32,7 @@ def parse_set(items) -> dict:
 
 
 def scene_from_args(args):
-    from .scene import SceneError, load_scene
+    from ltsd.scene.model import SceneError, load_scene
 
     overrides = parse_set(getattr(args, "set", None))
     for name in SCENE_OPTIONS:
@@ -71,14 +71,14 @@ def add_scene_options(p):
 
 def render_with_method(scene, method: str, spp: int | None, **kw):
     """The one entry point of the CLI, the viewer and the tests for any method."""
-    from .renderer import default_renderer
+    from ltsd.gpu.renderer import default_renderer
 
     r = default_renderer()
     r.check_size(scene, scene.width, scene.height)  # issue 8: GL limits, before any allocation
     if method == "ltsd":
         return r.render(scene)
     if method == "mc":
-        from .mc import render_mc
+        from ltsd.reference.mc import render_mc
 
         return render_mc(r, scene, spp=spp, **kw)
     raise UserError(f"--method {method!r}: choose ltsd or mc")
@@ -105,7 +105,7 @@ def check_output_path(p) -> None:
 
 
 def cmd_render(args) -> int:
-    from .image import save_image
+    from ltsd.image import save_image
 
     scene = scene_from_args(args)
     outs = [p for p in (args.output, args.exr) if p]
@@ -116,7 +116,7 @@ def cmd_render(args) -> int:
             raise UserError(f"{p}: output must end in .png (tone-mapped), .exr or .npy (linear)")
         check_output_path(p)  # issue 8: fail before rendering, not after
     if args.method == "ltsd":  # issue 8: a missing or broken table fails here, before any GL work
-        from .tables import load_ltsd
+        from ltsd.maths.tables import load_ltsd
 
         load_ltsd(scene.form)
     t = time.perf_counter()
@@ -125,9 +125,9 @@ def cmd_render(args) -> int:
         raise UserError("--shadows ratio works with --method ltsd (it corrects the LTSD image); for shadowed Monte Carlo use --method mc --shadows rays")
     if shadows == "rays" and args.method != "mc":
         raise UserError("--shadows rays works with --method mc; for LTSD use --shadows ratio")
-    if shadows == "ratio":  # issue 9: LTSD x (MC shadowed / MC unshadowed), see ltsd.shadows
-        from .renderer import default_renderer
-        from .shadows import render_shadowed
+    if shadows == "ratio":  # issue 9: LTSD x (MC shadowed / MC unshadowed), see ltsd.reference.shadows
+        from ltsd.gpu.renderer import default_renderer
+        from ltsd.reference.shadows import render_shadowed
 
         default_renderer().check_size(scene, scene.width, scene.height)
         img = render_shadowed(default_renderer(), scene, spp=args.spp or 16, denoise=not args.no_denoise)
@@ -147,17 +147,17 @@ def cmd_render(args) -> int:
 
 def cmd_bench(args) -> int:
     if getattr(args, "equal_time", None):
-        from .mc_commands import cmd_bench_equal_time
+        from ltsd.studies.reference_runs import cmd_bench_equal_time
 
         return cmd_bench_equal_time(args)
-    from .gl import describe
-    from .perf import against, cost_model, pass_ms
-    from .renderer import default_renderer
+    from ltsd.gpu.context import describe
+    from ltsd.studies.performance import against, cost_model, pass_ms
+    from ltsd.gpu.renderer import default_renderer
 
     w, h = args.width or 640, args.height or 360
     if args.airlight_study:
-        from .perf import airlight_scale_study
-        from .scene import scenes_dir
+        from ltsd.studies.performance import airlight_scale_study
+        from ltsd.scene.model import scenes_dir
 
         names = args.scenes or sorted(p.stem for p in scenes_dir().glob("*.toml"))
         print(f"render.airlight_scale 2 and 4 vs 1: {w}x{h}, N = {args.Ns[0]}, each scene's own accuracy switches")
@@ -190,7 +190,7 @@ def cmd_bench(args) -> int:
             print(f"frame vs lights (N = {c['N']}): {fl['intercept_ms']:.1f} ms + {fl['slope_ms']:.1f} ms per light (R^2 {fl['r2']:.4f}); "
                   + ", ".join(f"{k}: {v:.0f} ms" for k, v in c["lights_scaling"]["frame_ms_by_lights"].items()))
     if args.json:
-        from .image import atomic_write
+        from ltsd.image import atomic_write
 
         atomic_write(args.json, lambda p: Path(p).write_text(json.dumps(results, indent=1)))
         print(f"wrote {args.json}")

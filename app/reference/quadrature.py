@@ -11,22 +11,22 @@ of the Monte Carlo estimator (SPEC §6). Slow and deterministic; a few pixels at
   ray passes close to the light (sub-triangles `quality` times smaller than the distance);
 - exact transmittance T(x, y) per quadrature point (or Algorithm 1's T(A) = T(x, centroid)),
   the HG phase function itself, optional shadow rays against every object and light;
-- surfaces: the same light rule (finer) with the BRDF of ltsd.brdf (SPEC §5).
+- surfaces: the same light rule (finer) with the BRDF of ltsd.maths.brdf (SPEC §5).
 
 Everything here is independent of the GLSL code: only the scene, the camera twin
-(ltsd.scene_pack.camera_ray), the ray-cast twin (ltsd.raycast) and the HG formula are shared.
+(ltsd.scene.pack.camera_ray), the ray-cast twin (ltsd.maths.raycast) and the HG formula are shared.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import raycast as rc
-from .brdf import brdf_cos
-from .phase import hg
-from .polygon import local_frame
-from .scene import Scene
-from .scene_pack import camera_ray
+from ltsd.maths import raycast as rc
+from ltsd.maths.brdf import brdf_cos
+from ltsd.maths.phase import hg
+from ltsd.maths.polygon import local_frame
+from ltsd.scene.model import Scene
+from ltsd.scene.pack import camera_ray
 
 RAY_EPS = 1e-4  # shadow rays start and end this far from their ends (as glsl/mc_main.frag)
 

@@ -3,7 +3,7 @@ the brute-force quadrature — diffuse albedo/pi + GGX specular (alpha = roughne
 height-correlated G2, Schlick Fresnel with F0); cosine + GGX visible-normal sampling pdfs.
 
 Tangent frame: normal = +z; v toward the viewer, l toward the light; unit vectors (..., 3).
-Independent of the LTC fits (ltsd.ltc): this is what those fits are measured against.
+Independent of the LTC fits (ltsd.maths.ltc): this is what those fits are measured against.
 """
 
 from __future__ import annotations

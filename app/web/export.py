@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .shaders import compose
+from ltsd.gpu.shaders import compose
 
 LTSD_INTERP = ("texel-centre linear in g along the width, from two texelFetch reads: u = clamp((g - g0) / (g1 - g0), 0, 1) "
                "* (width - 1), i0 = min(floor(u), width - 2), value = mix(texel[i0], texel[i0 + 1], u - i0) "
@@ -51,9 +51,9 @@ def inscatter_glsl() -> str:
 
 def table_manifest() -> dict:
     """{name: (array (height, width, channels) float32, manifest entry)} of every shipped table."""
-    from .ltc import load_ltc
-    from .peak import load_peak
-    from .tables import load_ltsd
+    from ltsd.maths.ltc import load_ltc
+    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_ltsd
 
     out = {}
     for form in ("affine", "paper"):
@@ -117,7 +117,7 @@ def export_tables(out: Path, exr: bool | None = None) -> list[Path]:
                  "layout": "row-major: height rows x width texels x channels (GL texture upload order, row 0 first)", **meta}
         written.append(out / f"{name}.bin")
         if exr:
-            from .image import _write_exr
+            from ltsd.image import _write_exr
 
             rgba = np.zeros(arr.shape[:2] + (4,), np.float32)
             rgba[..., :arr.shape[2]] = arr

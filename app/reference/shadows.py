@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from .mc import MCSettings, render_mc_timed
+from ltsd.reference.mc import MCSettings, render_mc_timed
 
 TERMS = ("airlight", "surface")
 LUMA = np.array([0.2126, 0.7152, 0.0722], np.float32)
@@ -47,8 +47,8 @@ def safe_ratio(num: np.ndarray, den: np.ndarray) -> np.ndarray:
 def depth_guide(scene) -> np.ndarray:
     """(H, W) camera-ray hit distance (max_distance where the ray escapes), via the numpy ray
     caster; a cheap G-buffer for the denoiser."""
-    from . import raycast as rc
-    from .scene_pack import camera_ray
+    from ltsd.maths import raycast as rc
+    from ltsd.scene.pack import camera_ray
 
     W, H = scene.width, scene.height
     t = np.empty((H, W))
@@ -187,12 +187,12 @@ def _mc_timed(r, scene, spp, seed, shadows):
 
 def shadow_study(r, scene, *, ref_spp=1024, ref_batches=8, limit_spp=512, mc_spps=(1, 2, 4, 8, 16, 32, 64, 128),
                  ratio_spps=(1, 2, 4, 8, 16, 32, 64), seed=0, progress=print) -> dict:
-    """Errors (luminance rel. RMSE, ltsd.mc_commands.error_metrics) against the converged shadowed
+    """Errors (luminance rel. RMSE, ltsd.studies.reference_runs.error_metrics) against the converged shadowed
     MC reference of: plain shadowed MC at several spp, and the ratio estimator (raw and denoised)
     accumulated progressively; each with its wall time. Also the ratio estimator's limit
     LTSD_air x q_air + LTSD_surf x q_surf with q from converged independent MC of each term."""
-    from .mc import render_mc_batches
-    from .mc_commands import LUMA as _L, REF_SEED, error_metrics
+    from ltsd.reference.mc import render_mc_batches
+    from ltsd.studies.reference_runs import LUMA as _L, REF_SEED, error_metrics
 
     ref, se, _ = render_mc_batches(r, scene, ref_spp, ref_batches, seed=REF_SEED, shadows=True)
     se_y = np.sqrt(np.tensordot(se.astype(np.float64) ** 2, _L ** 2, axes=([2], [0])))
@@ -250,7 +250,7 @@ def write_figures(res, imgs, scene, outdir, pic_spp=8):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .image import srgb_encode, tone_map
+    from ltsd.image import srgb_encode, tone_map
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -269,7 +269,7 @@ def write_figures(res, imgs, scene, outdir, pic_spp=8):
     raw, dn = imgs["ratio"][pic_spp]
     t_ratio = next(r["time_s"] for r in res["ratio"] if r["spp"] == pic_spp)
     mc_row = min(res["mc"], key=lambda r: abs(np.log(r["time_s"] / t_ratio)))
-    mc_img, _ = _mc_timed(__import__("ltsd.renderer", fromlist=["x"]).default_renderer(), scene, mc_row["spp"], 11, True)
+    mc_img, _ = _mc_timed(__import__("ltsd.gpu.renderer", fromlist=["x"]).default_renderer(), scene, mc_row["spp"], 11, True)
     panels = [("LTSD, no shadows", imgs["ltsd"]), (f"ratio, {pic_spp} spp", raw), (f"ratio + denoiser, {pic_spp} spp", dn),
               (f"plain MC, {mc_row['spp']} spp (~equal time)", mc_img), (f"MC reference, {res['ref_spp']} spp", imgs["reference"])]
     fig, axes = plt.subplots(1, len(panels), figsize=(2.6 * len(panels), 2.6 * scene.height / scene.width + 0.5), dpi=150)
@@ -290,13 +290,13 @@ def write_figures(res, imgs, scene, outdir, pic_spp=8):
 
 
 def main(argv=None):
-    """python -m ltsd.shadows [--width W --height H --out docs]: the issue-9 figures."""
+    """python -m ltsd.reference.shadows [--width W --height H --out docs]: the issue-9 figures."""
     import argparse
 
-    from .renderer import default_renderer
-    from .scene import load_scene
+    from ltsd.gpu.renderer import default_renderer
+    from ltsd.scene.model import load_scene
 
-    p = argparse.ArgumentParser(prog="python -m ltsd.shadows")
+    p = argparse.ArgumentParser(prog="python -m ltsd.reference.shadows")
     p.add_argument("scene", nargs="?", default="shafts")
     p.add_argument("--width", type=int, default=96)
     p.add_argument("--height", type=int, default=54)
@@ -321,9 +321,9 @@ def cmd_compare_shadows(args) -> int:
     import json
     from pathlib import Path
 
-    from .image import atomic_write, save_image
-    from .mc_commands import _sized_scene, converged_reference, error_metrics, relative_error_map, save_comparison_png
-    from .renderer import default_renderer
+    from ltsd.image import atomic_write, save_image
+    from ltsd.studies.reference_runs import _sized_scene, converged_reference, error_metrics, relative_error_map, save_comparison_png
+    from ltsd.gpu.renderer import default_renderer
 
     scene = _sized_scene(args)
     r = default_renderer()

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scene import Scene
+from ltsd.scene.model import Scene
 
 
 @dataclass

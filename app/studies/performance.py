@@ -6,7 +6,7 @@ Cost model (SPEC §9): frame = pixels x (ray cast + lights x surface) + pixels x
 through its uniforms (u_mode, u_N) and fitted by least squares; every figure is also given in
 units of the calibration kernel run in the same process, so that machine noise cancels.
 
-`python -m ltsd.perf worker` is the timing worker `ltsd bench --against REV` starts twice (this
+`python -m ltsd.studies.performance worker` is the timing worker `ltsd bench --against REV` starts twice (this
 checkout and REV's, one process each, driven alternately): it only uses the API that every
 revision has (load_scene, Scene.with_overrides, Renderer.render).
 """
@@ -116,8 +116,8 @@ def _fit(x, y) -> dict:
 def hit_counts(scene, stride: int = 8) -> dict:
     """Pixels whose camera ray hits a surface / a light / nothing, estimated from the numpy
     ray cast of every `stride`-th pixel in x and y."""
-    from .raycast import ray_cast
-    from .scene_pack import camera_ray
+    from ltsd.maths.raycast import ray_cast
+    from ltsd.scene.pack import camera_ray
 
     kinds = [ray_cast(scene, *camera_ray(scene, scene.width, scene.height, x, y)).kind
              for y in range(stride // 2, scene.height, stride) for x in range(stride // 2, scene.width, stride)]
@@ -164,7 +164,7 @@ def worker() -> int:
     """Timing worker: one JSON request per stdin line, one JSON answer per stdout line.
     {"calibrate": true} -> {"unit_ns"}; {"scene", "width", "height", "N", "frames"} -> {"ms"}."""
     import ltsd
-    from ltsd.renderer import Renderer
+    from ltsd.gpu.renderer import Renderer
 
     r = Renderer()
     print(json.dumps({"ready": True, "ltsd": str(Path(ltsd.__file__).parent)}), flush=True)

@@ -609,7 +609,7 @@ def check_image_size(scene: Scene, max_texture_size, max_viewport_dims, width=No
     """Refuse an image the GL implementation cannot hold, before anything is allocated.
 
     The render target is one float texture of the image size, drawn with a viewport of that
-    size: both GL_MAX_TEXTURE_SIZE and GL_MAX_VIEWPORT_DIMS bound it (see ltsd.gl.describe)."""
+    size: both GL_MAX_TEXTURE_SIZE and GL_MAX_VIEWPORT_DIMS bound it (see ltsd.gpu.context.describe)."""
     width = scene.width if width is None else width
     height = scene.height if height is None else height
     lim_w = lim_h = int(max_texture_size) if max_texture_size else MAX_IMAGE_DIM

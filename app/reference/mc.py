@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .scene import MODES, Scene
+from ltsd.scene.model import MODES, Scene
 
 TECHNIQUES = {"equiangular": 1, "transmittance": 2, "direction": 4}
 DIR_SAMPLERS = {"none": 0, "hg": 1, "ltsd": 2}
@@ -118,7 +118,7 @@ class Accumulator:
             raise ValueError("no samples accumulated")
         count = np.frombuffer(self.fbo.read(components=4, dtype="f4"), np.float32)[3::4]
         if not np.all(count == self.spp):
-            from .renderer import RenderError
+            from ltsd.gpu.renderer import RenderError
 
             raise RenderError(f"Monte Carlo accumulation lost samples: counts {count.min():g}..{count.max():g}, "
                               f"expected {self.spp} per pixel")

@@ -6,7 +6,7 @@ The scene is drawn by `Renderer.draw` (the LTSD pass) into the renderer's float 
 window by a small blit (glsl/viewer_blit.frag, whose tone curve is the GLSL twin of
 ltsd.image.to_png8). The scene is re-rendered only when something that changes the image
 changed; exposure and tone curve are display-only. The Monte Carlo mode accumulates batches of
-`ltsd.mc.render_mc` while nothing changes. Screenshots render at the scene's full resolution
+`ltsd.reference.mc.render_mc` while nothing changes. Screenshots render at the scene's full resolution
 through `Renderer.render` (or `render_mc` with the accumulated spp) and are written by
 `ltsd.image.save_image`, with the state as a TOML scene beside them — exactly what
 `ltsd render SHOT.toml -o SHOT.png` writes.
@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UserError
+from ltsd.errors import UserError
 
 PANEL_W = 360  # pixels
 DISPLAY_MODES = ("ltsd", "mc", "split")
@@ -79,7 +79,7 @@ def _software(ctx) -> bool:
 class Viewer:
     def __init__(self, scene=None, *, overrides=None, size=None, scale=None, panel=True, display="ltsd",
                  script=None, out_dir=".", save_path=None, title="ltsd view", shadows="none"):
-        from .viewer_state import ViewerState
+        from ltsd.viewer.state import ViewerState
 
         self.state = ViewerState(scene)
         for k, v in (overrides or {}).items():
@@ -122,8 +122,8 @@ class Viewer:
         import glfw
         import moderngl
 
-        from .renderer import Renderer
-        from .viewer_display import Blit, MCProgress, load_mc
+        from ltsd.gpu.renderer import Renderer
+        from ltsd.viewer.display import Blit, MCProgress, load_mc
 
         self.imgui, self.glfw = imgui, glfw
         glfw.set_error_callback(lambda code, msg: print(f"ltsd view: GLFW error {code}: {msg.decode(errors='replace') if isinstance(msg, bytes) else msg}", file=sys.stderr))
@@ -157,7 +157,7 @@ class Viewer:
         self.render_mc, self.mc_error = load_mc()
         self.mc = MCProgress(self.render_mc) if self.render_mc else None
         if self.mc is not None and self.shadows == "ratio":
-            from .shadows import ShadowProgress
+            from ltsd.reference.shadows import ShadowProgress
 
             self.mc = ShadowProgress()
         if self.mc is None and self.display != "ltsd":
@@ -351,7 +351,7 @@ class Viewer:
                 self.ctx.screen.use()
                 return
             self.ctx.screen.use()
-            from .viewer_display import upload
+            from ltsd.viewer.display import upload
 
             self.mc_tex = upload(self.ctx, self.mc_tex, img)
 
@@ -389,13 +389,13 @@ class Viewer:
         """Render the current state at the scene's resolution, as `ltsd render` does, and write
         it: .png (tone-mapped), .exr/.npy (linear), .toml (the state). In MC display the image
         is `render_mc` with the accumulated spp (as `ltsd render --method mc --spp S`)."""
-        from .image import save_image
+        from ltsd.image import save_image
 
         scene = self.state.scene
         paths = [Path(p) for p in paths]
         t = time.perf_counter()
         if self.display == "mc" and self.mc is not None and self.shadows == "ratio":
-            from .shadows import render_shadowed
+            from ltsd.reference.shadows import render_shadowed
 
             spp = max(1, self.mc.spp)
             img = render_shadowed(self.renderer, scene, spp=spp, denoise=True)
@@ -446,7 +446,7 @@ class Viewer:
     def _grab(self, path, only_image=False):
         from PIL import Image
 
-        from .image import atomic_write
+        from ltsd.image import atomic_write
 
         fbw, fbh = self.glfw.get_framebuffer_size(self.window)
         vp = self.image_rect() if only_image else (0, 0, fbw, fbh)
@@ -625,7 +625,7 @@ class Viewer:
             ch, g = imgui.slider_float("g (HG)", s.g, -0.99, 0.99, "%.3f")
             if ch:
                 st.set("g", round(g, 4))
-            from .scene import FORMS, MODES
+            from ltsd.scene.model import FORMS, MODES
 
             ch, i = imgui.combo("model form", FORMS.index(s.form), list(FORMS))
             if ch:
@@ -634,7 +634,7 @@ class Viewer:
             if ch:
                 st.set("mode", MODES[i])
             # the accuracy switches (docs/accuracy.md); the first entry of each is the paper's rule
-            from .scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
+            from ltsd.scene.model import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 
             for key, label, choices in (("nodes", "nodes along the ray", NODES), ("light_T", "light transmittance", LIGHT_TRANSMITTANCE),
                                         ("peak", "lobes on the peak side", PEAK_LOBES)):
@@ -686,7 +686,7 @@ class Viewer:
                         ch, v = imgui.drag_float("scale", float(e.size[0]), 0.01, 1e-3, 1e4)
                         if ch:
                             st.light_transform(i, size=[max(1e-3, v)])
-                    from .viewer_state import as_rgb
+                    from ltsd.viewer.state import as_rgb
 
                     ch, col = imgui.color_edit3("colour", as_rgb(raw.get("color")), imgui.ColorEditFlags_.float)
                     if ch:
@@ -733,7 +733,7 @@ class Viewer:
 
         self._open_next()
         if imgui.collapsing_header("Image and files", imgui.TreeNodeFlags_.default_open):
-            from .image import TONE_CURVES
+            from ltsd.image import TONE_CURVES
 
             ch, v = imgui.slider_float("exposure (stops)", float(s.exposure), -10.0, 10.0, "%.2f")
             if ch:
@@ -916,7 +916,7 @@ class Script:
 
 # ====================================================================== CLI
 def cmd_view(args) -> int:
-    from .commands import SCENE_OPTIONS, parse_set
+    from ltsd.cli.render import SCENE_OPTIONS, parse_set
 
     overrides = parse_set(args.set)
     for name in SCENE_OPTIONS:
@@ -935,7 +935,7 @@ def cmd_view(args) -> int:
         import imgui_bundle  # noqa: F401
     except ImportError as exc:
         raise UserError(f"ltsd view needs the viewer extra ({exc.name} is missing): pip install 'ltsd[viewer]'") from None
-    from .scene import SceneError
+    from ltsd.scene.model import SceneError
 
     try:
         v = Viewer(args.scene, overrides=overrides, size=size, scale=args.scale, panel=not args.no_panel,
@@ -947,7 +947,7 @@ def cmd_view(args) -> int:
 
 
 def register(sub):
-    from .commands import add_scene_options
+    from ltsd.cli.render import add_scene_options
 
     p = sub.add_parser("view", help="interactive viewer window (glfw + imgui): tweak N, g and the scene live",
                        description="Interactive viewer. Keys: " + "; ".join(f"{k}: {w}" for k, w in CONTROLS),

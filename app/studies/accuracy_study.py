@@ -1,17 +1,17 @@
 """Issue 10 study: accuracy beyond the paper at (nearly) equal cost, measured as `ltsd compare`
 measures it, on every shipped scene (the showcase scenes and the stress_* scenes).
 
-    python -m ltsd.accuracy_study [SCENES...] [--width 96 --height 54 --spp 1024 --frames 5]
+    python -m ltsd.studies.accuracy_study [SCENES...] [--width 96 --height 54 --spp 1024 --frames 5]
                                   [--json docs/accuracy_study.json] [--markdown docs/accuracy_tables.md]
-    python -m ltsd.accuracy_study --bench "paper,T fan-rule,all switches" --frames 9   # frame times only
+    python -m ltsd.studies.accuracy_study --bench "paper,T fan-rule,all switches" --frames 9   # frame times only
 
 Per scene: the two unshadowed Monte Carlo references of `ltsd compare`'s decomposition
-(ltsd.mc_commands.converged_reference, same cache, same seeds): "T(A) MC" (Algorithm 1's
+(ltsd.studies.reference_runs.converged_reference, same cache, same seeds): "T(A) MC" (Algorithm 1's
 centroid transmittance; LTSD's error against it is phase fit + quadrature) and "exact-T MC"
 (exact per-direction transmittance; the main figure). For each LTSD variant (the accuracy
 switches render.nodes / render.light_T / render.peak and N):
 - rel. RMSE (raw and debiased: the reference's own noise removed) and the 99th-percentile
-  per-pixel relative error against both references (ltsd.mc_commands.error_metrics);
+  per-pixel relative error against both references (ltsd.studies.reference_runs.error_metrics);
 - the T(A)-attributable error as `ltsd compare` decomposes it: rel. RMSE against exact-T MC minus
   rel. RMSE against T(A) MC. For a rule other than the paper's this difference mixes signs (the
   rule moves LTSD away from the centroid-T(A) MC on purpose), so the study also reports the
@@ -73,9 +73,9 @@ def _frame_times(r, scenes: dict, frames: int) -> dict:
 
 def study_scene(r, name: str, width: int, height: int, spp: int, batches: int, frames: int,
                 variants=VARIANTS, progress=False, time_size=None) -> dict:
-    from .mc import MCSettings
-    from .mc_commands import DECOMPOSITION, converged_reference, error_metrics
-    from .scene import load_scene
+    from ltsd.reference.mc import MCSettings
+    from ltsd.studies.reference_runs import DECOMPOSITION, converged_reference, error_metrics
+    from ltsd.scene.model import load_scene
 
     base = load_scene(name).with_overrides(width=width, height=height)
     refs = {}
@@ -175,9 +175,9 @@ def markdown(doc: dict) -> str:
 
 def bench(args) -> int:
     """Frame CPU time ratios to the first listed variant, interleaved frame by frame."""
-    from .mc_commands import shipped_scenes
-    from .renderer import default_renderer
-    from .scene import load_scene
+    from ltsd.studies.reference_runs import shipped_scenes
+    from ltsd.gpu.renderer import default_renderer
+    from ltsd.scene.model import load_scene
 
     r = default_renderer()
     names = args.scenes or shipped_scenes()
@@ -202,9 +202,9 @@ def bench(args) -> int:
 
 
 def main(argv=None) -> int:
-    from .gl import describe
-    from .mc_commands import shipped_scenes
-    from .renderer import default_renderer
+    from ltsd.gpu.context import describe
+    from ltsd.studies.reference_runs import shipped_scenes
+    from ltsd.gpu.renderer import default_renderer
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("scenes", nargs="*")
@@ -233,7 +233,7 @@ def main(argv=None) -> int:
     names = args.scenes or shipped_scenes()
     path = Path(args.json)
     doc = json.loads(path.read_text()) if path.is_file() else {}
-    doc.update({"generated_by": "python -m ltsd.accuracy_study", "renderer": describe(r.ctx)["renderer"],
+    doc.update({"generated_by": "python -m ltsd.studies.accuracy_study", "renderer": describe(r.ctx)["renderer"],
                 "size": [args.width, args.height], "spp": args.spp, "batches": args.batches, "frames": args.frames,
                 "time_size": args.time_size})
     doc.setdefault("scenes", {})

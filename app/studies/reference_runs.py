@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli import UserError
+from ltsd.cli.main import UserError
 
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 COMPARE_SIZE = (160, 90)
@@ -39,7 +39,7 @@ def cache_dir() -> Path:
 
 
 def shader_digest() -> str:
-    from .shaders import compose, read_glsl
+    from ltsd.gpu.shaders import compose, read_glsl
 
     return hashlib.sha256(compose(read_glsl("mc_main.frag"), main_name="mc_main.frag").text.encode()).hexdigest()[:16]
 
@@ -67,7 +67,7 @@ def converged_reference(renderer, scene, settings, spp: int = 1024, batches: int
                         use_cache: bool = True, progress: bool = False):
     """(mean image, per-pixel luminance standard error, info) of the MC estimate, from the cache
     when an identical one was rendered before."""
-    from .mc import render_mc_batches
+    from ltsd.reference.mc import render_mc_batches
 
     key = reference_key(scene, settings, spp, batches, seed)
     path = cache_dir() / f"{key}.npz"
@@ -80,7 +80,7 @@ def converged_reference(renderer, scene, settings, spp: int = 1024, batches: int
     Y = B @ LUMA
     se_y = (Y.std(axis=0, ddof=1) / np.sqrt(batches)).astype(np.float32)
     if use_cache:
-        from .image import atomic_write
+        from ltsd.image import atomic_write
 
         atomic_write(path, lambda p: np.savez_compressed(open(p, "wb"), mean=mean, se_y=se_y, seconds=secs))
     return mean, se_y, {"cached": False, "path": str(path) if use_cache else None, "seconds": secs}
@@ -115,7 +115,7 @@ def save_comparison_png(path, panels, err, *, exposure, tone, title, err_max=0.5
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .image import atomic_write, srgb_encode, tone_map
+    from ltsd.image import atomic_write, srgb_encode, tone_map
 
     h, w = err.shape
     n = len(panels) + 1
@@ -138,7 +138,7 @@ def save_comparison_png(path, panels, err, *, exposure, tone, title, err_max=0.5
 # --------------------------------------------------------------------------- compare
 
 def _sized_scene(args, default=COMPARE_SIZE):
-    from .commands import scene_from_args
+    from ltsd.cli.render import scene_from_args
 
     scene = scene_from_args(args)
     w = args.width or default[0]
@@ -149,7 +149,7 @@ def _sized_scene(args, default=COMPARE_SIZE):
 def compare_scene(renderer, scene, *, spp: int = 1024, batches: int = 8, use_cache: bool = True,
                   decomposition: bool = True, progress: bool = False) -> dict:
     """LTSD (scene.N) against the MC references; returns figures and images."""
-    from .mc import MCSettings
+    from ltsd.reference.mc import MCSettings
 
     t = time.perf_counter()
     ltsd_img = renderer.render(scene)
@@ -168,15 +168,15 @@ def compare_scene(renderer, scene, *, spp: int = 1024, batches: int = 8, use_cac
 
 
 def _table_meta() -> dict:
-    from .peak import PEAK_FILE
-    from .scene import ACCURACY_DEFAULTS
-    from .tables import load_ltsd
+    from ltsd.maths.ltsd_peak import PEAK_FILE
+    from ltsd.scene.model import ACCURACY_DEFAULTS
+    from ltsd.maths.tables import load_ltsd
 
     t = load_ltsd("affine")
     raw = t.path.read_bytes() if t.path else b""
     import subprocess
 
-    from .shaders import read_glsl
+    from ltsd.gpu.shaders import read_glsl
 
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10,
@@ -190,10 +190,10 @@ def _table_meta() -> dict:
 
 
 def cmd_compare(args) -> int:
-    from .renderer import default_renderer
+    from ltsd.gpu.renderer import default_renderer
 
     if getattr(args, "shadows", "none") == "ratio":  # issue 9: the ratio estimator vs shadowed MC
-        from .shadows import cmd_compare_shadows
+        from ltsd.reference.shadows import cmd_compare_shadows
 
         return cmd_compare_shadows(args)
 
@@ -217,7 +217,7 @@ def cmd_compare(args) -> int:
         print(f"{'T(A)-attributable (exact-T minus T(A) MC)':38s} {d['rel_rmse']:9.2%} {d['rel_rmse_debiased']:9.2%}")
     out = Path(args.out or f"compare_{Path(scene.source).stem}")
     out.mkdir(parents=True, exist_ok=True)
-    from .image import atomic_write, save_image
+    from ltsd.image import atomic_write, save_image
 
     main_ref = imgs["plus_centroid_transmittance"]
     panels = [(f"LTSD N={scene.N}", imgs["ltsd"]), (f"MC unshadowed, exact T ({args.spp} spp)", main_ref)]
@@ -242,15 +242,15 @@ TABLE = dict(width=128, height=72, spp=512, batches=8)   # the README table
 
 
 def shipped_scenes() -> list[str]:
-    from .scene import scenes_dir
+    from ltsd.scene.model import scenes_dir
 
     return sorted(p.stem for p in scenes_dir().glob("*.toml"))
 
 
 def measure_accuracy(renderer, name: str, width: int, height: int, spp: int, batches: int,
                      decomposition: bool, use_cache=True, keep_reference=False) -> dict:
-    from .mc import MCSettings
-    from .scene import load_scene
+    from ltsd.reference.mc import MCSettings
+    from ltsd.scene.model import load_scene
 
     scene = load_scene(name).with_overrides(width=width, height=height, N=32)
     res = compare_scene(renderer, scene, spp=spp, batches=batches, use_cache=use_cache, decomposition=decomposition)
@@ -276,7 +276,7 @@ def pinned_figures(renderer, name: str, doc: dict, json_path, **options) -> dict
     """LTSD (N = 32) at the pin size against the committed MC reference of `name`; options:
     scene overrides that the reference does not depend on (the accuracy switches render.nodes,
     .light_T, .peak)."""
-    from .scene import load_scene
+    from ltsd.scene.model import load_scene
 
     pin = doc["pin"]
     scene = load_scene(name).with_overrides(width=pin["width"], height=pin["height"], N=32, **options)
@@ -289,7 +289,7 @@ def pinned_figures(renderer, name: str, doc: dict, json_path, **options) -> dict
 
 
 def cmd_accuracy(args) -> int:
-    from .renderer import default_renderer
+    from ltsd.gpu.renderer import default_renderer
 
     r = default_renderer()
     names = args.scenes or shipped_scenes()
@@ -303,7 +303,7 @@ def cmd_accuracy(args) -> int:
         entry = {"pin": measure_accuracy(r, name, PIN["width"], PIN["height"], PIN["spp"], PIN["batches"], False,
                                          not args.no_cache, keep_reference=bool(args.write))}
         if args.write:
-            from .image import atomic_write
+            from ltsd.image import atomic_write
 
             ref, se_y, h = entry["pin"].pop("_reference")
             path = pinned_reference_path(args.write, name)
@@ -320,7 +320,7 @@ def cmd_accuracy(args) -> int:
     print()
     print(accuracy_markdown(doc))
     if args.write:
-        from .image import atomic_write
+        from ltsd.image import atomic_write
 
         atomic_write(args.write, lambda p: Path(p).write_text(json.dumps(doc, indent=1) + "\n"))
         print(f"\nwrote {args.write}")
@@ -359,7 +359,7 @@ def _time_ltsd(r, scene, frames: int) -> float:
 
 def equal_time_study(r, scene, *, Ns=(4, 8, 16, 32, 64), ref_spp=2048, batches=8, frames=5, mc_spp_max=256,
                      use_cache=True, progress=False) -> dict:
-    from .mc import MCSettings, render_mc_timed
+    from ltsd.reference.mc import MCSettings, render_mc_timed
 
     s = MCSettings()
     ref, se_y, info = converged_reference(r, scene, s, ref_spp, batches, use_cache=use_cache, progress=progress)
@@ -404,7 +404,7 @@ def plot_equal_time(res, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .image import atomic_write
+    from ltsd.image import atomic_write
 
     fig, ax = plt.subplots(figsize=(5.5, 4), dpi=140)
     c = res["mc_curve"]
@@ -432,8 +432,8 @@ def plot_equal_time(res, path):
 
 
 def cmd_bench_equal_time(args) -> int:
-    from .gl import describe
-    from .renderer import default_renderer
+    from ltsd.gpu.context import describe
+    from ltsd.gpu.renderer import default_renderer
 
     scene = _sized_scene(args)
     r = default_renderer()
@@ -448,7 +448,7 @@ def cmd_bench_equal_time(args) -> int:
         print(f"{row['N']:3d} {1000 * row['ltsd_seconds']:9.1f} {row['ltsd']['rel_rmse_debiased']:9.2%} {row['mc_spp']:7d} "
               f"{1000 * row['mc_seconds']:8.1f} {row['mc']['rel_rmse_debiased']:8.2%} {row['error_ratio_mc_over_ltsd']:6.2f} "
               f"{row['mc_seconds_to_ltsd_error']:17.3g}")
-    from .image import atomic_write
+    from ltsd.image import atomic_write
 
     stem = Path(args.json).with_suffix("") if args.json and args.json != "bench.json" else Path(f"equal_time_{Path(scene.source).stem}")
     atomic_write(f"{stem}.json", lambda p: Path(p).write_text(json.dumps(res, indent=1)))
@@ -460,18 +460,18 @@ def cmd_bench_equal_time(args) -> int:
 # --------------------------------------------------------------------------- Mitsuba
 
 def cmd_export_mitsuba(args) -> int:
-    from .commands import scene_from_args
-    from .mitsuba_export import export_scene
+    from ltsd.cli.render import scene_from_args
+    from ltsd.reference.mitsuba_export import export_scene
 
     scene = scene_from_args(args)
     out = Path(args.output or f"mitsuba_{Path(scene.source).stem}")
     xml = export_scene(scene, out, spp=args.spp or 256, diffuse_only=True)
-    print(f"wrote {xml} (+ light meshes); render with: mitsuba -m scalar_rgb {xml}  (or ltsd.mitsuba_export.render_mitsuba)")
+    print(f"wrote {xml} (+ light meshes); render with: mitsuba -m scalar_rgb {xml}  (or ltsd.reference.mitsuba_export.render_mitsuba)")
     return 0
 
 
 def register(sub):
-    from .commands import add_scene_options
+    from ltsd.cli.render import add_scene_options
 
     c = sub.add_parser("compare", help="LTSD against the converged Monte Carlo reference: error figures, "
                                        "error decomposition, side-by-side PNG with an error map")
@@ -481,7 +481,7 @@ def register(sub):
     c.add_argument("--out", help="output folder (default compare_<scene>)")
     c.add_argument("--no-cache", action="store_true", help="re-render the references even if cached")
     c.add_argument("--shadows", default="none", choices=("none", "ratio"),
-                   help="ratio: the shadow ratio estimator (ltsd.shadows) against the shadowed MC reference")
+                   help="ratio: the shadow ratio estimator (ltsd.reference.shadows) against the shadowed MC reference")
     c.add_argument("--ratio-spp", type=int, default=16, help="--shadows ratio: MC samples per pixel of the ratio estimator")
     c.set_defaults(func=cmd_compare)
 
@@ -495,7 +495,7 @@ def register(sub):
                    help="table: only the unshadowed exact-T reference (a third of the time)")
     a.set_defaults(func=cmd_accuracy)
 
-    b = sub.choices.get("bench")  # `ltsd bench --equal-time` (defined in ltsd.commands) takes one more option
+    b = sub.choices.get("bench")  # `ltsd bench --equal-time` (defined in ltsd.cli.render) takes one more option
     if b is not None:
         b.add_argument("--ref-spp", type=int, help="--equal-time: samples per pixel of the converged reference (default 2048)")
         b.add_argument("--mc-spp-max", type=int, default=256, help="--equal-time: longest MC run of the error-time curve (spp)")

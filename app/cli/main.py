@@ -11,15 +11,15 @@ import platform
 import sys
 
 
-from .errors import UserError  # noqa: F401  (re-exported: subcommand modules raise it)
+from ltsd.errors import UserError  # noqa: F401  (re-exported: subcommand modules raise it)
 
 
 def cmd_info(args) -> int:
     import moderngl
     import numpy
 
-    from . import __version__
-    from .gl import create_context, describe
+    from ltsd import __version__
+    from ltsd.gpu.context import create_context, describe
 
     print(f"ltsd {__version__}")
     print(f"python {platform.python_version()} ({sys.executable})")
@@ -50,8 +50,8 @@ def _registrars():
     import importlib
 
     out = []
-    for mod in ("ltsd.commands", "ltsd.mc_commands", "ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc", "ltsd.viewer",
-                "ltsd.web", "ltsd.export"):
+    for mod in ("ltsd.cli.render", "ltsd.studies.reference_runs", "ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc", "ltsd.viewer.app",
+                "ltsd.web", "ltsd.web.export"):
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as exc:
@@ -65,7 +65,7 @@ def _registrars():
 
 def _show_warning(message, category, filename, lineno, file=None, line=None, _default=None):
     """Warnings about the user's input (ltsd.scene.GClampWarning, ...) as one plain line."""
-    from .scene import GClampWarning
+    from ltsd.scene.model import GClampWarning
 
     if issubclass(category, GClampWarning):
         print(f"ltsd: warning: {message}", file=sys.stderr if file is None else file)
@@ -89,9 +89,9 @@ def main(argv=None) -> int:
     except Exception as exc:
         if args.debug:
             raise
-        from .gl import GLContextError
-        from .scene import SceneError
-        from .tables import TableError
+        from ltsd.gpu.context import GLContextError
+        from ltsd.scene.model import SceneError
+        from ltsd.maths.tables import TableError
 
         if isinstance(exc, (UserError, SceneError, TableError)):  # bad input: exit 2
             print(f"ltsd: error: {exc}", file=sys.stderr)

@@ -157,7 +157,7 @@ def load_ltsd(form: str = "affine", path=None) -> LTSDTable:
 
 
 def load_ltc(path=None):
-    """The shipped GGX LTC tables (see ltsd.ltc)."""
-    from .ltc import load_ltc as _load_ltc
+    """The shipped GGX LTC tables (see ltsd.maths.ltc)."""
+    from ltsd.maths.ltc import load_ltc as _load_ltc
 
     return _load_ltc(path)

@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from .image import TONE_CURVES
-from .shaders import Source, build_program, compose, read_glsl
+from ltsd.image import TONE_CURVES
+from ltsd.gpu.shaders import Source, build_program, compose, read_glsl
 
 
 class Blit:
@@ -95,15 +95,15 @@ def upload(ctx, tex, img: np.ndarray):
 def load_mc():
     """(render_mc, None) or (None, a message saying why the Monte Carlo mode is unavailable)."""
     try:
-        from .mc import render_mc
+        from ltsd.reference.mc import render_mc
     except Exception as exc:  # ImportError, or a half-written module
-        return None, f"Monte Carlo reference unavailable: ltsd.mc could not be imported ({type(exc).__name__}: {exc})"
+        return None, f"Monte Carlo reference unavailable: ltsd.reference.mc could not be imported ({type(exc).__name__}: {exc})"
     try:
         params = inspect.signature(render_mc).parameters
     except (TypeError, ValueError):
         params = {}
     if "seed" not in params and not any(p.kind == p.VAR_KEYWORD for p in params.values()):
-        return None, "Monte Carlo reference unavailable: ltsd.mc.render_mc takes no seed, so batches cannot be accumulated"
+        return None, "Monte Carlo reference unavailable: ltsd.reference.mc.render_mc takes no seed, so batches cannot be accumulated"
     return render_mc, None
 
 

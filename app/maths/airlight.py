@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import raycast as rc
-from .phase import ltsd_integral_local
-from .polygon import local_frame, vector_form_factor
-from .scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES, Scene  # noqa: F401  (the switches' names)
-from .scene_pack import camera_ray
-from .tables import load_ltsd
+from ltsd.maths import raycast as rc
+from ltsd.maths.phase import ltsd_integral_local
+from ltsd.maths.polygon import local_frame, vector_form_factor
+from ltsd.scene.model import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES, Scene  # noqa: F401  (the switches' names)
+from ltsd.scene.pack import camera_ray
+from ltsd.maths.tables import load_ltsd
 
 
 def light_closest_point(light, x) -> np.ndarray:
@@ -172,7 +172,7 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=Non
     if iv[1] <= iv[0] or N < 1:
         return np.zeros(3)
     if uses_peak_table(scene, peak):
-        from .peak import load_peak, ltsd_integral_peak_local
+        from ltsd.maths.ltsd_peak import load_peak, ltsd_integral_peak_local
 
         pk = load_peak()
         rows, lobe2 = pk.params(g)
@@ -201,7 +201,7 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=Non
 def surface_radiance(scene: Scene, x, n, v, obj_id: int, light_T=None) -> np.ndarray:
     """Surface term of Algorithm 1: sum_l Le T(A) ltc_shade (diffuse + GGX LTC), surface.glsl's twin
     (T(A) by the rule light_T, the fan rule cosine-weighted about the normal n)."""
-    from .ltc import ltc_shade
+    from ltsd.maths.ltc import ltc_shade
 
     light_T = scene.light_T if light_T is None else light_T
     m = scene.objects[obj_id].material

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .gl import create_context, describe
-from .scene import MAX_LIGHTS, MAX_OBJECTS, MODES, OBJECT_TYPES, Scene, check_g_range, check_image_size
-from .scene_pack import camera_uniforms, pack_scene_block
-from .shaders import Source, build_program, compose, read_glsl
-from .tables import load_ltc, load_ltsd
+from ltsd.gpu.context import create_context, describe
+from ltsd.scene.model import MAX_LIGHTS, MAX_OBJECTS, MODES, OBJECT_TYPES, Scene, check_g_range, check_image_size
+from ltsd.scene.pack import camera_uniforms, pack_scene_block
+from ltsd.gpu.shaders import Source, build_program, compose, read_glsl
+from ltsd.maths.tables import load_ltc, load_ltsd
 
 TILE = 512
 
@@ -45,7 +45,7 @@ class Renderer:
     def table_textures(self, form: str) -> tuple[dict, dict]:
         """(sampler name -> texture, other uniforms) for the LTSD table of `form` and the LTC tables."""
         if form not in self._textures:
-            from .peak import load_peak
+            from ltsd.maths.ltsd_peak import load_peak
 
             t, ltc, pk = load_ltsd(form), load_ltc(), load_peak()  # pk: the two-lobe peak table (issue 10)
             self._textures[form] = ({**t.textures(self.ctx), **ltc.textures(self.ctx), "u_ltsd_peak": pk.texture(self.ctx)},
@@ -141,8 +141,8 @@ class Renderer:
                       peak: str | None = None) -> dict:
         """Uniforms of the LTSD pass; the accuracy switches (issue 10) default to the scene's
         render.nodes / render.light_T / render.peak."""
-        from .airlight import options, uses_peak_table
-        from .scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
+        from ltsd.maths.airlight import options, uses_peak_table
+        from ltsd.scene.model import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 
         # issue 8: |g| beyond the table's g_max is clamped by ltsd_fetch; say so (GClampWarning)
         check_g_range(scene, load_ltsd(scene.form).g_max)
@@ -212,8 +212,8 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
     light count and the object types (each object intersected by its own primitive only);
     the air-light loop unrolled over the lights with each one's own vertex count. The web page
     (ltsd.web, ltsd.js) follows the same rules."""
-    from .airlight import options, uses_peak_table
-    from .scene import LIGHT_TRANSMITTANCE, NODES
+    from ltsd.maths.airlight import options, uses_peak_table
+    from ltsd.scene.model import LIGHT_TRANSMITTANCE, NODES
 
     nodes, light_T, peak = options(scene, nodes, light_T, peak)
     lobe2 = 0
@@ -231,7 +231,7 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
 
 
 def pack_scene_block_dummy() -> bytes:
-    from .scene_pack import LAYOUT
+    from ltsd.scene.pack import LAYOUT
 
     return bytes(16 * sum(c for _, c in LAYOUT))
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scene import SHORTHANDS, Scene, SceneError, parse_scene, resolve_scene_path, set_dotted, load_scene
+from ltsd.scene.model import SHORTHANDS, Scene, SceneError, parse_scene, resolve_scene_path, set_dotted, load_scene
 
 
 # tomli_w writes every array one item per line; put arrays of plain numbers back on one line
@@ -180,7 +180,7 @@ class ViewerState:
 
     def save(self, path) -> Path:
         """Write the current (valid) scene as TOML; `ltsd render PATH` renders what is on screen."""
-        from .image import atomic_write
+        from ltsd.image import atomic_write
 
         text = self.toml_text()
         return atomic_write(path, lambda p: Path(p).write_text(text, encoding="utf-8"))

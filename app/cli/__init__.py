@@ -1,0 +1,3 @@
+"""The `ltsd` command line: thin layers over the package (one module per command group)."""
+
+from ltsd.cli.main import main  # noqa: F401

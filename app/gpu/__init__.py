@@ -1,0 +1,1 @@
+"""OpenGL: context, shader composition, the compute harness and the Renderer."""

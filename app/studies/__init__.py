@@ -1,0 +1,1 @@
+"""Accuracy, shadows, equal-time and performance studies that write docs/."""
