@@ -20,7 +20,7 @@ def render(scene=None, method="ltsd", spp=None, **overrides):
     method: "ltsd" (Algorithm 1) or "mc" (the Monte Carlo reference, `spp` samples per pixel).
     overrides: width, height, N, g, exposure, tone, form, mode, or dotted TOML keys as in
     `ltsd render --set` (e.g. **{"medium.sigma_s": 0.2})."""
-    from ltsd.cli.render import render_with_method
+    from ltsd.reference.methods import render_with_method
     from ltsd.scene.model import Scene
 
     if not isinstance(scene, Scene):

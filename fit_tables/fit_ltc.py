@@ -32,6 +32,7 @@ import numpy as np
 
 from ltsd import __version__
 from ltsd.maths import ltc as L
+from ltsd.maths import tables as T
 
 GENERATOR = "ltsd.fit_tables.fit_ltc"
 GENERATOR_VERSION = 1
@@ -245,7 +246,7 @@ def build_table(arrays, info, size, settings, metric):
     out = dict(roughness=arrays["roughness"], s=np.linspace(0.0, 1.0, size), minv=arrays["minv"],
                amp=arrays["amp"], fit_error=err, fit_x=arrays["fit_x"])
     meta = dict(
-        kind=L.LTC_KIND,
+        kind=T.LTC_KIND,
         generator=GENERATOR, generator_version=GENERATOR_VERSION, package_version=__version__,
         created_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         grid=dict(
@@ -289,11 +290,11 @@ def run(args) -> int:
 
         raise UserError(f"--size must be at least 2, got {size}")
     settings["size"] = size
-    out = Path(args.output) if args.output else (Path("ltc_ggx_quick.npz") if args.quick else L.ltc_table_path())
+    out = Path(args.output) if args.output else (Path("ltc_ggx_quick.npz") if args.quick else T.ltc_table_path())
     arrays, info = fit_table(size, settings, metric=args.metric, progress=not args.no_progress)
     tab, meta = build_table(arrays, info, size, settings, args.metric)
     out.parent.mkdir(parents=True, exist_ok=True)
-    L.save_table(out, tab, meta)
+    T.save_table(out, tab, meta)
     print(f"fit-ltc: {size}x{size} nodes in {info['seconds']:.1f} s ({info['nfev']} metric evaluations); "
           f"fit metric median {meta['errors']['fit_metric_median']:.2e}, max {meta['errors']['fit_metric_max']:.2e}; "
           f"wrote {out}")

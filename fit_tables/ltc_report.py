@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ltsd.maths import ltc as L
+from ltsd.maths import tables as T
 from . import ltc_validate as V
 
 REPORT_DIR = Path(__file__).parent / "reports"
@@ -92,7 +93,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     from tqdm import tqdm
 
-    table = L.load_ltc(args.table)
+    table = T.load_ltc(args.table)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     nr, ns = len(table.roughness), len(table.s)
@@ -273,7 +274,7 @@ need more than one lobe, or another base distribution near the horizon.
 def _fit_error(table):
     from ltsd.maths.tables import read_table
 
-    arrays, _ = read_table(table.path, L.LTC_KIND, ("fit_error",), L.HINT)
+    arrays, _ = read_table(table.path, T.LTC_KIND, ("fit_error",), T.HINT)
     return arrays["fit_error"]
 
 

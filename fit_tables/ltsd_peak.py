@@ -126,7 +126,7 @@ def fit_peak_table(progress: bool = True):
 
 def save_peak_table(path=None, progress: bool = True) -> dict:
     from ltsd import __version__
-    from ltsd.maths.ltsd_peak import PEAK_KIND, peak_table_path
+    from ltsd.maths.tables import PEAK_KIND, peak_table_path
     from ltsd.maths.tables import save_table
 
     t0 = time.perf_counter()
@@ -238,7 +238,7 @@ def summarize(err, kinds):
 
 
 def study(count: int = 1200, fit_count: int = 600, progress: bool = True, peak_path=None) -> dict:
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_peak
 
     t0 = time.perf_counter()
     table = load_ltsd("affine")
@@ -302,7 +302,7 @@ REPORT_NAME = "ltsd_peak.md"
 def report_markdown(res: dict, render: dict | None) -> str:
     """fit_tables/reports/ltsd_peak.md: the before/after table, the render-level effect and cost,
     the decision."""
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_peak
 
     pk = load_peak()
     L = ["# Peak lobe at high |g| (issue 10, item 3)", "",

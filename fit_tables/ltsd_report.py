@@ -396,7 +396,7 @@ def add_peak_section(add, out_dir) -> None:
     written by `python -m ltsd.fit_tables.ltsd_peak --report`)."""
     import json
 
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_peak
     from .ltsd_peak import markdown as peak_markdown
 
     pk = load_peak()

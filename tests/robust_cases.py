@@ -40,7 +40,7 @@ def write_synthetic_tables(folder, n=67) -> None:
     """Synthetic LTSD tables of both forms and a synthetic two-lobe peak table: for |g| >=
     SYNTH_G_ON the peak hemisphere's lobe b D_alpha is split into 0.7 b D_alpha + 0.3 b D_(alpha/3)
     (same energy)."""
-    from ltsd.maths.ltsd_peak import PEAK_FILE, PEAK_KIND
+    from ltsd.maths.tables import PEAK_FILE, PEAK_KIND
 
     g = np.linspace(-SYNTH_G_MAX, SYNTH_G_MAX, n)
     rows = np.array([synthetic_rows(x) for x in g])
@@ -62,7 +62,7 @@ def phase_tables(scene):
     """((2, 3) rows, (2, 3) second lobes) the renderer uses for scene.g: the two-lobe peak table
     if the scene selects it, else the LTSD table with no second lobe."""
     if al.uses_peak_table(scene, scene.peak):
-        from ltsd.maths.ltsd_peak import load_peak
+        from ltsd.maths.tables import load_peak
 
         return load_peak().params(scene.g)
     lobe2 = np.zeros((2, 3))

@@ -38,7 +38,8 @@ def test_scene_keys_and_defaults():
 def test_compare_reference_key_ignores_ltsd_switches():
     """`ltsd compare --light-T ...` reuses the MC reference: the switches do not enter its key."""
     from ltsd.reference.mc import MCSettings
-    from ltsd.studies.reference_runs import reference_key, scene_hash
+    from ltsd.reference.converged import reference_key
+    from ltsd.studies.accuracy import scene_hash
 
     s = small("default")
     t = s.with_overrides(nodes="equiangular", light_T="fan-rule", peak="two")
@@ -51,7 +52,7 @@ def test_compare_reference_key_ignores_ltsd_switches():
 
 def test_peak_table_structure():
     from ltsd.fit_tables import ltsd_model as M
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_peak
     from ltsd.maths.tables import load_ltsd
 
     pk, base = load_peak(), load_ltsd("affine")
@@ -81,7 +82,7 @@ def test_peak_table_polygon_integrals(g):
     / 0.95 (one lobe: p95 13% / 18%, max 26% / 41%). Bounds: p95 <= 3.5%, max <= 7%."""
     from ltsd.fit_tables import ltsd_validate as V
     from ltsd.fit_tables.ltsd_peak import total
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_peak
     from ltsd.maths.tables import load_ltsd
 
     quads, _ = V.quad_family(2025, 120)
@@ -99,8 +100,9 @@ def test_peak_table_polygon_integrals(g):
 
 def test_peak_integral_twin_matches_closed_form_pieces():
     """ltsd_integral_peak_local = the shipped closed form plus c E(N^-1 A) on the peak side."""
-    from ltsd.maths.ltsd_peak import load_peak, ltsd_integral_peak_local
-    from ltsd.maths.phase import ltsd_integral_local, split_form_factors
+    from ltsd.maths.ltsd_peak import ltsd_integral_peak_local
+    from ltsd.maths.tables import load_peak
+    from ltsd.maths.ltsd import ltsd_integral_local, split_form_factors
 
     rng = np.random.default_rng(5)
     rows, lobe2 = load_peak().params(0.9)
@@ -142,7 +144,7 @@ GAINS = [
 
 @pytest.mark.parametrize("name,options,bound", GAINS, ids=[f"{n}-{'+'.join(o.values())}" for n, o, _ in GAINS])
 def test_switch_keeps_its_gain(name, options, bound):
-    from ltsd.studies.reference_runs import pinned_figures
+    from ltsd.studies.accuracy import pinned_figures
     from ltsd.gpu.renderer import default_renderer
 
     doc = json.loads(ACCURACY_JSON.read_text())

@@ -9,8 +9,8 @@ import numpy as np
 from ltsd.cli import main
 from ltsd.web.export import load_exported, table_manifest
 from ltsd.image import read_exr
-from ltsd.maths.ltc import load_ltc
-from ltsd.maths.ltsd_peak import load_peak
+from ltsd.maths.tables import load_ltc
+from ltsd.maths.tables import load_peak
 from ltsd.maths.tables import load_ltsd
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from ltsd.maths import ltc as L
+from ltsd.maths import tables as T
 from ltsd.maths import polygon as pg
 from ltsd.gpu.compute import run_kernel
 from ltsd.fit_tables import fit_ltc as F
@@ -33,7 +34,7 @@ COND = 2e-3
 
 @pytest.fixture(scope="module")
 def table():
-    return L.load_ltc()
+    return T.load_ltc()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -328,7 +329,7 @@ def test_glsl_ltc_shade(ctx, glsl_polys, table, monkeypatch):
         OUT(y, i, 0) = c.x; OUT(y, i, 1) = c.y; OUT(y, i, 2) = c.z;
     }"""
     r = run_kernel(ctx, body, {"poly": packed, "par": par}, {"y": 3}, includes=["ltc.glsl"])
-    t32 = L.LTCTable(table.roughness.astype(np.float32).astype(np.float64), table.s.astype(np.float32).astype(np.float64),
+    t32 = T.LTCTable(table.roughness.astype(np.float32).astype(np.float64), table.s.astype(np.float32).astype(np.float64),
                      table.minv.astype(np.float32).astype(np.float64), table.amp.astype(np.float32).astype(np.float64))
     p64 = par.astype(np.float64)
     ref = np.array([L.ltc_shade(p, q[0:3], q[3:6], q[6:9], q[9], q[10:13], q[13] > 0.5, table=t32) for p, q in zip(P, p64)])
@@ -362,7 +363,7 @@ def test_quick_fit_reproduces_shipped_table(table, tmp_path, capsys):
     out = tmp_path / "quick.npz"
     assert main(["fit-ltc", "--quick", "--no-progress", "-o", str(out)]) == 0
     assert "wrote" in capsys.readouterr().out
-    q = L.load_ltc(out)
+    q = T.load_ltc(out)
     assert q.meta["fit"]["settings"]["size"] == 8 and q.meta["generator_version"] == table.meta["generator_version"]
     nr = table.minv.shape[0]
     idx = np.arange(8) * ((nr - 1) // 7)
@@ -396,39 +397,39 @@ def test_fit_is_deterministic():
 def test_loader_errors(tmp_path, table):
     missing = tmp_path / "nope.npz"
     with pytest.raises(TableError, match=r"nope\.npz.*missing.*ltsd fit-ltc"):
-        L.load_ltc(missing)
+        T.load_ltc(missing)
     good = tmp_path / "good.npz"
     arrays = dict(roughness=table.roughness, s=table.s, minv=table.minv, amp=table.amp)
-    save_table(good, arrays, {"kind": L.LTC_KIND})
-    t = L.load_ltc(good)
+    save_table(good, arrays, {"kind": T.LTC_KIND})
+    t = T.load_ltc(good)
     assert t.lookup(0.5, 0.5)[1] == table.lookup(0.5, 0.5)[1]
     trunc = tmp_path / "trunc.npz"
     trunc.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
     with pytest.raises(TableError, match=r"trunc\.npz.*unreadable.*ltsd fit-ltc"):
-        L.load_ltc(trunc)
+        T.load_ltc(trunc)
     old = tmp_path / "old.npz"
-    save_table(old, arrays, {"kind": L.LTC_KIND, "format_version": 0})
+    save_table(old, arrays, {"kind": T.LTC_KIND, "format_version": 0})
     with pytest.raises(TableError, match=r"old\.npz.*v0.*ltsd fit-ltc"):
-        L.load_ltc(old)
+        T.load_ltc(old)
     wrong = tmp_path / "wrong.npz"
     save_table(wrong, arrays, {"kind": "ltsd-hg"})
     with pytest.raises(TableError, match=r"wrong\.npz.*ltsd-hg.*ltsd fit-ltc"):
-        L.load_ltc(wrong)
+        T.load_ltc(wrong)
     lacking = tmp_path / "lacking.npz"
-    save_table(lacking, {k: v for k, v in arrays.items() if k != "amp"}, {"kind": L.LTC_KIND})
+    save_table(lacking, {k: v for k, v in arrays.items() if k != "amp"}, {"kind": T.LTC_KIND})
     with pytest.raises(TableError, match=r"lacking\.npz.*amp.*ltsd fit-ltc"):
-        L.load_ltc(lacking)
+        T.load_ltc(lacking)
     bad = tmp_path / "bad.npz"
-    save_table(bad, dict(arrays, minv=table.minv[:, :-1]), {"kind": L.LTC_KIND})
+    save_table(bad, dict(arrays, minv=table.minv[:, :-1]), {"kind": T.LTC_KIND})
     with pytest.raises(TableError, match=r"bad\.npz.*shapes"):
-        L.load_ltc(bad)
+        T.load_ltc(bad)
 
 
 def test_uniforms_and_textures(ctx, table):
     from ltsd.maths.tables import load_ltc as tables_load_ltc
 
     assert tables_load_ltc() is table
-    assert table.meta["kind"] == L.LTC_KIND and table.meta["generator"] == F.GENERATOR
+    assert table.meta["kind"] == T.LTC_KIND and table.meta["generator"] == F.GENERATOR
     assert set(table.uniforms()) == {"u_ltc_grid"}
     tex = table.textures(ctx)
     assert set(tex) == {"u_ltc_minv", "u_ltc_amp"}

@@ -234,7 +234,7 @@ def pointwise_between(tables):
 def pointwise_between_two_lobes(tables):
     """(g, peak, tail) errors of the affine form with the two-lobe peak table (ltsd_hg_peak2.npz,
     render.peak = "two", the default), at the same g between grid points."""
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_peak
 
     pk = load_peak()
     return [(float(g), *_peak_tail(g, _pointwise(float(g), *pk.params(float(g))))) for g in _between_grid(tables["affine"], 0.95)]
@@ -470,7 +470,7 @@ def test_glsl_in_scatter_two_lobe_peak(ctx, tables, source):
     """analytic_in_scatter_peak (ltsd_peak.glsl) vs ltsd_integral(P_world, wo, g, peak="two") on
     >= 10,000 random (polygon, wo, g), half of them in the two-lobe range |g| >= g_on; criterion as
     for analytic_in_scatter above."""
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_peak
 
     pk = load_peak()
     rng = np.random.default_rng(47)
@@ -505,7 +505,7 @@ def test_glsl_in_scatter_two_lobe_peak(ctx, tables, source):
 def test_peak_table_refit_reproduces_shipped(tmp_path, tables):
     """The whole two-lobe fit (about 30 s) rerun reproduces the shipped ltsd_hg_peak2.npz."""
     from ltsd.fit_tables.ltsd_peak import save_peak_table
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_peak
 
     out = tmp_path / "peak2.npz"
     save_peak_table(out, progress=False)

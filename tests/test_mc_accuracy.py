@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from ltsd.studies.reference_runs import pinned_figures, shipped_scenes
+from ltsd.studies.accuracy import pinned_figures, shipped_scenes
 from ltsd.gpu.renderer import default_renderer
 
 ACCURACY_JSON = Path(__file__).resolve().parent.parent / "docs" / "accuracy.json"

@@ -52,7 +52,7 @@ def test_compare_writes_figures_and_uses_the_cache(tmp_path):
 
 def test_reference_cache_key_follows_content_and_settings():
     from ltsd.reference.mc import MCSettings
-    from ltsd.studies.reference_runs import reference_key
+    from ltsd.reference.converged import reference_key
 
     sc = ltsd.load_scene("halo").with_overrides(width=32, height=18)
     k = reference_key(sc, MCSettings(), 32, 4, 0)

@@ -122,7 +122,7 @@ def test_regeneration_command_exists_and_real_process_exit_status(tmp_path):
 
 
 def test_a_good_copy_in_the_table_folder_is_used(tmp_path, monkeypatch, capsys):
-    from ltsd.maths.ltsd_peak import peak_table_path
+    from ltsd.maths.tables import peak_table_path
 
     shutil.copy(_shipped("affine"), tmp_path / "ltsd_hg_affine.npz")
     shutil.copy(peak_table_path(), tmp_path / "ltsd_hg_peak2.npz")  # the default render uses both

@@ -91,17 +91,14 @@ def test_full_page_draws_with_its_panel(site, browser):
 
 
 @pytest.mark.slow
-def test_without_webgl_the_page_says_so(site):
+def test_without_webgl_the_page_says_so(site, browser):
     """A browser without WebGL: the page shows a clear message (and reports ltsd:error)."""
-    from playwright.sync_api import sync_playwright
-
     from ltsd.web.browser import CHROMIUM_ARGS
 
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=chromium_path(), args=[*CHROMIUM_ARGS, "--disable-webgl", "--disable-3d-apis"])
-        page = b.new_page(viewport={"width": 960, "height": 400})
-        page.goto(f"{site}/default/index.html")
-        page.wait_for_function("document.title === 'ltsd:ready' || document.title === 'ltsd:error'", timeout=60_000)
-        assert page.title() == "ltsd:error"
-        assert "WebGL2 is not available" in page.locator("#error").inner_text()
-        b.close()
+    b = browser.browser_type.launch(executable_path=chromium_path(), args=[*CHROMIUM_ARGS, "--disable-webgl", "--disable-3d-apis"])
+    page = b.new_page(viewport={"width": 960, "height": 400})
+    page.goto(f"{site}/default/index.html")
+    page.wait_for_function("document.title === 'ltsd:ready' || document.title === 'ltsd:error'", timeout=60_000)
+    assert page.title() == "ltsd:error"
+    assert "WebGL2 is not available" in page.locator("#error").inner_text()
+    b.close()

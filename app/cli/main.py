@@ -50,8 +50,8 @@ def _registrars():
     import importlib
 
     out = []
-    for mod in ("ltsd.cli.render", "ltsd.studies.reference_runs", "ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc", "ltsd.viewer.app",
-                "ltsd.web", "ltsd.web.export"):
+    for mod in ("ltsd.cli.render", "ltsd.cli.reference", "ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc", "ltsd.cli.view",
+                "ltsd.cli.web", "ltsd.cli.export"):
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as exc:

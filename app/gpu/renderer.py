@@ -45,7 +45,7 @@ class Renderer:
     def table_textures(self, form: str) -> tuple[dict, dict]:
         """(sampler name -> texture, other uniforms) for the LTSD table of `form` and the LTC tables."""
         if form not in self._textures:
-            from ltsd.maths.ltsd_peak import load_peak
+            from ltsd.maths.tables import load_peak
 
             t, ltc, pk = load_ltsd(form), load_ltc(), load_peak()  # pk: the two-lobe peak table (issue 10)
             self._textures[form] = ({**t.textures(self.ctx), **ltc.textures(self.ctx), "u_ltsd_peak": pk.texture(self.ctx)},

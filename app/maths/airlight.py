@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ltsd.maths import raycast as rc
-from ltsd.maths.phase import ltsd_integral_local
+from ltsd.maths.ltsd import ltsd_integral_local
 from ltsd.maths.polygon import local_frame, vector_form_factor
 from ltsd.scene.model import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES, Scene  # noqa: F401  (the switches' names)
 from ltsd.scene.pack import camera_ray
@@ -172,7 +172,8 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=Non
     if iv[1] <= iv[0] or N < 1:
         return np.zeros(3)
     if uses_peak_table(scene, peak):
-        from ltsd.maths.ltsd_peak import load_peak, ltsd_integral_peak_local
+        from ltsd.maths.ltsd_peak import ltsd_integral_peak_local
+        from ltsd.maths.tables import load_peak
 
         pk = load_peak()
         rows, lobe2 = pk.params(g)

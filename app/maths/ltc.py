@@ -32,18 +32,14 @@ reads texels with texelFetch and interpolates in float, exactly as LTCTable.look
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from ltsd.maths.polygon import clip_to_upper, faces_origin, form_factor, polygon_normal, vector_form_factor
-from ltsd.maths.tables import TableError, lerp_index, read_table, save_table  # noqa: F401  (save_table re-exported for the fitter)
+from ltsd.maths.tables import load_ltc
 
-LTC_KIND = "ltc-ggx"
 ALPHA_MIN = 1e-4      # GGX alpha used for roughness < 0.01 (a mirror is outside the model)
 COS_MIN = 1e-3        # cos theta_v used for the fit at (and the lookup clamps to) grazing incidence
-HINT = "ltsd fit-ltc"
 
 
 # --------------------------------------------------------------------------------------------
@@ -452,88 +448,12 @@ def diffuse_evaluate(P_local, two_sided=True) -> float:
 # --------------------------------------------------------------------------------------------
 # The shipped table
 
-def ltc_table_path() -> Path:
-    from ltsd.maths.tables import data_dir
-
-    return data_dir() / "ltc_ggx.npz"
 
 
-@dataclass
-class LTCTable:
-    """GGX LTC table: minv (n_r, n_s, 4) = (a, b, c, d) of M^-1, amp (n_r, n_s, 2) = (A, B), on a
-    uniform grid of roughness (axis 0, texture x) and s = sqrt(1 - cos theta_v) (axis 1, y)."""
-
-    roughness: np.ndarray
-    s: np.ndarray
-    minv: np.ndarray
-    amp: np.ndarray
-    meta: dict = field(default_factory=dict)
-    path: Path | None = None
-
-    @property
-    def grid(self) -> tuple[float, float, float, float]:
-        return (float(self.roughness[0]), float(self.roughness[-1]), float(self.s[0]), float(self.s[-1]))
-
-    def lookup(self, cos_theta_v, roughness):
-        """(minv params (4,), A, B) at one (cos theta_v, roughness), exactly as glsl/ltc.glsl
-        interpolates: texel-centre bilinear on the grid, clamped, in float."""
-        r0, r1, s0, s1 = self.grid
-        c = min(max(float(cos_theta_v), 0.0), 1.0)
-        i0, tu = lerp_index(float(roughness), r0, r1, len(self.roughness))
-        j0, tw = lerp_index(np.sqrt(1.0 - c), s0, s1, len(self.s))
-        i0, j0, tu, tw = int(i0), int(j0), float(tu), float(tw)
-
-        def bil(T):
-            lo = (1.0 - tu) * T[i0, j0] + tu * T[i0 + 1, j0]
-            hi = (1.0 - tu) * T[i0, j0 + 1] + tu * T[i0 + 1, j0 + 1]
-            return (1.0 - tw) * lo + tw * hi
-
-        amp = bil(self.amp)
-        return bil(self.minv), float(amp[0]), float(amp[1])
-
-    def uniforms(self) -> dict:
-        """Non-sampler uniforms of glsl/ltc.glsl."""
-        return {"u_ltc_grid": self.grid}
-
-    def texture_arrays(self) -> dict:
-        """Sampler uniform name -> float32 texel data (height = s, width = roughness, channels)."""
-        return {name: np.ascontiguousarray(np.transpose(data, (1, 0, 2)).astype(np.float32))  # rows = s
-                for name, data in (("u_ltc_minv", self.minv), ("u_ltc_amp", self.amp))}
-
-    def textures(self, ctx) -> dict:
-        """Sampler uniform name -> texture, for glsl/ltc.glsl (nearest filtering; the shader
-        reads texels with texelFetch and interpolates in float)."""
-        import moderngl
-
-        out = {}
-        for name, texels in self.texture_arrays().items():
-            tex = ctx.texture((texels.shape[1], texels.shape[0]), texels.shape[2], texels.tobytes(), dtype="f4")
-            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-            tex.repeat_x = tex.repeat_y = False
-            out[name] = tex
-        return out
 
 
-_cache: dict = {}
 
 
-def load_ltc(path=None) -> LTCTable:
-    """The shipped GGX LTC table (app/data/ltc_ggx.npz), or the file at `path`; validated."""
-    path = Path(path) if path is not None else ltc_table_path()
-    key = (str(path), path.stat().st_mtime_ns if path.is_file() else None)
-    if key not in _cache:
-        arrays, meta = read_table(path, LTC_KIND, ("roughness", "s", "minv", "amp"), HINT)
-        r, s = arrays["roughness"].astype(np.float64), arrays["s"].astype(np.float64)
-        minv, amp = arrays["minv"].astype(np.float64), arrays["amp"].astype(np.float64)
-        ok = (r.ndim == 1 and s.ndim == 1 and len(r) >= 2 and len(s) >= 2
-              and minv.shape == (len(r), len(s), 4) and amp.shape == (len(r), len(s), 2)
-              and np.all(np.isfinite(minv)) and np.all(np.isfinite(amp))
-              and np.all(np.diff(r) > 0) and np.all(np.diff(s) > 0))
-        if not ok:
-            raise TableError(f"table file {path}: arrays have wrong shapes or non-finite values; "
-                             f"regenerate it with: {HINT}")
-        _cache[key] = LTCTable(r, s, minv, amp, meta, path)
-    return _cache[key]
 
 
 def ggx_polygon_integral(P_local, cos_theta_v, roughness, *, table=None, two_sided=True) -> float:

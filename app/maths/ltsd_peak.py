@@ -20,72 +20,21 @@ height 4 (rows 0-1 params upper/lower, rows 2-3 lobe2 upper/lower), read by texe
 
 from __future__ import annotations
 
-import os
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from ltsd.maths.tables import TABLE_DIR_ENV, TableError, data_dir, lerp_index, read_table
-
-PEAK_KIND = "ltsd-hg-peak2"
-PEAK_FILE = "ltsd_hg_peak2.npz"
+from ltsd.maths.ltsd import split_form_factors
+from ltsd.maths.polygon import clip_to_upper, solid_angle
 
 
-def peak_table_path() -> Path:
-    """The two-lobe table: in $LTSD_TABLE_DIR if set (next to the LTSD tables it extends), else the shipped one."""
-    folder = os.environ.get(TABLE_DIR_ENV)
-    return (Path(folder) if folder else data_dir()) / PEAK_FILE
 
 
-@dataclass
-class PeakTable:
-    g: np.ndarray
-    rows: np.ndarray   # (n, 2, 3) alpha, a, b
-    lobe2: np.ndarray  # (n, 2, 3) beta, c, 0
-    meta: dict = field(default_factory=dict)
-    path: Path | None = None
-
-    @property
-    def g_max(self) -> float:
-        return float(self.g[-1])
-
-    def params(self, g) -> tuple[np.ndarray, np.ndarray]:
-        """((2, 3) rows, (2, 3) second lobes) at g, interpolated as the shader does."""
-        i0, t = lerp_index(g, float(self.g[0]), float(self.g[-1]), len(self.g))
-        return ((1.0 - t) * self.rows[i0] + t * self.rows[i0 + 1],
-                (1.0 - t) * self.lobe2[i0] + t * self.lobe2[i0 + 1])
-
-    def texture_data(self) -> np.ndarray:
-        """(4, n, 3) float32: rows 0-1 params (upper, lower), rows 2-3 the second lobes."""
-        d = np.concatenate([np.transpose(self.rows, (1, 0, 2)), np.transpose(self.lobe2, (1, 0, 2))])
-        return np.ascontiguousarray(d.astype(np.float32))
-
-    def texture(self, ctx):
-        import moderngl
-
-        tex = ctx.texture((len(self.g), 4), 3, self.texture_data().tobytes(), dtype="f4")
-        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        tex.repeat_x = tex.repeat_y = False
-        return tex
 
 
-_cache: dict = {}
 
 
-def load_peak(path=None) -> PeakTable:
-    path = Path(path) if path is not None else peak_table_path()
-    key = (str(path), path.stat().st_mtime_ns if path.is_file() else None)
-    if key not in _cache:
-        hint = f"python -m ltsd.fit_tables.ltsd_peak --fit --out {path}"
-        arrays, meta = read_table(path, PEAK_KIND, ("g", "params", "lobe2"), hint)
-        g, rows, lobe2 = (arrays[k].astype(np.float64) for k in ("g", "params", "lobe2"))
-        if (g.ndim != 1 or len(g) < 2 or rows.shape != (len(g), 2, 3) or lobe2.shape != (len(g), 2, 3)
-                or not all(np.all(np.isfinite(a)) for a in (g, rows, lobe2)) or not np.all(np.diff(g) > 0)):
-            raise TableError(f"table file {path}: arrays have wrong shapes, non-finite values or a g grid "
-                             f"that does not increase; regenerate it with: {hint}")
-        _cache[key] = PeakTable(g, rows, lobe2, meta, path)
-    return _cache[key]
+
+
 
 
 def ltsd_integral_peak_local(P_local, rows, lobe2) -> float:
@@ -93,8 +42,6 @@ def ltsd_integral_peak_local(P_local, rows, lobe2) -> float:
 
     The second lobe's form factors are evaluated only where a c_h is non-zero (as the shader,
     whose branch on the uniform g skips them below g_on)."""
-    from ltsd.maths.phase import split_form_factors
-    from ltsd.maths.polygon import clip_to_upper, solid_angle
 
     P = np.asarray(P_local, dtype=np.float64)
     r, q = np.asarray(rows, float), np.asarray(lobe2, float)

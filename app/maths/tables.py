@@ -135,13 +135,22 @@ class LTSDTable:
 _cache: dict = {}
 
 
+def cached_table(path: Path, build):
+    """The table at `path`, built by build(path) once per file version (path, mtime): one cache
+    for the LTSD, peak and LTC tables; a rewritten file is read again."""
+    key = (str(path), path.stat().st_mtime_ns if path.is_file() else None)
+    if key not in _cache:
+        _cache[key] = build(path)
+    return _cache[key]
+
+
 def load_ltsd(form: str = "affine", path=None) -> LTSDTable:
     """The shipped LTSD table for `form` ("affine" or "paper"), or the file at `path`."""
     if form not in FORMS:
         raise ValueError(f"form must be one of {FORMS}, got {form!r}")
     path = Path(path) if path is not None else ltsd_table_path(form)
-    key = (str(path), path.stat().st_mtime_ns if path.is_file() else None)
-    if key not in _cache:
+
+    def build(path):
         arrays, meta = read_table(path, LTSD_KIND, ("g", "params"), regenerate_hint(LTSD_KIND, form))
         g, rows = arrays["g"].astype(np.float64), arrays["params"].astype(np.float64)
         if (g.ndim != 1 or len(g) < 2 or rows.shape != (len(g), 2, 3) or not np.all(np.isfinite(rows))
@@ -152,12 +161,161 @@ def load_ltsd(form: str = "affine", path=None) -> LTSDTable:
         if meta.get("form") != form:
             raise TableError(f"table file {path} holds form {meta.get('form')!r}, expected {form!r}; "
                              f"regenerate it with: {regenerate_hint(LTSD_KIND, form)}")
-        _cache[key] = LTSDTable(g, rows, form, meta, path)
-    return _cache[key]
+        return LTSDTable(g, rows, form, meta, path)
+
+    return cached_table(path, build)
 
 
-def load_ltc(path=None):
-    """The shipped GGX LTC tables (see ltsd.maths.ltc)."""
-    from ltsd.maths.ltc import load_ltc as _load_ltc
 
-    return _load_ltc(path)
+
+LTC_KIND = "ltc-ggx"
+
+
+HINT = "ltsd fit-ltc"
+
+
+def ltc_table_path() -> Path:
+    from ltsd.maths.tables import data_dir
+
+    return data_dir() / "ltc_ggx.npz"
+
+
+@dataclass
+class LTCTable:
+    """GGX LTC table: minv (n_r, n_s, 4) = (a, b, c, d) of M^-1, amp (n_r, n_s, 2) = (A, B), on a
+    uniform grid of roughness (axis 0, texture x) and s = sqrt(1 - cos theta_v) (axis 1, y)."""
+
+    roughness: np.ndarray
+    s: np.ndarray
+    minv: np.ndarray
+    amp: np.ndarray
+    meta: dict = field(default_factory=dict)
+    path: Path | None = None
+
+    @property
+    def grid(self) -> tuple[float, float, float, float]:
+        return (float(self.roughness[0]), float(self.roughness[-1]), float(self.s[0]), float(self.s[-1]))
+
+    def lookup(self, cos_theta_v, roughness):
+        """(minv params (4,), A, B) at one (cos theta_v, roughness), exactly as glsl/ltc.glsl
+        interpolates: texel-centre bilinear on the grid, clamped, in float."""
+        r0, r1, s0, s1 = self.grid
+        c = min(max(float(cos_theta_v), 0.0), 1.0)
+        i0, tu = lerp_index(float(roughness), r0, r1, len(self.roughness))
+        j0, tw = lerp_index(np.sqrt(1.0 - c), s0, s1, len(self.s))
+        i0, j0, tu, tw = int(i0), int(j0), float(tu), float(tw)
+
+        def bil(T):
+            lo = (1.0 - tu) * T[i0, j0] + tu * T[i0 + 1, j0]
+            hi = (1.0 - tu) * T[i0, j0 + 1] + tu * T[i0 + 1, j0 + 1]
+            return (1.0 - tw) * lo + tw * hi
+
+        amp = bil(self.amp)
+        return bil(self.minv), float(amp[0]), float(amp[1])
+
+    def uniforms(self) -> dict:
+        """Non-sampler uniforms of glsl/ltc.glsl."""
+        return {"u_ltc_grid": self.grid}
+
+    def texture_arrays(self) -> dict:
+        """Sampler uniform name -> float32 texel data (height = s, width = roughness, channels)."""
+        return {name: np.ascontiguousarray(np.transpose(data, (1, 0, 2)).astype(np.float32))  # rows = s
+                for name, data in (("u_ltc_minv", self.minv), ("u_ltc_amp", self.amp))}
+
+    def textures(self, ctx) -> dict:
+        """Sampler uniform name -> texture, for glsl/ltc.glsl (nearest filtering; the shader
+        reads texels with texelFetch and interpolates in float)."""
+        import moderngl
+
+        out = {}
+        for name, texels in self.texture_arrays().items():
+            tex = ctx.texture((texels.shape[1], texels.shape[0]), texels.shape[2], texels.tobytes(), dtype="f4")
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            tex.repeat_x = tex.repeat_y = False
+            out[name] = tex
+        return out
+
+
+
+
+def load_ltc(path=None) -> LTCTable:
+    """The shipped GGX LTC table (app/data/ltc_ggx.npz), or the file at `path`; validated."""
+    path = Path(path) if path is not None else ltc_table_path()
+
+    def build(path):
+        arrays, meta = read_table(path, LTC_KIND, ("roughness", "s", "minv", "amp"), HINT)
+        r, s = arrays["roughness"].astype(np.float64), arrays["s"].astype(np.float64)
+        minv, amp = arrays["minv"].astype(np.float64), arrays["amp"].astype(np.float64)
+        ok = (r.ndim == 1 and s.ndim == 1 and len(r) >= 2 and len(s) >= 2
+              and minv.shape == (len(r), len(s), 4) and amp.shape == (len(r), len(s), 2)
+              and np.all(np.isfinite(minv)) and np.all(np.isfinite(amp))
+              and np.all(np.diff(r) > 0) and np.all(np.diff(s) > 0))
+        if not ok:
+            raise TableError(f"table file {path}: arrays have wrong shapes or non-finite values; "
+                             f"regenerate it with: {HINT}")
+        return LTCTable(r, s, minv, amp, meta, path)
+
+    return cached_table(path, build)
+
+
+PEAK_KIND = "ltsd-hg-peak2"
+
+
+PEAK_FILE = "ltsd_hg_peak2.npz"
+
+
+def peak_table_path() -> Path:
+    """The two-lobe table: in $LTSD_TABLE_DIR if set (next to the LTSD tables it extends), else the shipped one."""
+    folder = os.environ.get(TABLE_DIR_ENV)
+    return (Path(folder) if folder else data_dir()) / PEAK_FILE
+
+
+@dataclass
+class PeakTable:
+    g: np.ndarray
+    rows: np.ndarray   # (n, 2, 3) alpha, a, b
+    lobe2: np.ndarray  # (n, 2, 3) beta, c, 0
+    meta: dict = field(default_factory=dict)
+    path: Path | None = None
+
+    @property
+    def g_max(self) -> float:
+        return float(self.g[-1])
+
+    def params(self, g) -> tuple[np.ndarray, np.ndarray]:
+        """((2, 3) rows, (2, 3) second lobes) at g, interpolated as the shader does."""
+        i0, t = lerp_index(g, float(self.g[0]), float(self.g[-1]), len(self.g))
+        return ((1.0 - t) * self.rows[i0] + t * self.rows[i0 + 1],
+                (1.0 - t) * self.lobe2[i0] + t * self.lobe2[i0 + 1])
+
+    def texture_data(self) -> np.ndarray:
+        """(4, n, 3) float32: rows 0-1 params (upper, lower), rows 2-3 the second lobes."""
+        d = np.concatenate([np.transpose(self.rows, (1, 0, 2)), np.transpose(self.lobe2, (1, 0, 2))])
+        return np.ascontiguousarray(d.astype(np.float32))
+
+    def texture(self, ctx):
+        import moderngl
+
+        tex = ctx.texture((len(self.g), 4), 3, self.texture_data().tobytes(), dtype="f4")
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        tex.repeat_x = tex.repeat_y = False
+        return tex
+
+
+
+
+def load_peak(path=None) -> PeakTable:
+    """The two-lobe peak table (ltsd_hg_peak2.npz, beside the LTSD tables), or the file at `path`."""
+    path = Path(path) if path is not None else peak_table_path()
+
+    def build(path):
+        hint = f"python -m ltsd.fit_tables.ltsd_peak --fit --out {path}"
+        arrays, meta = read_table(path, PEAK_KIND, ("g", "params", "lobe2"), hint)
+        g, rows, lobe2 = (arrays[k].astype(np.float64) for k in ("g", "params", "lobe2"))
+        if (g.ndim != 1 or len(g) < 2 or rows.shape != (len(g), 2, 3) or lobe2.shape != (len(g), 2, 3)
+                or not all(np.all(np.isfinite(a)) for a in (g, rows, lobe2)) or not np.all(np.diff(g) > 0)):
+            raise TableError(f"table file {path}: arrays have wrong shapes, non-finite values or a g grid "
+                             f"that does not increase; regenerate it with: {hint}")
+        return PeakTable(g, rows, lobe2, meta, path)
+
+    return cached_table(path, build)

@@ -178,183 +178,18 @@ def render_shadowed(renderer, scene, spp: int = 16, *, denoise: bool = False, se
 
 # --------------------------------------------------------------------------- equal-time study
 
-def _mc_timed(r, scene, spp, seed, shadows):
-    t0 = time.perf_counter()
-    img, _ = render_mc_timed(r, scene, spp, seed=seed, settings=MCSettings(shadows=shadows))
-    r.ctx.finish()
-    return img, time.perf_counter() - t0
 
 
-def shadow_study(r, scene, *, ref_spp=1024, ref_batches=8, limit_spp=512, mc_spps=(1, 2, 4, 8, 16, 32, 64, 128),
-                 ratio_spps=(1, 2, 4, 8, 16, 32, 64), seed=0, progress=print) -> dict:
-    """Errors (luminance rel. RMSE, ltsd.studies.reference_runs.error_metrics) against the converged shadowed
-    MC reference of: plain shadowed MC at several spp, and the ratio estimator (raw and denoised)
-    accumulated progressively; each with its wall time. Also the ratio estimator's limit
-    LTSD_air x q_air + LTSD_surf x q_surf with q from converged independent MC of each term."""
-    from ltsd.reference.mc import render_mc_batches
-    from ltsd.studies.reference_runs import LUMA as _L, REF_SEED, error_metrics
-
-    ref, se, _ = render_mc_batches(r, scene, ref_spp, ref_batches, seed=REF_SEED, shadows=True)
-    se_y = np.sqrt(np.tensordot(se.astype(np.float64) ** 2, _L ** 2, axes=([2], [0])))
-    progress(f"reference {ref_spp} spp done")
-    out = {"scene": scene.source, "width": scene.width, "height": scene.height, "ref_spp": ref_spp,
-           "mc": [], "ratio": [], "ratio_denoised": []}
-    ltsd_full = r.render(scene)
-    out["ltsd_unshadowed"] = error_metrics(ltsd_full, ref, se_y)
-    for n in mc_spps:
-        img, dt = _mc_timed(r, scene, n, seed + 11, True)
-        out["mc"].append({"spp": n, "time_s": dt, **error_metrics(img, ref, se_y)})
-    progress("plain MC curve done")
-    est = RatioEstimator(r, scene, seed=seed, depth=False)
-    est.guides("airlight"); est.guides("surface")  # compiled / computed once (counted below)
-    done = 0
-    imgs = {}
-    for n in ratio_spps:
-        est.add(n - done)
-        done = n
-        raw = est.image()
-        t0 = time.perf_counter()
-        dn = est.image(denoise=True)
-        t_dn = time.perf_counter() - t0
-        out["ratio"].append({"spp": n, "time_s": est.elapsed, **error_metrics(raw, ref, se_y)})
-        out["ratio_denoised"].append({"spp": n, "time_s": est.elapsed + t_dn, **error_metrics(dn, ref, se_y)})
-        imgs[n] = (raw, dn)
-    progress("ratio curve done")
-    q = {}
-    for m in TERMS:
-        s = scene.with_overrides(mode=m)
-        num, _ = _mc_timed(r, s, limit_spp, REF_SEED + 1, True)
-        den, _ = _mc_timed(r, s, limit_spp, REF_SEED + 1, False)
-        q[m] = safe_ratio(num, den)
-    limit = (est.ltsd["airlight"] * q["airlight"] + est.ltsd["surface"] * q["surface"]).astype(np.float32)
-    out["limit_vs_reference"] = error_metrics(limit, ref, se_y)
-    out["ratio_vs_limit"] = [{"spp": n, **error_metrics(imgs[n][0], limit)} for n in ratio_spps]
-    out["ratio_denoised_vs_limit"] = [{"spp": n, **error_metrics(imgs[n][1], limit)} for n in ratio_spps]
-    progress("limit done")
-    return out, {"reference": ref, "ltsd": ltsd_full, "limit": limit, "ratio": imgs}
 
 
-def _interp_mc_at(rows, t):
-    ts = np.array([r["time_s"] for r in rows]); es = np.array([r["rel_rmse"] for r in rows])
-    return float(np.exp(np.interp(np.log(t), np.log(ts), np.log(es)))) if ts[0] <= t <= ts[-1] else None
 
 
-def write_figures(res, imgs, scene, outdir, pic_spp=8):
-    """docs/shadows_error.png (error against time), docs/shadows.png (side by side),
-    docs/shadows.json, and the markdown table (returned)."""
-    import json
-    from pathlib import Path
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ltsd.image import srgb_encode, tone_map
-
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(5.5, 3.8), dpi=130)
-    for key, label, st in (("mc", "plain MC (shadow rays)", "o-"), ("ratio", "ratio estimator", "s-"),
-                           ("ratio_denoised", "ratio estimator + denoiser", "^-")):
-        rows = res[key]
-        ax.loglog([r["time_s"] for r in rows], [r["rel_rmse"] for r in rows], st, label=label)
-    ax.axhline(res["limit_vs_reference"]["rel_rmse"], color="grey", ls="--", lw=1, label="ratio limit (LTSD x true ratio)")
-    ax.axhline(res["ltsd_unshadowed"]["rel_rmse"], color="k", ls=":", lw=1, label="unshadowed LTSD")
-    ax.set_xlabel("wall time (s, llvmpipe)"); ax.set_ylabel("rel. RMSE vs shadowed MC reference")
-    ax.set_title(f"{Path(res['scene']).stem} {res['width']}x{res['height']}", fontsize=9)
-    ax.legend(fontsize=7); ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout(); fig.savefig(outdir / "shadows_error.png"); plt.close(fig)
-
-    raw, dn = imgs["ratio"][pic_spp]
-    t_ratio = next(r["time_s"] for r in res["ratio"] if r["spp"] == pic_spp)
-    mc_row = min(res["mc"], key=lambda r: abs(np.log(r["time_s"] / t_ratio)))
-    mc_img, _ = _mc_timed(__import__("ltsd.gpu.renderer", fromlist=["x"]).default_renderer(), scene, mc_row["spp"], 11, True)
-    panels = [("LTSD, no shadows", imgs["ltsd"]), (f"ratio, {pic_spp} spp", raw), (f"ratio + denoiser, {pic_spp} spp", dn),
-              (f"plain MC, {mc_row['spp']} spp (~equal time)", mc_img), (f"MC reference, {res['ref_spp']} spp", imgs["reference"])]
-    fig, axes = plt.subplots(1, len(panels), figsize=(2.6 * len(panels), 2.6 * scene.height / scene.width + 0.5), dpi=150)
-    for a, (label, im) in zip(axes, panels):
-        a.imshow(srgb_encode(tone_map(im, scene.exposure, scene.tone)), interpolation="nearest")
-        a.set_title(label, fontsize=7); a.axis("off")
-    fig.tight_layout(); fig.savefig(outdir / "shadows.png"); plt.close(fig)
-
-    lines = ["| spp (ratio) | time (s) | ratio rel. RMSE | + denoiser | plain MC at equal time (interp.) | ratio vs its limit |",
-             "|---|---|---|---|---|---|"]
-    for r0, r1, rl in zip(res["ratio"], res["ratio_denoised"], res["ratio_vs_limit"]):
-        mc = _interp_mc_at(res["mc"], r0["time_s"])
-        lines.append(f"| {r0['spp']} | {r0['time_s']:.1f} | {r0['rel_rmse']:.1%} | {r1['rel_rmse']:.1%} | "
-                     f"{'—' if mc is None else f'{mc:.1%}'} | {rl['rel_rmse']:.1%} |")
-    res["table_markdown"] = "\n".join(lines)
-    (outdir / "shadows.json").write_text(json.dumps(res, indent=1) + "\n")
-    return res["table_markdown"]
 
 
-def main(argv=None):
-    """python -m ltsd.reference.shadows [--width W --height H --out docs]: the issue-9 figures."""
-    import argparse
-
-    from ltsd.gpu.renderer import default_renderer
-    from ltsd.scene.model import load_scene
-
-    p = argparse.ArgumentParser(prog="python -m ltsd.reference.shadows")
-    p.add_argument("scene", nargs="?", default="shafts")
-    p.add_argument("--width", type=int, default=96)
-    p.add_argument("--height", type=int, default=54)
-    p.add_argument("--ref-spp", type=int, default=1024)
-    p.add_argument("--out", default="docs")
-    a = p.parse_args(argv)
-    s = load_scene(a.scene).with_overrides(width=a.width, height=a.height)
-    r = default_renderer()
-    res, imgs = shadow_study(r, s, ref_spp=a.ref_spp, progress=lambda m: print(m, flush=True))
-    print(write_figures(res, imgs, s, a.out))
-    print(f"limit vs reference: {res['limit_vs_reference']['rel_rmse']:.2%}; unshadowed LTSD vs reference: "
-          f"{res['ltsd_unshadowed']['rel_rmse']:.2%}; reference noise {res['ltsd_unshadowed']['reference_noise_rel_rmse']:.2%}")
 
 
-if __name__ == "__main__":
-    main()
 
 
-def cmd_compare_shadows(args) -> int:
-    """`ltsd compare SCENE --shadows ratio`: the ratio estimator (raw and denoised, --ratio-spp) and
-    the unshadowed LTSD against the converged shadowed MC reference (cached like `ltsd compare`)."""
-    import json
-    from pathlib import Path
-
-    from ltsd.image import atomic_write, save_image
-    from ltsd.studies.reference_runs import _sized_scene, converged_reference, error_metrics, relative_error_map, save_comparison_png
-    from ltsd.gpu.renderer import default_renderer
-
-    scene = _sized_scene(args)
-    r = default_renderer()
-    ref, se_y, info = converged_reference(r, scene, MCSettings(shadows=True), args.spp, args.batches,
-                                          use_cache=not args.no_cache, progress=True)
-    spp = int(getattr(args, "ratio_spp", None) or 16)
-    est = RatioEstimator(r, scene, depth=False)
-    est.add(spp)
-    imgs = {"ltsd_unshadowed": est.ltsd["airlight"] + est.ltsd["surface"], "ratio": est.image(),
-            "ratio_denoised": est.image(denoise=True), "mc_shadowed_reference": ref}
-    fig = {"scene": scene.source, "width": scene.width, "height": scene.height, "N": scene.N, "ref_spp": args.spp,
-           "batches": args.batches, "ratio_spp": spp, "ratio_seconds": est.elapsed, "reference": info, "errors": {}}
-    print(f"{Path(scene.source).name}: {scene.width}x{scene.height}, against shadowed MC ({args.spp} spp, {args.batches} batches)")
-    print(f"{'':32s} {'rel.RMSE':>9s} {'debiased':>9s} {'mean rel':>9s} {'p99 rel':>9s} {'ref noise':>9s}")
-    for k in ("ltsd_unshadowed", "ratio", "ratio_denoised"):
-        e = fig["errors"][k] = error_metrics(imgs[k], ref, se_y)
-        label = k if k == "ltsd_unshadowed" else f"{k} ({spp} spp)"
-        print(f"{label:32s} {e['rel_rmse']:9.2%} {e['rel_rmse_debiased']:9.2%} {e['mean_rel_error']:9.2%} "
-              f"{e['p99_rel_error']:9.2%} {e['reference_noise_rel_rmse']:9.2%}")
-    out = Path(args.out or f"compare_{Path(scene.source).stem}_shadows")
-    out.mkdir(parents=True, exist_ok=True)
-    e = fig["errors"]["ratio_denoised"]
-    save_comparison_png(out / "compare.png", [("LTSD, no shadows", imgs["ltsd_unshadowed"]), (f"ratio, {spp} spp", imgs["ratio"]),
-                                              ("ratio + denoiser", imgs["ratio_denoised"]), ("MC shadowed", ref)],
-                        relative_error_map(imgs["ratio_denoised"], ref), exposure=scene.exposure, tone=scene.tone,
-                        title=f"{Path(scene.source).stem}: ratio + denoiser rel. RMSE {e['rel_rmse']:.2%} (vs shadowed MC)")
-    for k, img in imgs.items():
-        save_image(img, out / f"{k}.npy")
-    atomic_write(out / "compare.json", lambda p: Path(p).write_text(json.dumps(fig, indent=1, default=str)))
-    print(f"wrote {out}/compare.png, compare.json and the linear images (.npy)")
-    return 0
 
 
 class ShadowProgress:

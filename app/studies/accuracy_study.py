@@ -6,12 +6,12 @@ measures it, on every shipped scene (the showcase scenes and the stress_* scenes
     python -m ltsd.studies.accuracy_study --bench "paper,T fan-rule,all switches" --frames 9   # frame times only
 
 Per scene: the two unshadowed Monte Carlo references of `ltsd compare`'s decomposition
-(ltsd.studies.reference_runs.converged_reference, same cache, same seeds): "T(A) MC" (Algorithm 1's
+(ltsd.reference.converged.converged_reference, same cache, same seeds): "T(A) MC" (Algorithm 1's
 centroid transmittance; LTSD's error against it is phase fit + quadrature) and "exact-T MC"
 (exact per-direction transmittance; the main figure). For each LTSD variant (the accuracy
 switches render.nodes / render.light_T / render.peak and N):
 - rel. RMSE (raw and debiased: the reference's own noise removed) and the 99th-percentile
-  per-pixel relative error against both references (ltsd.studies.reference_runs.error_metrics);
+  per-pixel relative error against both references (ltsd.studies.metrics.error_metrics);
 - the T(A)-attributable error as `ltsd compare` decomposes it: rel. RMSE against exact-T MC minus
   rel. RMSE against T(A) MC. For a rule other than the paper's this difference mixes signs (the
   rule moves LTSD away from the centroid-T(A) MC on purpose), so the study also reports the
@@ -74,7 +74,9 @@ def _frame_times(r, scenes: dict, frames: int) -> dict:
 def study_scene(r, name: str, width: int, height: int, spp: int, batches: int, frames: int,
                 variants=VARIANTS, progress=False, time_size=None) -> dict:
     from ltsd.reference.mc import MCSettings
-    from ltsd.studies.reference_runs import DECOMPOSITION, converged_reference, error_metrics
+    from ltsd.studies.accuracy import DECOMPOSITION
+    from ltsd.reference.converged import converged_reference
+    from ltsd.studies.metrics import error_metrics
     from ltsd.scene.model import load_scene
 
     base = load_scene(name).with_overrides(width=width, height=height)
@@ -175,7 +177,7 @@ def markdown(doc: dict) -> str:
 
 def bench(args) -> int:
     """Frame CPU time ratios to the first listed variant, interleaved frame by frame."""
-    from ltsd.studies.reference_runs import shipped_scenes
+    from ltsd.studies.accuracy import shipped_scenes
     from ltsd.gpu.renderer import default_renderer
     from ltsd.scene.model import load_scene
 
@@ -203,7 +205,7 @@ def bench(args) -> int:
 
 def main(argv=None) -> int:
     from ltsd.gpu.context import describe
-    from ltsd.studies.reference_runs import shipped_scenes
+    from ltsd.studies.accuracy import shipped_scenes
     from ltsd.gpu.renderer import default_renderer
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

@@ -33,8 +33,8 @@ def es_shader(name: str, defines: dict | None = None) -> str:
 def table_arrays(form: str) -> dict:
     """{sampler name: (float32 array (height, width, channels), uniforms)} of every table the
     LTSD pass samples, exactly as the renderer uploads them."""
-    from ltsd.maths.ltc import load_ltc
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_ltc
+    from ltsd.maths.tables import load_peak
     from ltsd.maths.tables import load_ltsd
 
     t, pk, ltc = load_ltsd(form), load_peak(), load_ltc()
@@ -44,8 +44,8 @@ def table_arrays(form: str) -> dict:
 
 
 def table_uniforms(form: str) -> dict:
-    from ltsd.maths.ltc import load_ltc
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_ltc
+    from ltsd.maths.tables import load_peak
     from ltsd.maths.tables import load_ltsd
 
     pk = load_peak()
@@ -53,7 +53,7 @@ def table_uniforms(form: str) -> dict:
 
 
 def scene_json(scene: Scene) -> dict:
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_peak
     from ltsd.gpu.renderer import pass_defines
 
     pk = load_peak()
@@ -120,24 +120,5 @@ def serve(folder: Path, port: int = 8000) -> None:
             pass
 
 
-def cmd_web(args) -> int:
-    from ltsd.cli.render import scene_from_args
-
-    scene = scene_from_args(args)
-    out = write_site(scene, Path(args.output))
-    print(f"wrote {out}/ (index.html, ltsd.js, shaders/, tables/, scene.json); open it through a web server, "
-          f"e.g. (cd {out} && python3 -m http.server)")
-    if args.serve is not None:
-        serve(out, args.serve)
-    return 0
 
 
-def register(sub):
-    from ltsd.cli.render import add_scene_options
-
-    p = sub.add_parser("web", help="write a self-contained WebGL2 page of the LTSD pass (and optionally serve it)")
-    add_scene_options(p)
-    p.add_argument("-o", "--output", required=True, help="folder to write the page into")
-    p.add_argument("--serve", nargs="?", type=int, const=8000, default=None, metavar="PORT",
-                   help="serve the folder on 127.0.0.1:PORT (default 8000) after writing it")
-    p.set_defaults(func=cmd_web)

@@ -51,8 +51,8 @@ def inscatter_glsl() -> str:
 
 def table_manifest() -> dict:
     """{name: (array (height, width, channels) float32, manifest entry)} of every shipped table."""
-    from ltsd.maths.ltc import load_ltc
-    from ltsd.maths.ltsd_peak import load_peak
+    from ltsd.maths.tables import load_ltc
+    from ltsd.maths.tables import load_peak
     from ltsd.maths.tables import load_ltsd
 
     out = {}
@@ -138,13 +138,5 @@ def load_exported(folder: Path) -> dict:
     return {name: np.fromfile(folder / m["file"], np.float32).reshape(m["shape"]) for name, m in manifest.items()}
 
 
-def cmd_export_tables(args) -> int:
-    paths = export_tables(Path(args.output))
-    print(f"wrote {len(paths)} files into {args.output}/: " + ", ".join(p.name for p in paths))
-    return 0
 
 
-def register(sub):
-    p = sub.add_parser("export-tables", help="write every lookup table (.bin + JSON manifest, .exr) and ltsd_inscatter.glsl for engines")
-    p.add_argument("-o", "--output", required=True, help="folder to write into")
-    p.set_defaults(func=cmd_export_tables)

@@ -1,0 +1,224 @@
+"""`ltsd compare`, `ltsd accuracy`, `ltsd bench --equal-time`, `ltsd export-mitsuba`: thin CLI
+layers over ltsd.studies and ltsd.reference (error measurements against Monte Carlo, SPEC §6)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+import json
+from ltsd.reference.shadows import RatioEstimator
+from ltsd.studies.accuracy import COMPARE_SIZE, PIN, TABLE, _table_meta, accuracy_markdown, compare_scene, measure_accuracy, pinned_reference_path, shipped_scenes
+from ltsd.studies.equal_time import equal_time_study, plot_equal_time
+from ltsd.studies.metrics import relative_error_map, save_comparison_png
+
+import time
+import numpy as np
+from ltsd.reference.mc import MCSettings
+
+
+def cmd_compare_shadows(args) -> int:
+    """`ltsd compare SCENE --shadows ratio`: the ratio estimator (raw and denoised, --ratio-spp) and
+    the unshadowed LTSD against the converged shadowed MC reference (cached like `ltsd compare`)."""
+    import json
+    from pathlib import Path
+
+    from ltsd.image import atomic_write, save_image
+    from ltsd.reference.converged import converged_reference
+    from ltsd.studies.metrics import error_metrics, relative_error_map, save_comparison_png
+    from ltsd.gpu.renderer import default_renderer
+
+    scene = _sized_scene(args)
+    r = default_renderer()
+    ref, se_y, info = converged_reference(r, scene, MCSettings(shadows=True), args.spp, args.batches,
+                                          use_cache=not args.no_cache, progress=True)
+    spp = int(getattr(args, "ratio_spp", None) or 16)
+    est = RatioEstimator(r, scene, depth=False)
+    est.add(spp)
+    imgs = {"ltsd_unshadowed": est.ltsd["airlight"] + est.ltsd["surface"], "ratio": est.image(),
+            "ratio_denoised": est.image(denoise=True), "mc_shadowed_reference": ref}
+    fig = {"scene": scene.source, "width": scene.width, "height": scene.height, "N": scene.N, "ref_spp": args.spp,
+           "batches": args.batches, "ratio_spp": spp, "ratio_seconds": est.elapsed, "reference": info, "errors": {}}
+    print(f"{Path(scene.source).name}: {scene.width}x{scene.height}, against shadowed MC ({args.spp} spp, {args.batches} batches)")
+    print(f"{'':32s} {'rel.RMSE':>9s} {'debiased':>9s} {'mean rel':>9s} {'p99 rel':>9s} {'ref noise':>9s}")
+    for k in ("ltsd_unshadowed", "ratio", "ratio_denoised"):
+        e = fig["errors"][k] = error_metrics(imgs[k], ref, se_y)
+        label = k if k == "ltsd_unshadowed" else f"{k} ({spp} spp)"
+        print(f"{label:32s} {e['rel_rmse']:9.2%} {e['rel_rmse_debiased']:9.2%} {e['mean_rel_error']:9.2%} "
+              f"{e['p99_rel_error']:9.2%} {e['reference_noise_rel_rmse']:9.2%}")
+    out = Path(args.out or f"compare_{Path(scene.source).stem}_shadows")
+    out.mkdir(parents=True, exist_ok=True)
+    e = fig["errors"]["ratio_denoised"]
+    save_comparison_png(out / "compare.png", [("LTSD, no shadows", imgs["ltsd_unshadowed"]), (f"ratio, {spp} spp", imgs["ratio"]),
+                                              ("ratio + denoiser", imgs["ratio_denoised"]), ("MC shadowed", ref)],
+                        relative_error_map(imgs["ratio_denoised"], ref), exposure=scene.exposure, tone=scene.tone,
+                        title=f"{Path(scene.source).stem}: ratio + denoiser rel. RMSE {e['rel_rmse']:.2%} (vs shadowed MC)")
+    for k, img in imgs.items():
+        save_image(img, out / f"{k}.npy")
+    atomic_write(out / "compare.json", lambda p: Path(p).write_text(json.dumps(fig, indent=1, default=str)))
+    print(f"wrote {out}/compare.png, compare.json and the linear images (.npy)")
+    return 0
+
+
+def _sized_scene(args, default=COMPARE_SIZE):
+    from ltsd.cli.options import scene_from_args
+
+    scene = scene_from_args(args)
+    w = args.width or default[0]
+    h = args.height or (default[1] if not args.width else max(1, round(w * scene.height / scene.width)))
+    return scene.with_overrides(width=w, height=h)
+
+
+def cmd_compare(args) -> int:
+    from ltsd.gpu.renderer import default_renderer
+
+    if getattr(args, "shadows", "none") == "ratio":  # issue 9: the ratio estimator vs shadowed MC
+        return cmd_compare_shadows(args)
+
+    scene = _sized_scene(args)
+    r = default_renderer()
+    res = compare_scene(r, scene, spp=args.spp, batches=args.batches, use_cache=not args.no_cache, progress=True)
+    fig, imgs = res["figures"], res["images"]
+    fig.update(_table_meta())
+    print(f"{Path(scene.source).name}: {scene.width}x{scene.height}, LTSD N={scene.N} (nodes {scene.nodes}, "
+          f"T(A) {scene.light_T}, peak lobes {scene.peak}), MC {args.spp} spp "
+          f"({args.batches} batches); LTSD table {fig['ltsd_table']}{' (PLACEHOLDER)' if fig['ltsd_table_placeholder'] else ''}")
+    print(f"{'LTSD against':38s} {'rel.RMSE':>9s} {'debiased':>9s} {'mean rel':>9s} {'p99 rel':>9s} {'ref noise':>9s}")
+    for key, e in fig["errors"].items():
+        print(f"{e['against']:38s} {e['rel_rmse']:9.2%} {e['rel_rmse_debiased']:9.2%} {e['mean_rel_error']:9.2%} "
+              f"{e['p99_rel_error']:9.2%} {e['reference_noise_rel_rmse']:9.2%}")
+    er = fig["errors"]
+    if "phase_fit_and_quadrature" in er:  # issue 10: the part of the error the light transmittance T(A) adds
+        fig["T_attributable_rel_rmse"] = {k: er["plus_centroid_transmittance"][k] - er["phase_fit_and_quadrature"][k]
+                                          for k in ("rel_rmse", "rel_rmse_debiased")}
+        d = fig["T_attributable_rel_rmse"]
+        print(f"{'T(A)-attributable (exact-T minus T(A) MC)':38s} {d['rel_rmse']:9.2%} {d['rel_rmse_debiased']:9.2%}")
+    out = Path(args.out or f"compare_{Path(scene.source).stem}")
+    out.mkdir(parents=True, exist_ok=True)
+    from ltsd.image import atomic_write, save_image
+
+    main_ref = imgs["plus_centroid_transmittance"]
+    panels = [(f"LTSD N={scene.N}", imgs["ltsd"]), (f"MC unshadowed, exact T ({args.spp} spp)", main_ref)]
+    if "plus_missing_shadows" in imgs:
+        panels.append(("MC shadowed", imgs["plus_missing_shadows"]))
+    e = fig["errors"]["plus_centroid_transmittance"]
+    save_comparison_png(out / "compare.png", panels, relative_error_map(imgs["ltsd"], main_ref),
+                        exposure=scene.exposure, tone=scene.tone,
+                        title=f"{Path(scene.source).stem}: rel. RMSE {e['rel_rmse']:.2%}, mean rel. {e['mean_rel_error']:.2%}, "
+                              f"p99 {e['p99_rel_error']:.1%} (vs unshadowed exact-T MC)")
+    for k, img in imgs.items():
+        save_image(img, out / f"{k}.npy")
+    atomic_write(out / "compare.json", lambda p: Path(p).write_text(json.dumps(fig, indent=1)))
+    print(f"wrote {out}/compare.png, compare.json and the linear images (.npy)")
+    return 0
+
+
+def cmd_accuracy(args) -> int:
+    from ltsd.gpu.renderer import default_renderer
+
+    r = default_renderer()
+    names = args.scenes or shipped_scenes()
+    doc = {"generated_by": "ltsd accuracy --write", "metric_definitions": __doc__.split("\n\n")[1], **_table_meta(),
+           "pin": PIN, "table": TABLE, "scenes": {}}
+    old = {}
+    if args.pin_only and args.write and Path(args.write).is_file():  # keep the table figures already there
+        old = json.loads(Path(args.write).read_text()).get("scenes", {})
+    for name in names:
+        t = time.perf_counter()
+        entry = {"pin": measure_accuracy(r, name, PIN["width"], PIN["height"], PIN["spp"], PIN["batches"], False,
+                                         not args.no_cache, keep_reference=bool(args.write))}
+        if args.write:
+            from ltsd.image import atomic_write
+
+            ref, se_y, h = entry["pin"].pop("_reference")
+            path = pinned_reference_path(args.write, name)
+            atomic_write(path, lambda p: np.savez_compressed(open(p, "wb"), mean=ref, se_y=se_y, scene_hash=h))
+        if args.pin_only and "table" in old.get(name, {}):
+            entry["table"] = old[name]["table"]
+        if not args.pin_only:
+            entry["table"] = measure_accuracy(r, name, TABLE["width"], TABLE["height"], TABLE["spp"], TABLE["batches"],
+                                              not args.no_decomposition, not args.no_cache)
+        doc["scenes"][name] = entry
+        e = entry.get("table", entry["pin"])["errors"]["plus_centroid_transmittance"]
+        print(f"{name:20s} rel.RMSE {e['rel_rmse']:7.2%}  p99 {e['p99_rel_error']:7.2%}  ({time.perf_counter() - t:.0f} s)",
+              flush=True)
+    print()
+    print(accuracy_markdown(doc))
+    if args.write:
+        from ltsd.image import atomic_write
+
+        atomic_write(args.write, lambda p: Path(p).write_text(json.dumps(doc, indent=1) + "\n"))
+        print(f"\nwrote {args.write}")
+    return 0
+
+
+def cmd_bench_equal_time(args) -> int:
+    from ltsd.gpu.context import describe
+    from ltsd.gpu.renderer import default_renderer
+
+    scene = _sized_scene(args)
+    r = default_renderer()
+    Ns = args.Ns if args.Ns != [1, 4, 16, 64] else [4, 8, 16, 32, 64]
+    res = equal_time_study(r, scene, Ns=Ns, ref_spp=getattr(args, "ref_spp", None) or 2048,
+                           frames=args.frames, mc_spp_max=args.mc_spp_max, progress=True)
+    res["renderer"] = describe(r.ctx)["renderer"]
+    print(f"{Path(scene.source).stem} {scene.width}x{scene.height}; GL renderer {res['renderer']}; reference "
+          f"{res['reference']['spp']} spp (noise {res['reference']['noise_rel_rmse']:.2%})")
+    print(f"{'N':>3s} {'LTSD ms':>9s} {'LTSD err':>9s} {'MC spp':>7s} {'MC ms':>8s} {'MC err':>8s} {'ratio':>6s} {'MC s to LTSD err':>17s}")
+    for row in res["equal_time"]:
+        print(f"{row['N']:3d} {1000 * row['ltsd_seconds']:9.1f} {row['ltsd']['rel_rmse_debiased']:9.2%} {row['mc_spp']:7d} "
+              f"{1000 * row['mc_seconds']:8.1f} {row['mc']['rel_rmse_debiased']:8.2%} {row['error_ratio_mc_over_ltsd']:6.2f} "
+              f"{row['mc_seconds_to_ltsd_error']:17.3g}")
+    from ltsd.image import atomic_write
+
+    stem = Path(args.json).with_suffix("") if args.json and args.json != "bench.json" else Path(f"equal_time_{Path(scene.source).stem}")
+    atomic_write(f"{stem}.json", lambda p: Path(p).write_text(json.dumps(res, indent=1)))
+    plot_equal_time(res, f"{stem}.png")
+    print(f"wrote {stem}.json and {stem}.png")
+    return 0
+
+
+def cmd_export_mitsuba(args) -> int:
+    from ltsd.cli.options import scene_from_args
+    from ltsd.reference.mitsuba_export import export_scene
+
+    scene = scene_from_args(args)
+    out = Path(args.output or f"mitsuba_{Path(scene.source).stem}")
+    xml = export_scene(scene, out, spp=args.spp or 256, diffuse_only=True)
+    print(f"wrote {xml} (+ light meshes); render with: mitsuba -m scalar_rgb {xml}  (or ltsd.reference.mitsuba_export.render_mitsuba)")
+    return 0
+
+
+def register(sub):
+    from ltsd.cli.options import add_scene_options
+
+    c = sub.add_parser("compare", help="LTSD against the converged Monte Carlo reference: error figures, "
+                                       "error decomposition, side-by-side PNG with an error map")
+    add_scene_options(c)
+    c.add_argument("--spp", type=int, default=1024, help="reference samples per pixel (default 1024)")
+    c.add_argument("--batches", type=int, default=8, help="independent reference batches (standard errors)")
+    c.add_argument("--out", help="output folder (default compare_<scene>)")
+    c.add_argument("--no-cache", action="store_true", help="re-render the references even if cached")
+    c.add_argument("--shadows", default="none", choices=("none", "ratio"),
+                   help="ratio: the shadow ratio estimator (ltsd.reference.shadows) against the shadowed MC reference")
+    c.add_argument("--ratio-spp", type=int, default=16, help="--shadows ratio: MC samples per pixel of the ratio estimator")
+    c.set_defaults(func=cmd_compare)
+
+    a = sub.add_parser("accuracy", help="the README accuracy table: LTSD (N=32) vs the MC reference on every shipped scene")
+    a.add_argument("scenes", nargs="*", help="scene names (default: every shipped scene)")
+    a.add_argument("--write", help="write the figures as JSON here, and the small references next to it in "
+                                   "<name>_refs/ (docs/accuracy.json is what the tests pin)")
+    a.add_argument("--pin-only", action="store_true", help="only the small figures the tests re-measure")
+    a.add_argument("--no-cache", action="store_true")
+    a.add_argument("--no-decomposition", action="store_true",
+                   help="table: only the unshadowed exact-T reference (a third of the time)")
+    a.set_defaults(func=cmd_accuracy)
+
+    b = sub.choices.get("bench")  # `ltsd bench --equal-time` (defined in ltsd.cli.render) takes one more option
+    if b is not None:
+        b.add_argument("--ref-spp", type=int, help="--equal-time: samples per pixel of the converged reference (default 2048)")
+        b.add_argument("--mc-spp-max", type=int, default=256, help="--equal-time: longest MC run of the error-time curve (spp)")
+
+    e = sub.add_parser("export-mitsuba", help="write the scene as a Mitsuba 3 XML scene (single scattering)")
+    add_scene_options(e)
+    e.add_argument("-o", "--output", help="output folder (default mitsuba_<scene>)")
+    e.add_argument("--spp", type=int, help="sample count written into the XML (default 256)")
+    e.set_defaults(func=cmd_export_mitsuba)

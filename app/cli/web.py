@@ -1,0 +1,30 @@
+"""`ltsd web`: write the WebGL2 page (ltsd.web) and optionally serve it."""
+
+from __future__ import annotations
+
+from ltsd.web import serve, write_site
+
+from pathlib import Path
+
+
+def cmd_web(args) -> int:
+    from ltsd.cli.options import scene_from_args
+
+    scene = scene_from_args(args)
+    out = write_site(scene, Path(args.output))
+    print(f"wrote {out}/ (index.html, ltsd.js, shaders/, tables/, scene.json); open it through a web server, "
+          f"e.g. (cd {out} && python3 -m http.server)")
+    if args.serve is not None:
+        serve(out, args.serve)
+    return 0
+
+
+def register(sub):
+    from ltsd.cli.options import add_scene_options
+
+    p = sub.add_parser("web", help="write a self-contained WebGL2 page of the LTSD pass (and optionally serve it)")
+    add_scene_options(p)
+    p.add_argument("-o", "--output", required=True, help="folder to write the page into")
+    p.add_argument("--serve", nargs="?", type=int, const=8000, default=None, metavar="PORT",
+                   help="serve the folder on 127.0.0.1:PORT (default 8000) after writing it")
+    p.set_defaults(func=cmd_web)
