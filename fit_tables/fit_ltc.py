@@ -31,7 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from ltsd import __version__
+from ltsd.maths import brdf as B
 from ltsd.maths import ltc as L
+from ltsd.reference import ggx_cubature as C
 from ltsd.maths import tables as T
 
 GENERATOR = "ltsd.fit_tables.fit_ltc"
@@ -90,18 +92,18 @@ class Node:
     def __init__(self, cos_theta_v, roughness, n_samples, metric="hellinger"):
         if metric not in METRICS:
             raise ValueError(f"metric must be one of {METRICS}")
-        self.c = max(float(cos_theta_v), L.COS_MIN)
+        self.c = max(float(cos_theta_v), B.COS_MIN)
         self.r = float(roughness)
-        self.alpha = a = float(L.ggx_alpha(roughness))
+        self.alpha = a = float(B.ggx_alpha(roughness))
         self.a2 = a * a
-        self.v = L.view_vector(self.c)
-        self.A, self.B, self.mean = L.directional_moments(self.c, roughness)
-        self.lam_v = float(L.ggx_lambda(self.c, a))
+        self.v = B.view_vector(self.c)
+        self.A, self.B, self.mean = C.directional_moments(self.c, roughness)
+        self.lam_v = float(B.ggx_lambda(self.c, a))
         self.g1 = 1.0 / (1.0 + self.lam_v)
         self.metric = metric
         u = fibonacci_points(n_samples)
         self.n = n_samples
-        lb, _ = L.sample_vndf(u, self.v, a)
+        lb, _ = B.sample_vndf(u, self.v, a)
         z = u[:, 0]  # uniform directions on H
         s = np.sqrt(np.maximum(0.0, 1.0 - z * z))
         lu = np.stack([s * np.cos(2 * np.pi * u[:, 1]), s * np.sin(2 * np.pi * u[:, 1]), z], -1)
@@ -212,12 +214,12 @@ def fit_table(size=64, settings=None, metric="hellinger", progress=True):
             node = Node(c_axis[j], r_axis[i], settings["n_samples"], metric)
             cands = []
             if i < size - 1:
-                shift = np.log(node.alpha / float(L.ggx_alpha(r_axis[i + 1])))
+                shift = np.log(node.alpha / float(B.ggx_alpha(r_axis[i + 1])))
                 cands.append(xs[i + 1, j] + np.array([shift, shift, 0.0, 0.0]))
             if j > 0:
                 cands.append(xs[i, j - 1].copy())
                 # toward grazing the lobe narrows across the plane of incidence ~ cos theta_v
-                cands.append(xs[i, j - 1] + np.array([0.0, np.log(node.c / max(c_axis[j - 1], L.COS_MIN)), 0.0, 0.0]))
+                cands.append(xs[i, j - 1] + np.array([0.0, np.log(node.c / max(c_axis[j - 1], B.COS_MIN)), 0.0, 0.0]))
             if not cands:
                 cands.append(initial_guess(node))
             iso = j == 0
@@ -252,7 +254,7 @@ def build_table(arrays, info, size, settings, metric):
         grid=dict(
             axes=["roughness", "s = sqrt(1 - cos_theta_v)"], shape=[size, size],
             roughness=[0.0, 1.0], s=[0.0, 1.0], spacing="uniform in both; texel-centre bilinear, clamped",
-            alpha="max(roughness^2, %g)" % L.ALPHA_MIN, cos_min=L.COS_MIN,
+            alpha="max(roughness^2, %g)" % B.GGX_ALPHA_MIN, cos_min=B.COS_MIN,
             texture="x = roughness (width), y = s (height)"),
         parameterization=dict(
             minv="(a, b, c, d): M^-1 = [[a, 0, b], [0, 1, 0], [c, 0, d]] (normalised: entry (1,1) = 1)",

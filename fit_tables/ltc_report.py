@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ltsd.maths import ltc as L
+
+from ltsd.reference import ggx_cubature as C
 from ltsd.maths import tables as T
 from . import ltc_validate as V
 
@@ -36,7 +37,7 @@ def brute_force_albedo(cos_theta_v, roughness, f0=None, rtol=1e-7):
     c = np.atleast_1d(np.asarray(cos_theta_v, dtype=np.float64))
     r = np.atleast_1d(np.asarray(roughness, dtype=np.float64))
     polys = [P for _ in range(len(c)) for P in CUBE]
-    vals = L.ggx_polygon_reference(polys, np.repeat(c, 5), np.repeat(r, 5), f0=f0, rtol=rtol,
+    vals = C.ggx_polygon_reference(polys, np.repeat(c, 5), np.repeat(r, 5), f0=f0, rtol=rtol,
                                    groups=np.repeat(np.arange(len(c)), 5))
     return vals.reshape(-1, 5).sum(1)
 
@@ -125,7 +126,7 @@ def main(argv=None) -> int:
             r, c = table.roughness[i], cos[j]
             lobe = V.lobe_family(c, r, count=args.lobe_count)
             for name, fam in (("lobe", lobe), ("uni", uni)):
-                ref = L.ggx_polygon_reference(fam, c, r)
+                ref = C.ggx_polygon_reference(fam, c, r)
                 appr = V.closed_form(fam, c, r, table=table)
                 leak += int(np.sum((ref == 0) & (appr != 0)))
                 e = V.relative_errors(appr, ref)

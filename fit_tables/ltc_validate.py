@@ -20,7 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ltsd.maths import brdf as B
 from ltsd.maths import ltc as L
+from ltsd.reference import ggx_cubature as C
 
 UNIFORM_SEED = 20250614
 LOBE_SEED = 20250615
@@ -78,12 +80,12 @@ def uniform_family(seed=UNIFORM_SEED, count=FAMILY_COUNT):
 def lobe_family(cos_theta_v, roughness, seed=LOBE_SEED, count=FAMILY_COUNT):
     """Quads centred on directions drawn from the node's f_r cos lobe (1 in 4 straddling)."""
     rng = np.random.default_rng(seed)
-    v = L.view_vector(max(float(cos_theta_v), L.COS_MIN))
-    alpha = float(L.ggx_alpha(roughness))
+    v = B.view_vector(max(float(cos_theta_v), B.COS_MIN))
+    alpha = float(B.ggx_alpha(roughness))
     out = []
     for i in range(count):
         while True:  # rejection of the (weight-0) directions below the horizon, same random stream
-            l, w = L.sample_vndf(rng.uniform(0.0, 1.0, 2), v, alpha)
+            l, w = B.sample_vndf(rng.uniform(0.0, 1.0, 2), v, alpha)
             if w > 0:
                 break
         d = l / np.linalg.norm(l)
@@ -97,7 +99,7 @@ def closed_form(quads, cos_theta_v, roughness, table=None, minv=None):
     """Closed-form integrals: through the table lookup (ggx_polygon_integral), or, with `minv`
     ((4,) params), the fitted LTC of the node itself with the node's exact albedo."""
     if minv is not None:
-        A = L.directional_moments(cos_theta_v, roughness)[0]
+        A = C.directional_moments(cos_theta_v, roughness)[0]
         hs = L.horizon_share(minv)
         return np.array([A * L.ltc_evaluate(P, minv) / hs for P in quads])
     return np.array([L.ggx_polygon_integral(P, cos_theta_v, roughness, table=table) for P in quads])

@@ -15,7 +15,9 @@ float32 method).
 import numpy as np
 import pytest
 
+from ltsd.maths import brdf as B
 from ltsd.maths import ltc as L
+from ltsd.reference import ggx_cubature as C
 from ltsd.maths import tables as T
 from ltsd.maths import polygon as pg
 from ltsd.gpu.compute import run_kernel
@@ -47,7 +49,7 @@ def test_ggx_normalisation_and_smith():
     for alpha in (0.01, 0.05, 0.3, 1.0):
         def f(t):
             h = np.array([[np.sin(t), 0.0, np.cos(t)]])
-            return 2 * np.pi * L.ggx_d(h, alpha)[0] * np.cos(t) * np.sin(t)
+            return 2 * np.pi * B.ggx_d(h, alpha)[0] * np.cos(t) * np.sin(t)
         val = quad(f, 0, np.pi / 2, points=[alpha, 3 * alpha], limit=200, epsabs=1e-13, epsrel=1e-11)[0]
         assert abs(val - 1) < 1e-8
     # Lambda against its textbook form; G2 height-correlated
@@ -55,15 +57,15 @@ def test_ggx_normalisation_and_smith():
     a = 0.4
     tan2 = (1 - c * c) / (c * c)
     lam = (np.sqrt(1 + a * a * tan2) - 1) / 2
-    assert np.allclose(L.ggx_lambda(c, a), lam, rtol=1e-12)
-    assert np.allclose(L.ggx_g2(c[:, None], c[None, :], a), 1 / (1 + lam[:, None] + lam[None, :]), rtol=1e-12)
-    assert L.ggx_g2(0.5, -0.1, a) == 0.0
+    assert np.allclose(B.ggx_lambda(c, a), lam, rtol=1e-12)
+    assert np.allclose(B.ggx_g2(c[:, None], c[None, :], a), 1 / (1 + lam[:, None] + lam[None, :]), rtol=1e-12)
+    assert B.ggx_g2(0.5, -0.1, a) == 0.0
 
 
 def test_reference_quadrature_against_analytic_cosine():
     """The cubature that ggx_polygon_reference uses, on the cosine lobe, whose integral is E."""
     P = polygon_family(seed=31, count=400) + degenerate_polygons()
-    I = L.integrate_polygons(P, lambda idx: (lambda l: np.maximum(l[..., 2], 0.0) / np.pi), np.tile([0, 0, 1.0], (len(P), 1)))
+    I = C.integrate_polygons(P, lambda idx: (lambda l: np.maximum(l[..., 2], 0.0) / np.pi), np.tile([0, 0, 1.0], (len(P), 1)))
     E = np.array([pg.form_factor(p) for p in P])
     big = E > 1e-9
     rel = np.abs(I[big] - E[big]) / E[big]
@@ -76,7 +78,7 @@ def test_reference_albedo_two_independent_methods():
     rs = np.array([0.0, 0.05, 0.3, 0.6, 1.0])
     cs = np.array([0.001, 0.02, 0.2, 0.6, 1.0])
     cube = brute_force_albedo(np.repeat(cs, len(rs)), np.tile(rs, len(cs)), rtol=1e-7)
-    vndf = np.array([L.directional_moments(c, r)[0] for c in cs for r in rs])
+    vndf = np.array([C.directional_moments(c, r)[0] for c in cs for r in rs])
     rel = np.abs(cube - vndf) / cube
     print(f"\nalbedo: cubature vs VNDF quadrature max rel {rel.max():.1e}")
     assert rel.max() < 1e-4
@@ -126,7 +128,7 @@ def region_errors(table):
     out = []
     for r, c in _region_nodes(table):
         fam = V.lobe_family(c, r, count=64)
-        ref = L.ggx_polygon_reference(fam, c, r)
+        ref = C.ggx_polygon_reference(fam, c, r)
         appr = V.closed_form(fam, c, r, table=table)
         assert np.all(appr[ref == 0] == 0)  # wholly below the horizon: exactly dark
         e = V.relative_errors(appr, ref)
@@ -214,7 +216,7 @@ def test_one_sided(table):
     minv = table.lookup(0.7, 0.4)[0]
     assert L.ltc_evaluate(facing, minv, False) > 0 and L.ltc_evaluate(P, minv, False) == 0.0
     assert L.ltc_evaluate(P, minv, True) == L.ltc_evaluate(facing, minv, True)
-    assert L.ggx_polygon_reference(P, 0.7, 0.4, two_sided=False) == 0.0
+    assert C.ggx_polygon_reference(P, 0.7, 0.4, two_sided=False) == 0.0
 
 
 # ---------------------------------------------------------------------------------------------
