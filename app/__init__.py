@@ -9,7 +9,7 @@ __version__ = "0.1.0"
 
 def load_scene(path=None):
     """Read and validate a scene file (path or shipped scene name; None = the default scene)."""
-    from ltsd.scene.model import load_scene as _load
+    from ltsd.scene import load_scene as _load
 
     return _load(path)
 
@@ -21,7 +21,7 @@ def render(scene=None, method="ltsd", spp=None, **overrides):
     overrides: width, height, N, g, exposure, tone, form, mode, or dotted TOML keys as in
     `ltsd render --set` (e.g. **{"medium.sigma_s": 0.2})."""
     from ltsd.reference.methods import render_with_method
-    from ltsd.scene.model import Scene
+    from ltsd.scene import Scene
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)

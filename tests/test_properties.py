@@ -215,7 +215,8 @@ def scenes(draw, g_max):
             L["rect"] = {"center": centre.tolist(), "size": [size, size * draw(st.floats(0.2, 1.0))], "normal": normal.tolist()}
         lights.append(L)
     # ---- the camera
-    from ltsd.scene import _parse_light, _V  # the validated polygon of light 0
+    from ltsd.scene.model import _parse_light
+    from ltsd.scene.validate import _V  # the validated polygon of light 0
 
     try:
         V0 = _parse_light(lights[0], _V("<gen>")).vertices

@@ -65,7 +65,7 @@ def _registrars():
 
 def _show_warning(message, category, filename, lineno, file=None, line=None, _default=None):
     """Warnings about the user's input (ltsd.scene.GClampWarning, ...) as one plain line."""
-    from ltsd.scene.model import GClampWarning
+    from ltsd.scene import GClampWarning
 
     if issubclass(category, GClampWarning):
         print(f"ltsd: warning: {message}", file=sys.stderr if file is None else file)
@@ -90,7 +90,7 @@ def main(argv=None) -> int:
         if args.debug:
             raise
         from ltsd.gpu.context import GLContextError
-        from ltsd.scene.model import SceneError
+        from ltsd.scene import SceneError
         from ltsd.maths.tables import TableError
 
         if isinstance(exc, (UserError, SceneError, TableError)):  # bad input: exit 2

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import tomllib
 from ltsd.errors import UserError
-from ltsd.scene.model import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
+from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 
 
 # scene keys that have their own command-line option (add_scene_options)
@@ -28,7 +28,7 @@ def parse_set(items) -> dict:
 
 
 def scene_from_args(args):
-    from ltsd.scene.model import SceneError, load_scene
+    from ltsd.scene import SceneError, load_scene
 
     overrides = parse_set(getattr(args, "set", None))
     for name in SCENE_OPTIONS:

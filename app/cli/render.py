@@ -95,7 +95,7 @@ def cmd_bench(args) -> int:
     w, h = args.width or 640, args.height or 360
     if args.airlight_study:
         from ltsd.studies.performance import airlight_scale_study
-        from ltsd.scene.model import scenes_dir
+        from ltsd.scene import scenes_dir
 
         names = args.scenes or sorted(p.stem for p in scenes_dir().glob("*.toml"))
         print(f"render.airlight_scale 2 and 4 vs 1: {w}x{h}, N = {args.Ns[0]}, each scene's own accuracy switches")

@@ -28,7 +28,7 @@ def cmd_view(args) -> int:
         import imgui_bundle  # noqa: F401
     except ImportError as exc:
         raise UserError(f"ltsd view needs the viewer extra ({exc.name} is missing): pip install 'ltsd[viewer]'") from None
-    from ltsd.scene.model import SceneError
+    from ltsd.scene import SceneError
 
     try:
         v = Viewer(args.scene, overrides=overrides, size=size, scale=args.scale, panel=not args.no_panel,

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ltsd.gpu.context import create_context, describe
-from ltsd.scene.model import MAX_LIGHTS, MAX_OBJECTS, MODES, OBJECT_TYPES, Scene, check_g_range, check_image_size
+from ltsd.scene import MAX_LIGHTS, MAX_OBJECTS, MODES, OBJECT_TYPES, Scene, check_g_range, check_image_size
 from ltsd.scene.pack import camera_uniforms, pack_scene_block
 from ltsd.gpu.shaders import Source, build_program, compose, read_glsl
 from ltsd.maths.tables import load_ltc, load_ltsd
@@ -142,7 +142,7 @@ class Renderer:
         """Uniforms of the LTSD pass; the accuracy switches (issue 10) default to the scene's
         render.nodes / render.light_T / render.peak."""
         from ltsd.maths.airlight import options, uses_peak_table
-        from ltsd.scene.model import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
+        from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 
         # issue 8: |g| beyond the table's g_max is clamped by ltsd_fetch; say so (GClampWarning)
         check_g_range(scene, load_ltsd(scene.form).g_max)
@@ -213,7 +213,7 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
     the air-light loop unrolled over the lights with each one's own vertex count. The web page
     (ltsd.web, ltsd.js) follows the same rules."""
     from ltsd.maths.airlight import options, uses_peak_table
-    from ltsd.scene.model import LIGHT_TRANSMITTANCE, NODES
+    from ltsd.scene import LIGHT_TRANSMITTANCE, NODES
 
     nodes, light_T, peak = options(scene, nodes, light_T, peak)
     lobe2 = 0

@@ -9,7 +9,7 @@ import numpy as np
 from ltsd.maths import raycast as rc
 from ltsd.maths.ltsd import ltsd_integral_local
 from ltsd.maths.polygon import local_frame, vector_form_factor
-from ltsd.scene.model import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES, Scene  # noqa: F401  (the switches' names)
+from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES, Scene  # noqa: F401  (the switches' names)
 from ltsd.scene.pack import camera_ray
 from ltsd.maths.tables import load_ltsd
 

@@ -65,7 +65,7 @@ def ltsd_integral(P, params_or_wo, g=None, form: str = "affine", peak: str | Non
     if g is None or isinstance(g, str):
         return ltsd_integral_local(P, params_or_wo, g if isinstance(g, str) else form)
     from ltsd.maths.polygon import to_local
-    from ltsd.scene.model import ACCURACY_DEFAULTS, PEAK_LOBES
+    from ltsd.scene import ACCURACY_DEFAULTS, PEAK_LOBES
 
     peak = ACCURACY_DEFAULTS["peak"] if peak is None else peak
     if peak not in PEAK_LOBES:

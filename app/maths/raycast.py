@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ltsd.scene.model import Scene
+from ltsd.scene import Scene
 
 
 @dataclass

@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ltsd.scene.model import MODES, Scene
+from ltsd.scene import MODES, Scene
 
 TECHNIQUES = {"equiangular": 1, "transmittance": 2, "direction": 4}
 DIR_SAMPLERS = {"none": 0, "hg": 1, "ltsd": 2}

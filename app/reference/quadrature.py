@@ -25,7 +25,7 @@ from ltsd.maths import raycast as rc
 from ltsd.maths.brdf import brdf_cos
 from ltsd.maths.phase import hg
 from ltsd.maths.polygon import local_frame
-from ltsd.scene.model import Scene
+from ltsd.scene import Scene
 from ltsd.scene.pack import camera_ray
 
 RAY_EPS = 1e-4  # shadow rays start and end this far from their ends (as glsl/mc_main.frag)

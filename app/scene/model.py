@@ -26,44 +26,22 @@ Decisions (issue 8):
 
 from __future__ import annotations
 
+from ltsd.scene.checks import _check_camera_clearance, _check_float32, _parse_polygon
+from ltsd.scene.limits import FORMS, TONE_CURVES, ACCURACY_DEFAULTS, AIRLIGHT_SCALES, LIGHT_TRANSMITTANCE, MAX_IMAGE_DIM, MAX_LIGHTS, MAX_OBJECTS, MODES, NODES, N_MAX, OBJECT_TYPES, PEAK_LOBES, SIZE_MAX
+from ltsd.scene.validate import SceneError, _V, _show
+
 import copy
-import difflib
-import math
 import tomllib
-import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-MAX_LIGHTS = 8
-MAX_LIGHT_VERTS = 8  # the shader's POLY_MAX - 1 (clipping adds one vertex)
-MAX_OBJECTS = 32
-N_MAX = 1024
-COORD_MAX = 1e6  # |coordinate| bound for positions and vertices (float32: ~0.06 units of rounding there)
-SIZE_MAX = 1e6   # bound for sizes and radii
-MAX_IMAGE_DIM = 65536  # static bound; the GL implementation's limits are checked by check_image_size
-CAMERA_CLEARANCE = 1e-5  # relative distance a camera keeps from lights and surfaces
-F32_AREA_TOL = 1e-3  # relative change of a light's area under float32 rounding of its vertices
-MODES = ("full", "airlight", "surface")
-FORMS = ("affine", "paper")
-# accuracy switches (issue 10; docs/accuracy.md): the first value of each is the paper's rule
-NODES = ("uniform", "equiangular", "mis")                     # render.nodes
-LIGHT_TRANSMITTANCE = ("centroid", "mean-direction", "fan-rule")  # render.light_T
-PEAK_LOBES = ("one", "two")                                   # render.peak (affine form only)
-ACCURACY_DEFAULTS = {"nodes": "equiangular", "light_T": "fan-rule", "peak": "two"}  # docs/accuracy.md
-AIRLIGHT_SCALES = (1, 2, 4)  # render.airlight_scale: the air-light at 1/s resolution (docs/performance.md)
-TONE_CURVES = ("linear", "reinhard", "aces")
-OBJECT_TYPES = ("plane", "rectangle", "box", "sphere")
 
 
-class SceneError(ValueError):
-    """Bad scene input; the message names the file, key path, value and the allowed range."""
 
 
-class GClampWarning(UserWarning):
-    """The scene's g lies beyond the LTSD table's g_max; the table lookup clamps it."""
 
 
 def scenes_dir() -> Path:
@@ -90,100 +68,8 @@ def resolve_scene_path(name) -> Path:
 
 # --------------------------------------------------------------------------- validation helpers
 
-class _V:
-    """Validation context: the file name and a key path, for messages."""
-
-    def __init__(self, source: str, path: str = ""):
-        self.source, self.path = source, path
-
-    def at(self, key) -> "_V":
-        if isinstance(key, int):
-            return _V(self.source, f"{self.path}[{key}]")
-        return _V(self.source, f"{self.path}.{key}" if self.path else str(key))
-
-    def fail(self, msg: str):
-        raise SceneError(f"{self.source}: {self.path or '<top level>'}: {msg}")
-
-    def table(self, d, allowed: dict) -> dict:
-        """Check a TOML table: a dict whose keys are known. allowed: key -> required?"""
-        if not isinstance(d, dict):
-            self.fail(f"expected a table, got {_show(d)}")
-        for k in d:
-            if k not in allowed:
-                close = difflib.get_close_matches(k, list(allowed), n=1)
-                hint = f" (did you mean {close[0]!r}?)" if close else ""
-                self.at(k).fail(f"unknown key{hint}; allowed keys: {', '.join(sorted(allowed))}")
-        for k, req in allowed.items():
-            if req and k not in d:
-                self.at(k).fail(f"missing required key; required keys here: {', '.join(sorted(a for a, r in allowed.items() if r))}")
-        return d
-
-    def number(self, x, lo=-math.inf, hi=math.inf, *, lo_open=False, hi_open=False) -> float:
-        rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
-        if isinstance(x, bool) or not isinstance(x, (int, float)):
-            self.fail(f"expected a number, got {_show(x)}; allowed {rng}")
-        try:
-            xf = float(x)
-        except OverflowError:  # TOML integers have no size limit
-            self.fail(f"{_show(x)} is too large for a floating-point number; allowed {rng}")
-        if not math.isfinite(xf):
-            self.fail(f"must be a finite number, got {xf}; allowed {rng}")
-        if xf < lo or xf > hi or (lo_open and xf == lo) or (hi_open and xf == hi):
-            self.fail(f"{xf:g} is out of range; allowed {rng}")
-        return xf
-
-    def integer(self, x, lo, hi) -> int:
-        if isinstance(x, bool) or not isinstance(x, int):
-            self.fail(f"expected an integer, got {_show(x)}")
-        if not lo <= x <= hi:
-            self.fail(f"{x} is out of range; allowed [{lo}, {hi}]")
-        return int(x)
-
-    def vec3(self, x, lo=-math.inf, hi=math.inf, *, scalar_ok=False) -> np.ndarray:
-        if scalar_ok and isinstance(x, (int, float)) and not isinstance(x, bool):
-            return np.full(3, self.number(x, lo, hi))
-        if not isinstance(x, list) or len(x) != 3:
-            self.fail(f"expected a list of 3 numbers{' or one number' if scalar_ok else ''}, got {_show(x)}")
-        return np.array([self.at(i).number(v, lo, hi) for i, v in enumerate(x)])
-
-    def point(self, x) -> np.ndarray:
-        """A position: 3 numbers within +-COORD_MAX (float32 keeps them meaningful)."""
-        return self.vec3(x, -COORD_MAX, COORD_MAX)
-
-    def required(self, d: dict, key: str):
-        if key not in d:
-            self.at(key).fail("missing required key")
-        return d[key]
-
-    def string(self, x) -> str:
-        if not isinstance(x, str):
-            self.fail(f"expected a string, got {_show(x)}")
-        return x
-
-    def choice(self, x, options) -> str:
-        if not isinstance(x, str) or x not in options:
-            close = difflib.get_close_matches(str(x), options, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            self.fail(f"{_show(x)} is not allowed{hint}; choose one of {', '.join(options)}")
-        return x
-
-    def boolean(self, x) -> bool:
-        if not isinstance(x, bool):
-            self.fail(f"expected true or false, got {_show(x)}")
-        return x
-
-    def unit(self, x) -> np.ndarray:
-        v = self.vec3(x)
-        m = np.abs(v).max()
-        if m == 0.0:
-            self.fail(f"direction must be non-zero, got {_show(x)}")
-        v = v / m  # scale first: |v| of [1e300, 1e300, 0] would overflow
-        return v / np.linalg.norm(v)
 
 
-def _show(x) -> str:
-    s = repr(x)
-    return s if len(s) <= 60 else s[:57] + "..."
 
 
 # --------------------------------------------------------------------------- scene objects
@@ -479,61 +365,10 @@ def _parse_light(d, v: _V) -> Light:
     return Light(verts, color * intensity, v.at("two_sided").boolean(d.get("two_sided", False)))
 
 
-def _parse_polygon(x, v: _V) -> np.ndarray:
-    if not isinstance(x, list) or not 3 <= len(x) <= MAX_LIGHT_VERTS:
-        v.fail(f"expected a list of 3 to {MAX_LIGHT_VERTS} vertices [x, y, z], got {_show(x)}")
-    P = np.array([v.at(i).point(p) for i, p in enumerate(x)])
-    C = P - P.mean(0)
-    scale = max(np.abs(C).max(), 1e-300)
-    sv, basis = np.linalg.svd(C)[1:]  # best-fit plane: normal = basis[2]
-    if sv[1] <= 1e-9 * scale:
-        v.fail("polygon has zero area (collinear or repeated vertices)")
-    off = np.abs(C @ basis[2]).max()
-    if off > 1e-4 * scale:
-        v.fail(f"polygon is not planar (a vertex is {off:.3g} off its plane; allowed 1e-4 of its size)")
-    A = _area_vector(P)  # right-hand-rule area vector: the emitting side
-    if abs(A @ basis[2]) <= 1e-9 * scale * scale:  # spans a plane, yet its parts' areas cancel (a bow tie)
-        v.fail("polygon is self-intersecting (the signed areas of its parts cancel): "
-               "give vertices of a convex polygon in order")
-    n = A / np.linalg.norm(A)
-    k = len(P)
-    for i in range(k):
-        e0, e1 = P[(i + 1) % k] - P[i], P[(i + 2) % k] - P[(i + 1) % k]
-        if np.dot(np.cross(e0, e1), n) < -1e-9 * scale * scale:
-            v.fail(f"polygon is not convex (turns the other way at vertex {(i + 1) % k}); "
-                   "give vertices of a convex polygon in order")
-        if np.linalg.norm(e0) <= 1e-9 * scale:
-            v.at(i).fail("repeated vertex (zero-length edge)")
-    # Turning one way everywhere does not make a polygon convex: a star (pentagram) does too,
-    # winding around its centre twice. The turning angles of a simple convex polygon sum to 2 pi.
-    E = np.roll(P, -1, axis=0) - P
-    E1 = np.roll(E, -1, axis=0)
-    turn = np.arctan2(np.cross(E, E1) @ n, np.einsum("ij,ij->i", E, E1)).sum()
-    winding = int(round(turn / (2 * np.pi)))
-    if winding != 1:
-        v.fail(f"polygon is self-intersecting (its outline winds around {winding} times; allowed 1): "
-               "give vertices of a convex polygon in order")
-    _check_float32(P, v)
-    return P
 
 
-def _area_vector(P) -> np.ndarray:
-    E = P[1:] - P[0]
-    return 0.5 * np.sum(np.cross(E[:-1], E[1:]), axis=0)
 
 
-def _check_float32(P, v: _V) -> None:
-    """The shader stores vertices as float32: refuse a light that this rounding distorts
-    (a tiny light far from the world origin collapses to a sliver or a point)."""
-    a64 = np.linalg.norm(_area_vector(P))
-    a32 = np.linalg.norm(_area_vector(P.astype(np.float32).astype(np.float64)))
-    change = abs(a32 - a64) / a64
-    if change > F32_AREA_TOL:
-        size = np.sqrt(a64)
-        dist = np.abs(P).max()
-        v.fail(f"light of size {size:.3g} at distance {dist:.3g} from the world origin is too small for "
-               f"float32 vertices (its area changes by {100 * change:.2g}% when rounded; allowed "
-               f"{100 * F32_AREA_TOL:g}%): enlarge it or move the scene closer to the origin")
 
 
 def _parse_material(d, v: _V) -> Material:
@@ -605,75 +440,11 @@ def _parse_object(d, v: _V, materials: dict) -> Object:
 
 # --------------------------------------------------------------------------- checks needing the renderer
 
-def check_image_size(scene: Scene, max_texture_size, max_viewport_dims, width=None, height=None) -> None:
-    """Refuse an image the GL implementation cannot hold, before anything is allocated.
-
-    The render target is one float texture of the image size, drawn with a viewport of that
-    size: both GL_MAX_TEXTURE_SIZE and GL_MAX_VIEWPORT_DIMS bound it (see ltsd.gpu.context.describe)."""
-    width = scene.width if width is None else width
-    height = scene.height if height is None else height
-    lim_w = lim_h = int(max_texture_size) if max_texture_size else MAX_IMAGE_DIM
-    if max_viewport_dims:
-        lim_w, lim_h = min(lim_w, int(max_viewport_dims[0])), min(lim_h, int(max_viewport_dims[1]))
-    for key, value, lim in (("render.width", width, lim_w), ("render.height", height, lim_h)):
-        if value > lim:
-            raise SceneError(
-                f"{scene.source}: {key}: {value} exceeds this OpenGL implementation's limit "
-                f"(GL_MAX_TEXTURE_SIZE {max_texture_size}, GL_MAX_VIEWPORT_DIMS "
-                f"{tuple(max_viewport_dims) if max_viewport_dims else '?'}); allowed [1, {lim}]")
 
 
-def check_g_range(scene: Scene, g_max: float) -> bool:
-    """Warn (GClampWarning) if |g| exceeds the LTSD table's g_max: the shader's table lookup
-    clamps g to [-g_max, g_max]. Returns True if it clamps."""
-    g = scene.medium.g
-    if abs(g) <= g_max:
-        return False
-    warnings.warn(GClampWarning(
-        f"{scene.source}: medium.g: {g:g} is beyond the LTSD table's range; allowed without clamping "
-        f"[{-g_max:g}, {g_max:g}]: the LTSD lookup clamps it to {math.copysign(g_max, g):g} "
-        f"(render.form = {scene.form!r})"), stacklevel=3)
-    return True
 
 
-def _polygon_distance(P, x) -> float:
-    """Distance from point x to the convex planar polygon P (filled), in 3-D."""
-    A = _area_vector(P)
-    n = A / np.linalg.norm(A)
-    h = float(np.dot(x - P[0], n))
-    foot = x - h * n
-    E = np.roll(P, -1, axis=0) - P
-    if np.all(np.cross(E, foot - P) @ n >= 0.0):
-        return abs(h)
-    t = np.clip(np.einsum("ij,ij->i", x - P, E) / np.einsum("ij,ij->i", E, E), 0.0, 1.0)
-    return float(np.linalg.norm(P + t[:, None] * E - x, axis=1).min())
 
 
-def _surface_distance(obj, x) -> float:
-    p = obj.params
-    if obj.type == "plane":
-        return abs(float(np.dot(p["normal"], x)) - p["offset"])
-    if obj.type == "rectangle":
-        c, u, w = p["center"], p["u"], p["v"]
-        return _polygon_distance(np.array([c - u - w, c + u - w, c + u + w, c - u + w]), x)
-    if obj.type == "sphere":
-        return abs(float(np.linalg.norm(x - p["center"])) - p["radius"])
-    axes = p["axes"]  # box: rows are half-extent vectors
-    half = np.linalg.norm(axes, axis=1)
-    q = np.abs((axes / half[:, None]) @ (x - p["center"])) - half
-    outside = np.linalg.norm(np.maximum(q, 0.0))
-    return float(outside if outside > 0 else -q.max())
 
 
-def _check_camera_clearance(camera: Camera, lights, objects, v: _V) -> None:
-    x = camera.position
-    tol = CAMERA_CLEARANCE * (1.0 + float(np.abs(x).max()))
-    for kind, items, dist in (("lights", lights, lambda L: _polygon_distance(L.vertices, x)),
-                              ("objects", objects, lambda o: _surface_distance(o, x))):
-        for i, item in enumerate(items):
-            d = dist(item)
-            if d <= tol:
-                what = "light" if kind == "lights" else f"surface of a {item.type}"
-                v.fail(f"{x.tolist()} lies on {kind}[{i}] (the {what}, {d:.3g} away); allowed: at least "
-                       f"{tol:.3g} = {CAMERA_CLEARANCE:g} x (1 + |position|) from every light and surface "
-                       "(rays starting on a surface hit it or not by rounding)")

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ltsd.scene.model import MAX_LIGHT_VERTS, MAX_LIGHTS, MAX_OBJECTS, OBJECT_TYPES, Scene
+from ltsd.scene.limits import MAX_LIGHT_VERTS, MAX_LIGHTS, MAX_OBJECTS, OBJECT_TYPES
+from ltsd.scene.model import Scene
 
 # vec4 counts of each member of SceneBlock, in order (std140: vec4 arrays have a 16-byte stride)
 LAYOUT = [

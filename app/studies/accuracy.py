@@ -48,7 +48,7 @@ def compare_scene(renderer, scene, *, spp: int = 1024, batches: int = 8, use_cac
 
 def _table_meta() -> dict:
     from ltsd.maths.tables import PEAK_FILE
-    from ltsd.scene.model import ACCURACY_DEFAULTS
+    from ltsd.scene import ACCURACY_DEFAULTS
     from ltsd.maths.tables import load_ltsd
 
     t = load_ltsd("affine")
@@ -75,7 +75,7 @@ TABLE = dict(width=128, height=72, spp=512, batches=8)   # the README table
 
 
 def shipped_scenes() -> list[str]:
-    from ltsd.scene.model import scenes_dir
+    from ltsd.scene import scenes_dir
 
     return sorted(p.stem for p in scenes_dir().glob("*.toml"))
 
@@ -83,7 +83,7 @@ def shipped_scenes() -> list[str]:
 def measure_accuracy(renderer, name: str, width: int, height: int, spp: int, batches: int,
                      decomposition: bool, use_cache=True, keep_reference=False) -> dict:
     from ltsd.reference.mc import MCSettings
-    from ltsd.scene.model import load_scene
+    from ltsd.scene import load_scene
 
     scene = load_scene(name).with_overrides(width=width, height=height, N=32)
     res = compare_scene(renderer, scene, spp=spp, batches=batches, use_cache=use_cache, decomposition=decomposition)
@@ -109,7 +109,7 @@ def pinned_figures(renderer, name: str, doc: dict, json_path, **options) -> dict
     """LTSD (N = 32) at the pin size against the committed MC reference of `name`; options:
     scene overrides that the reference does not depend on (the accuracy switches render.nodes,
     .light_T, .peak)."""
-    from ltsd.scene.model import load_scene
+    from ltsd.scene import load_scene
 
     pin = doc["pin"]
     scene = load_scene(name).with_overrides(width=pin["width"], height=pin["height"], N=32, **options)

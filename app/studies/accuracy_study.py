@@ -77,7 +77,7 @@ def study_scene(r, name: str, width: int, height: int, spp: int, batches: int, f
     from ltsd.studies.accuracy import DECOMPOSITION
     from ltsd.reference.converged import converged_reference
     from ltsd.studies.metrics import error_metrics
-    from ltsd.scene.model import load_scene
+    from ltsd.scene import load_scene
 
     base = load_scene(name).with_overrides(width=width, height=height)
     refs = {}
@@ -179,7 +179,7 @@ def bench(args) -> int:
     """Frame CPU time ratios to the first listed variant, interleaved frame by frame."""
     from ltsd.studies.accuracy import shipped_scenes
     from ltsd.gpu.renderer import default_renderer
-    from ltsd.scene.model import load_scene
+    from ltsd.scene import load_scene
 
     r = default_renderer()
     names = args.scenes or shipped_scenes()

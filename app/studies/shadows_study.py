@@ -130,7 +130,7 @@ def main(argv=None):
     import argparse
 
     from ltsd.gpu.renderer import default_renderer
-    from ltsd.scene.model import load_scene
+    from ltsd.scene import load_scene
 
     p = argparse.ArgumentParser(prog="python -m ltsd.studies.shadows_study")
     p.add_argument("scene", nargs="?", default="shafts")

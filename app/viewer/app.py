@@ -625,7 +625,7 @@ class Viewer:
             ch, g = imgui.slider_float("g (HG)", s.g, -0.99, 0.99, "%.3f")
             if ch:
                 st.set("g", round(g, 4))
-            from ltsd.scene.model import FORMS, MODES
+            from ltsd.scene import FORMS, MODES
 
             ch, i = imgui.combo("model form", FORMS.index(s.form), list(FORMS))
             if ch:
@@ -634,7 +634,7 @@ class Viewer:
             if ch:
                 st.set("mode", MODES[i])
             # the accuracy switches (docs/accuracy.md); the first entry of each is the paper's rule
-            from ltsd.scene.model import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
+            from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 
             for key, label, choices in (("nodes", "nodes along the ray", NODES), ("light_T", "light transmittance", LIGHT_TRANSMITTANCE),
                                         ("peak", "lobes on the peak side", PEAK_LOBES)):

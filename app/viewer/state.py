@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ltsd.scene.model import SHORTHANDS, Scene, SceneError, parse_scene, resolve_scene_path, set_dotted, load_scene
+from ltsd.scene import SHORTHANDS, Scene, SceneError, parse_scene, resolve_scene_path, set_dotted, load_scene
 
 
 # tomli_w writes every array one item per line; put arrays of plain numbers back on one line

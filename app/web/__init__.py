@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ltsd.scene.model import LIGHT_TRANSMITTANCE, MAX_LIGHT_VERTS, MAX_LIGHTS, MAX_OBJECTS, NODES, PEAK_LOBES, TONE_CURVES, Scene
+from ltsd.scene import LIGHT_TRANSMITTANCE, MAX_LIGHT_VERTS, MAX_LIGHTS, MAX_OBJECTS, NODES, PEAK_LOBES, TONE_CURVES, Scene
 from ltsd.scene.pack import LAYOUT, pack_scene_block
 from ltsd.gpu.shaders import compose, read_glsl
 

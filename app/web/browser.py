@@ -102,7 +102,7 @@ def main(argv=None) -> int:
 
     from PIL import Image
 
-    from ltsd.scene.model import load_scene
+    from ltsd.scene import load_scene
     from ltsd.web import write_site
 
     with tempfile.TemporaryDirectory() as tmp:

@@ -1,0 +1,143 @@
+"""Domain checks of a scene beyond types and ranges (issue 8): light polygons planar, convex,
+simple and robust to float32 rounding; the camera clear of lights and surfaces; the image size
+within the GL implementation's limits; g within the LTSD table's range (clamped, with a warning)."""
+
+from __future__ import annotations
+
+from ltsd.scene.limits import CAMERA_CLEARANCE, F32_AREA_TOL, MAX_IMAGE_DIM, MAX_LIGHT_VERTS
+from ltsd.scene.validate import GClampWarning, SceneError, _V, _show
+
+import math
+import warnings
+import numpy as np
+
+
+def _parse_polygon(x, v: _V) -> np.ndarray:
+    if not isinstance(x, list) or not 3 <= len(x) <= MAX_LIGHT_VERTS:
+        v.fail(f"expected a list of 3 to {MAX_LIGHT_VERTS} vertices [x, y, z], got {_show(x)}")
+    P = np.array([v.at(i).point(p) for i, p in enumerate(x)])
+    C = P - P.mean(0)
+    scale = max(np.abs(C).max(), 1e-300)
+    sv, basis = np.linalg.svd(C)[1:]  # best-fit plane: normal = basis[2]
+    if sv[1] <= 1e-9 * scale:
+        v.fail("polygon has zero area (collinear or repeated vertices)")
+    off = np.abs(C @ basis[2]).max()
+    if off > 1e-4 * scale:
+        v.fail(f"polygon is not planar (a vertex is {off:.3g} off its plane; allowed 1e-4 of its size)")
+    A = _area_vector(P)  # right-hand-rule area vector: the emitting side
+    if abs(A @ basis[2]) <= 1e-9 * scale * scale:  # spans a plane, yet its parts' areas cancel (a bow tie)
+        v.fail("polygon is self-intersecting (the signed areas of its parts cancel): "
+               "give vertices of a convex polygon in order")
+    n = A / np.linalg.norm(A)
+    k = len(P)
+    for i in range(k):
+        e0, e1 = P[(i + 1) % k] - P[i], P[(i + 2) % k] - P[(i + 1) % k]
+        if np.dot(np.cross(e0, e1), n) < -1e-9 * scale * scale:
+            v.fail(f"polygon is not convex (turns the other way at vertex {(i + 1) % k}); "
+                   "give vertices of a convex polygon in order")
+        if np.linalg.norm(e0) <= 1e-9 * scale:
+            v.at(i).fail("repeated vertex (zero-length edge)")
+    # Turning one way everywhere does not make a polygon convex: a star (pentagram) does too,
+    # winding around its centre twice. The turning angles of a simple convex polygon sum to 2 pi.
+    E = np.roll(P, -1, axis=0) - P
+    E1 = np.roll(E, -1, axis=0)
+    turn = np.arctan2(np.cross(E, E1) @ n, np.einsum("ij,ij->i", E, E1)).sum()
+    winding = int(round(turn / (2 * np.pi)))
+    if winding != 1:
+        v.fail(f"polygon is self-intersecting (its outline winds around {winding} times; allowed 1): "
+               "give vertices of a convex polygon in order")
+    _check_float32(P, v)
+    return P
+
+
+def _area_vector(P) -> np.ndarray:
+    E = P[1:] - P[0]
+    return 0.5 * np.sum(np.cross(E[:-1], E[1:]), axis=0)
+
+
+def _check_float32(P, v: _V) -> None:
+    """The shader stores vertices as float32: refuse a light that this rounding distorts
+    (a tiny light far from the world origin collapses to a sliver or a point)."""
+    a64 = np.linalg.norm(_area_vector(P))
+    a32 = np.linalg.norm(_area_vector(P.astype(np.float32).astype(np.float64)))
+    change = abs(a32 - a64) / a64
+    if change > F32_AREA_TOL:
+        size = np.sqrt(a64)
+        dist = np.abs(P).max()
+        v.fail(f"light of size {size:.3g} at distance {dist:.3g} from the world origin is too small for "
+               f"float32 vertices (its area changes by {100 * change:.2g}% when rounded; allowed "
+               f"{100 * F32_AREA_TOL:g}%): enlarge it or move the scene closer to the origin")
+
+
+def _polygon_distance(P, x) -> float:
+    """Distance from point x to the convex planar polygon P (filled), in 3-D."""
+    A = _area_vector(P)
+    n = A / np.linalg.norm(A)
+    h = float(np.dot(x - P[0], n))
+    foot = x - h * n
+    E = np.roll(P, -1, axis=0) - P
+    if np.all(np.cross(E, foot - P) @ n >= 0.0):
+        return abs(h)
+    t = np.clip(np.einsum("ij,ij->i", x - P, E) / np.einsum("ij,ij->i", E, E), 0.0, 1.0)
+    return float(np.linalg.norm(P + t[:, None] * E - x, axis=1).min())
+
+
+def _surface_distance(obj, x) -> float:
+    p = obj.params
+    if obj.type == "plane":
+        return abs(float(np.dot(p["normal"], x)) - p["offset"])
+    if obj.type == "rectangle":
+        c, u, w = p["center"], p["u"], p["v"]
+        return _polygon_distance(np.array([c - u - w, c + u - w, c + u + w, c - u + w]), x)
+    if obj.type == "sphere":
+        return abs(float(np.linalg.norm(x - p["center"])) - p["radius"])
+    axes = p["axes"]  # box: rows are half-extent vectors
+    half = np.linalg.norm(axes, axis=1)
+    q = np.abs((axes / half[:, None]) @ (x - p["center"])) - half
+    outside = np.linalg.norm(np.maximum(q, 0.0))
+    return float(outside if outside > 0 else -q.max())
+
+
+def _check_camera_clearance(camera, lights, objects, v: _V) -> None:
+    x = camera.position
+    tol = CAMERA_CLEARANCE * (1.0 + float(np.abs(x).max()))
+    for kind, items, dist in (("lights", lights, lambda L: _polygon_distance(L.vertices, x)),
+                              ("objects", objects, lambda o: _surface_distance(o, x))):
+        for i, item in enumerate(items):
+            d = dist(item)
+            if d <= tol:
+                what = "light" if kind == "lights" else f"surface of a {item.type}"
+                v.fail(f"{x.tolist()} lies on {kind}[{i}] (the {what}, {d:.3g} away); allowed: at least "
+                       f"{tol:.3g} = {CAMERA_CLEARANCE:g} x (1 + |position|) from every light and surface "
+                       "(rays starting on a surface hit it or not by rounding)")
+
+
+def check_image_size(scene, max_texture_size, max_viewport_dims, width=None, height=None) -> None:
+    """Refuse an image the GL implementation cannot hold, before anything is allocated.
+
+    The render target is one float texture of the image size, drawn with a viewport of that
+    size: both GL_MAX_TEXTURE_SIZE and GL_MAX_VIEWPORT_DIMS bound it (see ltsd.gpu.context.describe)."""
+    width = scene.width if width is None else width
+    height = scene.height if height is None else height
+    lim_w = lim_h = int(max_texture_size) if max_texture_size else MAX_IMAGE_DIM
+    if max_viewport_dims:
+        lim_w, lim_h = min(lim_w, int(max_viewport_dims[0])), min(lim_h, int(max_viewport_dims[1]))
+    for key, value, lim in (("render.width", width, lim_w), ("render.height", height, lim_h)):
+        if value > lim:
+            raise SceneError(
+                f"{scene.source}: {key}: {value} exceeds this OpenGL implementation's limit "
+                f"(GL_MAX_TEXTURE_SIZE {max_texture_size}, GL_MAX_VIEWPORT_DIMS "
+                f"{tuple(max_viewport_dims) if max_viewport_dims else '?'}); allowed [1, {lim}]")
+
+
+def check_g_range(scene, g_max: float) -> bool:
+    """Warn (GClampWarning) if |g| exceeds the LTSD table's g_max: the shader's table lookup
+    clamps g to [-g_max, g_max]. Returns True if it clamps."""
+    g = scene.medium.g
+    if abs(g) <= g_max:
+        return False
+    warnings.warn(GClampWarning(
+        f"{scene.source}: medium.g: {g:g} is beyond the LTSD table's range; allowed without clamping "
+        f"[{-g_max:g}, {g_max:g}]: the LTSD lookup clamps it to {math.copysign(g_max, g):g} "
+        f"(render.form = {scene.form!r})"), stacklevel=3)
+    return True
