@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from ltsd.viewer.app import CONTROLS, DISPLAY_MODES, SCRIPT_HELP, Viewer
+from ltsd.viewer.controls import CONTROLS, DISPLAY_MODES, SCRIPT_HELP
+from ltsd.viewer.window import Viewer
 
 from ltsd.errors import UserError
 
