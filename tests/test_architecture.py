@@ -8,6 +8,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import numpy as np
+
 import ltsd
 
 PKG = Path(ltsd.__file__).parent
@@ -96,3 +98,23 @@ def test_imports_run_one_way():
 def test_no_module_over_500_lines():
     long = {m: len(p.read_text().splitlines()) for m, p in modules().items()}
     assert not {m: n for m, n in long.items() if n > 500}
+
+
+def test_renderer_makes_its_context_current():
+    """A second standalone context becomes current when it is created; the renderer's next
+    render must still be its own (the same image as before)."""
+    import moderngl
+
+    from ltsd.gpu.renderer import default_renderer
+    from ltsd.scene import load_scene
+
+    r = default_renderer()
+    scene = load_scene("default").with_overrides(width=32, height=18, N=4)
+    before = r.render(scene)
+    other = moderngl.create_standalone_context(backend="egl", require=430)
+    try:
+        after = r.render(scene)
+    finally:
+        other.release()
+        r.make_current()
+    assert np.array_equal(before, after)

@@ -114,6 +114,7 @@ class Renderer:
         """Draw the fullscreen pass into the float target (or `fbo`, e.g. the Monte Carlo
         accumulation target), tile by tile (no read-back)."""
         self.check_size(scene, width, height)  # issue 8: a clear error before allocating
+        self.make_current()
         fbo = self.target(width, height) if fbo is None else fbo
         fbo.use()
         self.ctx.viewport = (0, 0, width, height)
@@ -129,7 +130,14 @@ class Renderer:
         self.ctx.scissor = None
         return fbo
 
+    def make_current(self) -> None:
+        """Make this renderer's GL context current: another context created in the process (a
+        second standalone context, a window) becomes current on creation, and draws would then
+        run against its state."""
+        self.ctx.__enter__()
+
     def read(self, fbo, width: int, height: int) -> np.ndarray:
+        self.make_current()
         data = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
         img = data.reshape(height, width, 4)[::-1, :, :3].copy()  # GL rows are bottom-up
         if not np.all(np.isfinite(img)):
