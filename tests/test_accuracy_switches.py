@@ -103,6 +103,7 @@ def test_peak_integral_twin_matches_closed_form_pieces():
     from ltsd.maths.ltsd_peak import ltsd_integral_peak_local
     from ltsd.maths.tables import load_peak
     from ltsd.maths.ltsd import ltsd_integral_local, split_form_factors
+    from ltsd.maths.polygon import clip_to_upper, solid_angle
 
     rng = np.random.default_rng(5)
     rows, lobe2 = load_peak().params(0.9)
@@ -115,10 +116,17 @@ def test_peak_integral_twin_matches_closed_form_pieces():
         P = np.array([c - u - v, c + u - v, c + u + v, c - u + v]) * 1.0
         if np.dot(np.cross(P[1] - P[0], P[2] - P[0]), -P[0]) < 0:
             P = P[::-1]
-        one = ltsd_integral_local(P, rows, "affine")
+        S_u = solid_angle(clip_to_upper(P))
+        S_l = max(solid_angle(P) - S_u, 0.0)
+        E = split_form_factors(P, rows[0, 0], rows[1, 0])
         E2 = split_form_factors(P, lobe2[0, 0], lobe2[1, 0])
-        want = one + lobe2[1, 1] * E2[1]  # g > 0: only the lower (peak) side has a second lobe
-        assert ltsd_integral_peak_local(P, rows, lobe2) == pytest.approx(want, rel=1e-12, abs=1e-15) or one == 0.0
+        # per hemisphere, clamped at 0 as the closed form is; g > 0: only the lower (peak) side
+        # has a second lobe, so the upper part is the one-lobe closed form's
+        up = max(rows[0, 1] * S_u + rows[0, 2] * E[0], 0.0)
+        lo = max(rows[1, 1] * S_l + rows[1, 2] * E[1] + lobe2[1, 1] * E2[1], 0.0)
+        assert lobe2[0, 1] == 0.0 and lobe2[1, 1] != 0.0
+        assert up == pytest.approx(max(ltsd_integral_local(P, rows, "affine") - max(rows[1, 1] * S_l + rows[1, 2] * E[1], 0.0), 0.0), abs=1e-12)
+        assert ltsd_integral_peak_local(P, rows, lobe2) == pytest.approx(up + lo, rel=1e-12, abs=1e-15)
 
 
 # --------------------------------------------------------------------------- accuracy pins
