@@ -288,7 +288,7 @@ def run(args) -> int:
     settings = dict(QUICK if args.quick else FULL)
     size = args.size if args.size is not None else settings["size"]
     if size < 2:
-        from ltsd.cli.main import UserError
+        from ltsd.errors import UserError
 
         raise UserError(f"--size must be at least 2, got {size}")
     settings["size"] = size

@@ -374,7 +374,7 @@ def main(argv=None):
         res = study(args.count, args.fit_count)
         print(markdown(res))
         if args.report:
-            from .ltsd_report import default_report_dir
+            from .ltsd_validate import default_report_dir
 
             rj = Path(args.render_json)
             render = json.loads(rj.read_text()) if rj.is_file() else None

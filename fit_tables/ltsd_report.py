@@ -14,17 +14,16 @@ from __future__ import annotations
 
 import os
 import time
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from ltsd.maths.phase import hg, hg_integral_reference, ltsd_integral
 from ltsd.maths.polygon import solid_angle
 from ltsd.maths.tables import load_ltsd
 from . import ltsd_model as M
 from . import ltsd_validate as V
+from .ltsd_validate import default_report_dir
 
 REPORT_G = [-0.95, -0.9, -0.7, -0.5, -0.3, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 0.99]
 CURVE_G = [-0.9, -0.5, 0.0, 0.3, 0.7, 0.9, 0.95]
@@ -34,8 +33,6 @@ REPORT_SEED = 2025
 FORMS = ("affine", "paper")
 
 
-def default_report_dir() -> Path:
-    return Path(str(resources.files("ltsd.fit_tables"))) / "reports"
 
 
 def _tables(tables_dir):
@@ -158,7 +155,7 @@ def write_report(tables_dir=None, out_dir=None, count: int = 1200, progress: boo
                          abs(e1["upper"]["rel_rms"] - e4["upper"]["rel_rms"]) / e4["upper"]["rel_rms"]))
 
     # ---------------------------------------------------------------- re-run of the full fit
-    from . import fit_ltsd as F
+    from . import ltsd_fit as F
 
     refit = {}
     for f, t in tabs.items():

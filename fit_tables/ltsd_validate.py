@@ -11,6 +11,9 @@ straddling it (`kinds` 0, 1, 2).
 
 from __future__ import annotations
 
+from importlib import resources
+from pathlib import Path
+
 import numpy as np
 from tqdm import tqdm
 
@@ -136,3 +139,7 @@ def summarize(err, kinds=None) -> dict:
             e = err[kinds == k]
             d[name] = {"median": float(np.median(e)), "p95": float(np.percentile(e, 95))}
     return d
+
+
+def default_report_dir() -> Path:
+    return Path(str(resources.files("ltsd.fit_tables"))) / "reports"

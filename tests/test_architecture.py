@@ -11,8 +11,10 @@ from pathlib import Path
 import numpy as np
 
 import ltsd
+import ltsd.fit_tables
 
 PKG = Path(ltsd.__file__).parent
+FIT = Path(ltsd.fit_tables.__file__).parent  # inside the package once installed, beside it in a checkout
 LAYER = {"errors": 0, "image": 0, "scene": 1, "maths": 1, "gpu": 2, "reference": 3,
          "studies": 4, "viewer": 4, "web": 4, "cli": 5, "fit_tables": 4, "__init__": 6}
 
@@ -25,6 +27,8 @@ def modules() -> dict[str, Path]:
         if parts[-1] == "__init__":
             parts = parts[:-1]
         out[".".join(parts)] = p
+    for p in FIT.glob("*.py"):
+        out["ltsd.fit_tables" + ("" if p.stem == "__init__" else "." + p.stem)] = p
     return out
 
 
