@@ -134,7 +134,7 @@ def shading_frame(N, V) -> np.ndarray:
     return np.stack([T, np.cross(N, T), N])
 
 
-def ltc_shade(P_world, N, V, albedo, roughness, F0, two_sided=False, *, table=None) -> np.ndarray:
+def ltc_shade(P_world, N, V, albedo, roughness, F0, two_sided=True, *, table=None) -> np.ndarray:
     """Reflected radiance per unit emitted radiance Le of a light polygon (numpy twin of GLSL ltc_shade).
 
     P_world: (n, 3) light vertices relative to the shading point, world orientation; N unit
