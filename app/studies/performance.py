@@ -163,10 +163,15 @@ def cost_model(renderer, scene, Ns=(1, 4, 16, 64), light_counts=(1, 2, 4, 8), fr
 def worker() -> int:
     """Timing worker: one JSON request per stdin line, one JSON answer per stdout line.
     {"calibrate": true} -> {"unit_ns"}; {"scene", "width", "height", "N", "frames"} -> {"ms"}."""
-    import ltsd
-    from ltsd.gpu.renderer import Renderer
+    import importlib
 
-    r = Renderer()
+    import ltsd
+
+    # the renderer of the revision this worker runs: ltsd.gpu.renderer since the package has
+    # subpackages (issue 15), ltsd.renderer before; chosen by what that tree holds, since an
+    # editable install's finder would otherwise map ltsd.gpu onto this checkout
+    tree = Path(ltsd.__file__).parent
+    r = importlib.import_module("ltsd.gpu.renderer" if (tree / "gpu").is_dir() else "ltsd.renderer").Renderer()
     print(json.dumps({"ready": True, "ltsd": str(Path(ltsd.__file__).parent)}), flush=True)
     for line in sys.stdin:
         req = json.loads(line)
