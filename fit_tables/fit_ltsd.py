@@ -43,11 +43,6 @@ GENERATOR_VERSION = 1
 # --------------------------------------------------------------------------- the fit
 
 
-
-
-
-
-
 def build_meta(form, g, rows, g_max, tail_scale, tail_measured, info, quick, argv) -> dict:
     model = {
         "affine": "per hemisphere h: integral_{A_h} p ~ a S(A_h) + b E(M^-1 A_h), M = diag(alpha, alpha, 1); "

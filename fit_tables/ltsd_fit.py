@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 from tqdm import tqdm
-from . import ltsd_model as M
 
+from . import ltsd_model as M
 
 G_MAX = 0.99
 

@@ -33,8 +33,6 @@ REPORT_SEED = 2025
 FORMS = ("affine", "paper")
 
 
-
-
 def _tables(tables_dir):
     out = {}
     for form in FORMS:

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from ltsd.web.export import export_tables
-
 from pathlib import Path
+
+from ltsd.web.export import export_tables
 
 
 def cmd_export_tables(args) -> int:

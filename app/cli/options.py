@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import tomllib
+
 from ltsd.errors import UserError
 from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
-
 
 # scene keys that have their own command-line option (add_scene_options)
 SCENE_OPTIONS = ("width", "height", "N", "g", "exposure", "tone", "form", "mode", "nodes", "light_T", "peak",

@@ -3,16 +3,20 @@ layers over ltsd.studies and ltsd.reference (error measurements against Monte Ca
 
 from __future__ import annotations
 
-from pathlib import Path
 import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ltsd.reference.mc import MCSettings
 from ltsd.reference.shadows import RatioEstimator
-from ltsd.studies.accuracy import COMPARE_SIZE, PIN, TABLE, _table_meta, accuracy_markdown, compare_scene, measure_accuracy, pinned_reference_path, shipped_scenes
+from ltsd.studies.accuracy import (
+    COMPARE_SIZE, PIN, TABLE, _table_meta, accuracy_markdown, compare_scene, measure_accuracy, pinned_reference_path,
+    shipped_scenes
+)
 from ltsd.studies.equal_time import equal_time_study, plot_equal_time
 from ltsd.studies.metrics import relative_error_map, save_comparison_png
-
-import time
-import numpy as np
-from ltsd.reference.mc import MCSettings
 
 
 def cmd_compare_shadows(args) -> int:
@@ -21,10 +25,10 @@ def cmd_compare_shadows(args) -> int:
     import json
     from pathlib import Path
 
+    from ltsd.gpu.renderer import default_renderer
     from ltsd.image import atomic_write, save_image
     from ltsd.reference.converged import converged_reference
     from ltsd.studies.metrics import error_metrics, relative_error_map, save_comparison_png
-    from ltsd.gpu.renderer import default_renderer
 
     scene = _sized_scene(args)
     r = default_renderer()

@@ -2,24 +2,13 @@
 
 from __future__ import annotations
 
-from ltsd.cli.options import add_scene_options, scene_from_args
-from ltsd.reference.methods import render_with_method
-
 import json
 import time
 from pathlib import Path
 
+from ltsd.cli.options import add_scene_options, scene_from_args
 from ltsd.errors import UserError
-
-
-
-
-
-
-
-
-
-
+from ltsd.reference.methods import render_with_method
 
 
 def check_output_path(p) -> None:
@@ -89,13 +78,13 @@ def cmd_bench(args) -> int:
 
         return cmd_bench_equal_time(args)
     from ltsd.gpu.context import describe
-    from ltsd.studies.performance import against, cost_model, pass_ms
     from ltsd.gpu.renderer import default_renderer
+    from ltsd.studies.performance import against, cost_model, pass_ms
 
     w, h = args.width or 640, args.height or 360
     if args.airlight_study:
-        from ltsd.studies.performance import airlight_scale_study
         from ltsd.scene import scenes_dir
+        from ltsd.studies.performance import airlight_scale_study
 
         names = args.scenes or sorted(p.stem for p in scenes_dir().glob("*.toml"))
         print(f"render.airlight_scale 2 and 4 vs 1: {w}x{h}, N = {args.Ns[0]}, each scene's own accuracy switches")

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
+from ltsd.errors import UserError
 from ltsd.viewer.controls import CONTROLS, DISPLAY_MODES, SCRIPT_HELP
 from ltsd.viewer.window import Viewer
-
-from ltsd.errors import UserError
 
 
 # ====================================================================== CLI

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from ltsd.web import serve, write_site
-
 from pathlib import Path
+
+from ltsd.web import serve, write_site
 
 
 def cmd_web(args) -> int:

@@ -14,9 +14,6 @@ GGX_ALPHA_MIN = 1e-4  # GGX alpha used for roughness < 0.01 (a mirror is outside
 COS_MIN = 1e-3        # cos theta_v used for the LTC fit at (and the lookup clamps to) grazing incidence
 
 
-
-
-
 def fresnel_schlick(f0, vh):
     m = 1.0 - np.clip(vh, 0.0, 1.0)
     return np.asarray(f0, np.float64) + (1.0 - np.asarray(f0, np.float64)) * (m ** 5)[..., None]

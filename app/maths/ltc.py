@@ -41,10 +41,6 @@ from ltsd.maths.polygon import clip_to_upper, faces_origin, form_factor, vector_
 from ltsd.maths.tables import load_ltc
 
 
-
-
-
-
 def minv_matrix(minv_params) -> np.ndarray:
     """M^-1 = [[a, 0, b], [0, 1, 0], [c, 0, d]] from (..., 4) parameters (a, b, c, d)."""
     p = np.asarray(minv_params, dtype=np.float64)
@@ -101,13 +97,6 @@ def diffuse_evaluate(P_local, two_sided=True) -> float:
 
 # --------------------------------------------------------------------------------------------
 # The shipped table
-
-
-
-
-
-
-
 
 
 def ggx_polygon_integral(P_local, cos_theta_v, roughness, *, table=None, two_sided=True) -> float:

@@ -27,16 +27,6 @@ from ltsd.maths.ltsd import split_form_factors
 from ltsd.maths.polygon import clip_to_upper, solid_angle
 
 
-
-
-
-
-
-
-
-
-
-
 def ltsd_integral_peak_local(P_local, rows, lobe2) -> float:
     """sum_h max(a_h S_h + b_h E(M_h^-1 A_h) + c_h E(N_h^-1 A_h), 0): glsl ltsd_integral_peak.
 

@@ -1,6 +1,7 @@
-"""Henyey-Greenstein phase function, the LTC lobe, the LTSD closed form and the samplers.
-
-numpy twin of glsl/phase.glsl and glsl/ltsd.glsl. Conventions (SPEC §2): local frame z = wo;
+"""Henyey-Greenstein phase function, the LTC lobe and the samplers (numpy twin of glsl/phase.glsl),
+the LTSD integral of a world-oriented polygon with the table lookup (twin of ltsd_table.glsl's and
+ltsd_peak.glsl's analytic_in_scatter; the closed form itself is ltsd.maths.ltsd), and the
+brute-force HG reference over polygons. Conventions (SPEC §2): local frame z = wo;
 scattering cosine mu = dot(-wi, wo) = -wi.z, so for g > 0 the HG peak is in the lower
 hemisphere (z < 0).
 """
@@ -9,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ltsd.maths.ltsd import FORMS, ltsd_integral_local, paper_to_affine, split_form_factors  # noqa: F401  (phase.ltsd_integral's parts)
+# the closed form phase.ltsd_integral evaluates (also importable from here)
+from ltsd.maths.ltsd import FORMS, ltsd_integral_local, paper_to_affine, split_form_factors  # noqa: F401
 from ltsd.maths.polygon import vector_form_factor
-
 
 
 def hg(mu, g):
@@ -42,14 +43,6 @@ def ltc_form_factor(P_upper, alpha) -> float:
     if len(P_upper) < 3:
         return 0.0
     return abs(vector_form_factor(transform_inv(P_upper, alpha))[2])
-
-
-
-
-
-
-
-
 
 
 def ltsd_integral(P, params_or_wo, g=None, form: str = "affine", peak: str | None = None) -> float:

@@ -166,8 +166,6 @@ def load_ltsd(form: str = "affine", path=None) -> LTSDTable:
     return cached_table(path, build)
 
 
-
-
 LTC_KIND = "ltc-ggx"
 
 
@@ -236,8 +234,6 @@ class LTCTable:
         return out
 
 
-
-
 def load_ltc(path=None) -> LTCTable:
     """The shipped GGX LTC table (app/data/ltc_ggx.npz), or the file at `path`; validated."""
     path = Path(path) if path is not None else ltc_table_path()
@@ -300,8 +296,6 @@ class PeakTable:
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         tex.repeat_x = tex.repeat_y = False
         return tex
-
-
 
 
 def load_peak(path=None) -> PeakTable:

@@ -9,8 +9,8 @@ import json
 import os
 import time
 from pathlib import Path
-import numpy as np
 
+import numpy as np
 
 LUMA = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 luminance weights
 REF_SEED = 1_000  # references use seeds far from the ones the baselines use

@@ -179,19 +179,6 @@ def render_shadowed(renderer, scene, spp: int = 16, *, denoise: bool = False, se
 # --------------------------------------------------------------------------- equal-time study
 
 
-
-
-
-
-
-
-
-
-
-
-
-
-
 class ShadowProgress:
     """The viewer's progressive channel with shadows (`ltsd view --shadows ratio`): the same
     interface as viewer_display.MCProgress (reset, step, mean, spp, batch, steps, last_ms), but each

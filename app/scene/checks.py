@@ -4,12 +4,13 @@ within the GL implementation's limits; g within the LTSD table's range (clamped,
 
 from __future__ import annotations
 
-from ltsd.scene.limits import CAMERA_CLEARANCE, F32_AREA_TOL, MAX_IMAGE_DIM, MAX_LIGHT_VERTS
-from ltsd.scene.validate import GClampWarning, SceneError, _V, _show
-
 import math
 import warnings
+
 import numpy as np
+
+from ltsd.scene.limits import CAMERA_CLEARANCE, F32_AREA_TOL, MAX_IMAGE_DIM, MAX_LIGHT_VERTS
+from ltsd.scene.validate import _V, GClampWarning, SceneError, _show
 
 
 def _parse_polygon(x, v: _V) -> np.ndarray:

@@ -4,7 +4,6 @@ the [render] keys (the first value of each accuracy switch is the paper's rule).
 from __future__ import annotations
 
 
-
 MAX_LIGHTS = 8
 
 

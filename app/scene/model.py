@@ -26,10 +26,6 @@ Decisions (issue 8):
 
 from __future__ import annotations
 
-from ltsd.scene.checks import _check_camera_clearance, _check_float32, _parse_polygon
-from ltsd.scene.limits import FORMS, TONE_CURVES, ACCURACY_DEFAULTS, AIRLIGHT_SCALES, LIGHT_TRANSMITTANCE, MAX_IMAGE_DIM, MAX_LIGHTS, MAX_OBJECTS, MODES, NODES, N_MAX, OBJECT_TYPES, PEAK_LOBES, SIZE_MAX
-from ltsd.scene.validate import SceneError, _V, _show
-
 import copy
 import tomllib
 from dataclasses import dataclass, field
@@ -38,10 +34,12 @@ from pathlib import Path
 
 import numpy as np
 
-
-
-
-
+from ltsd.scene.checks import _check_camera_clearance, _check_float32, _parse_polygon
+from ltsd.scene.limits import (
+    ACCURACY_DEFAULTS, AIRLIGHT_SCALES, FORMS, LIGHT_TRANSMITTANCE, MAX_IMAGE_DIM, MAX_LIGHTS, MAX_OBJECTS, MODES,
+    N_MAX, NODES, OBJECT_TYPES, PEAK_LOBES, SIZE_MAX, TONE_CURVES
+)
+from ltsd.scene.validate import _V, SceneError, _show
 
 
 def scenes_dir() -> Path:
@@ -67,9 +65,6 @@ def resolve_scene_path(name) -> Path:
 
 
 # --------------------------------------------------------------------------- validation helpers
-
-
-
 
 
 # --------------------------------------------------------------------------- scene objects
@@ -365,12 +360,6 @@ def _parse_light(d, v: _V) -> Light:
     return Light(verts, color * intensity, v.at("two_sided").boolean(d.get("two_sided", False)))
 
 
-
-
-
-
-
-
 def _parse_material(d, v: _V) -> Material:
     v.table(d, {"albedo": False, "roughness": False, "f0": False})
     return Material(
@@ -436,15 +425,3 @@ def _parse_object(d, v: _V, materials: dict) -> Object:
         params = {"center": v.at("center").point(d["center"]),
                   "radius": v.at("radius").number(d["radius"], 0.0, SIZE_MAX, lo_open=True)}
     return Object(t, params, mat)
-
-
-# --------------------------------------------------------------------------- checks needing the renderer
-
-
-
-
-
-
-
-
-

@@ -3,11 +3,12 @@ path, the bad value and what is allowed; unknown keys get a "did you mean"."""
 
 from __future__ import annotations
 
-from ltsd.scene.limits import COORD_MAX
-
 import difflib
 import math
+
 import numpy as np
+
+from ltsd.scene.limits import COORD_MAX
 
 
 class SceneError(ValueError):

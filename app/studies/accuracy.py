@@ -4,16 +4,16 @@ tests/test_mc_accuracy.py checks (docs/accuracy.json, docs/accuracy_refs/)."""
 
 from __future__ import annotations
 
-from ltsd.reference.converged import converged_reference, mc_raw
-from ltsd.studies.metrics import error_metrics
-
 import hashlib
 import json
 import time
 from pathlib import Path
-import numpy as np
-from ltsd.errors import UserError
 
+import numpy as np
+
+from ltsd.errors import UserError
+from ltsd.reference.converged import converged_reference, mc_raw
+from ltsd.studies.metrics import error_metrics
 
 COMPARE_SIZE = (160, 90)
 
@@ -47,9 +47,8 @@ def compare_scene(renderer, scene, *, spp: int = 1024, batches: int = 8, use_cac
 
 
 def _table_meta() -> dict:
-    from ltsd.maths.tables import PEAK_FILE
+    from ltsd.maths.tables import PEAK_FILE, load_ltsd
     from ltsd.scene import ACCURACY_DEFAULTS
-    from ltsd.maths.tables import load_ltsd
 
     t = load_ltsd("affine")
     raw = t.path.read_bytes() if t.path else b""

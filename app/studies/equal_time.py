@@ -3,12 +3,13 @@ Monte Carlo estimator given the same wall time, both measured against a converge
 
 from __future__ import annotations
 
-from ltsd.reference.converged import converged_reference
-from ltsd.studies.metrics import error_metrics
-
 import time
 from pathlib import Path
+
 import numpy as np
+
+from ltsd.reference.converged import converged_reference
+from ltsd.studies.metrics import error_metrics
 
 
 def _time_ltsd(r, scene, frames: int) -> float:

@@ -5,16 +5,10 @@ noise (mean of its squared standard errors) inside the root; per-pixel relative 
 
 from __future__ import annotations
 
-from ltsd.reference.converged import LUMA
-
-
-
-
-from ltsd.reference.converged import LUMA
 import numpy as np
+
 from ltsd.errors import UserError
-
-
+from ltsd.reference.converged import LUMA
 
 
 def error_metrics(img, ref, se_y=None) -> dict:

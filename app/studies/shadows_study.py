@@ -6,11 +6,12 @@ and denoised, and its limit; writes docs/shadows*.png/json.
 
 from __future__ import annotations
 
-from ltsd.reference.shadows import RatioEstimator, TERMS, safe_ratio
-
 import time
+
 import numpy as np
+
 from ltsd.reference.mc import MCSettings, render_mc_timed
+from ltsd.reference.shadows import TERMS, RatioEstimator, safe_ratio
 
 
 def _mc_timed(r, scene, spp, seed, shadows):
@@ -26,8 +27,8 @@ def shadow_study(r, scene, *, ref_spp=1024, ref_batches=8, limit_spp=512, mc_spp
     MC reference of: plain shadowed MC at several spp, and the ratio estimator (raw and denoised)
     accumulated progressively; each with its wall time. Also the ratio estimator's limit
     LTSD_air x q_air + LTSD_surf x q_surf with q from converged independent MC of each term."""
-    from ltsd.reference.mc import render_mc_batches
     from ltsd.reference.converged import LUMA as _L, REF_SEED
+    from ltsd.reference.mc import render_mc_batches
     from ltsd.studies.metrics import error_metrics
 
     ref, se, _ = render_mc_batches(r, scene, ref_spp, ref_batches, seed=REF_SEED, shadows=True)

@@ -17,11 +17,6 @@ SCRIPT_HELP.
 
 from __future__ import annotations
 
-from ltsd.viewer.controls import PANEL_W
-from ltsd.viewer.input import ViewerInput
-from ltsd.viewer.panel import ViewerPanel
-from ltsd.viewer.script import Script
-
 import ctypes
 import dataclasses
 import json
@@ -33,9 +28,10 @@ from pathlib import Path
 import numpy as np
 
 from ltsd.errors import UserError
-
-
-
+from ltsd.viewer.controls import PANEL_W
+from ltsd.viewer.input import ViewerInput
+from ltsd.viewer.panel import ViewerPanel
+from ltsd.viewer.script import Script
 
 
 def _software(ctx) -> bool:
@@ -84,10 +80,10 @@ class Viewer(ViewerInput, ViewerPanel):
 
     # ================================================================== window + GL
     def _open(self):
-        import imgui_bundle  # noqa: F401  (first: glfw must load imgui-bundle's libglfw)
-        from imgui_bundle import imgui
         import glfw
+        import imgui_bundle  # noqa: F401  (first: glfw must load imgui-bundle's libglfw)
         import moderngl
+        from imgui_bundle import imgui
 
         from ltsd.gpu.renderer import Renderer
         from ltsd.viewer.display import Blit, MCProgress, load_mc
@@ -430,17 +426,3 @@ class Viewer(ViewerInput, ViewerPanel):
             tex.release()
         img = data.reshape(vp[3], vp[2], 3)[::-1].copy()
         atomic_write(path, lambda p: Image.fromarray(img, "RGB").save(p, format="PNG"))
-
-
-
-
-
-
-
-
-
-
-
-
-
-

@@ -118,7 +118,3 @@ def serve(folder: Path, port: int = 8000) -> None:
             httpd.serve_forever()
         except KeyboardInterrupt:
             pass
-
-
-
-

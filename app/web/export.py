@@ -136,7 +136,3 @@ def load_exported(folder: Path) -> dict:
     folder = Path(folder)
     manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
     return {name: np.fromfile(folder / m["file"], np.float32).reshape(m["shape"]) for name, m in manifest.items()}
-
-
-
-
