@@ -228,7 +228,7 @@ def fit_g(g: float, form: str, *, warm=None, tail_scale: str = "fitted", beta: f
 
     warm: previous rows (2, 3) for the warm start (alpha of each hemisphere), or None.
     Paper rows are (alpha, amplitude, tail_scale) with tail_scale = -1 marking the peak lobe
-    (ltsd.maths.phase.paper_to_affine). At g = 0 HG is the constant 1/4pi: the affine fit is exact
+    (ltsd.maths.ltsd.paper_to_affine). At g = 0 HG is the constant 1/4pi: the affine fit is exact
     with b = 0 (alpha is then arbitrary and kept at the g -> 0 limit 1, where D_1 = cos/pi is
     HG's first-order term); the paper form still fits its peak lobe.
     """

@@ -13,6 +13,7 @@ the outline); for those only finiteness and signs are asserted and the differenc
 import numpy as np
 import pytest
 
+from ltsd.maths import ltsd as lt
 from ltsd.maths import phase as ph
 from ltsd.maths import polygon as pg
 from ltsd.gpu.compute import run_kernel
@@ -169,7 +170,7 @@ def test_ltsd_integral(ctx, polys):
     q_paper = p32.copy()
     q_paper[:, 2] = np.abs(q_paper[:, 2])
     pap = np.array([ph.ltsd_integral(p, q.reshape(2, 3), "paper") for p, q in zip(P, q_paper)])
-    E = np.array([ph.split_form_factors(p, q[0], q[3]) for p, q in zip(P, p32)])
+    E = np.array([lt.split_form_factors(p, q[0], q[3]) for p, q in zip(P, p32)])
     _rel_report("split_form_factors (upper)", r["e"][:, 0], E[:, 0], atol=2e-6, mask=well)
     _rel_report("split_form_factors (lower)", r["e"][:, 1], E[:, 1], atol=2e-6, mask=well)
     _rel_report("ltsd_integral affine", r["y"][:, 0], aff, atol=2e-6, mask=well)

@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
+from ltsd.maths import ltsd as lt
 from ltsd.maths import phase as ph
 from ltsd.maths import polygon as pg
 from ltsd.fit_tables import ltsd_validate as V
@@ -169,7 +170,7 @@ def test_metadata_and_structure(tables, form):
         assert ts["choice"] in ts["options"] and ts["measured"]
         with np.load(t.path) as z:
             paper = z["paper_params"]
-        assert np.allclose(np.array([ph.paper_to_affine(p) for p in paper]), t.rows, rtol=1e-12, atol=1e-15)
+        assert np.allclose(np.array([lt.paper_to_affine(p) for p in paper]), t.rows, rtol=1e-12, atol=1e-15)
         # Eq. 21's roles: for g > 0 the upper row is a tail lobe (c >= 0), the lower row a peak lobe (a = 0)
         pos = t.g > 0
         assert np.all(paper[pos, 0, 2] >= 0) and np.all(paper[pos, 1, 2] < 0) and np.all(t.rows[pos, 1, 1] == 0)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy import integrate, stats
 
+from ltsd.maths import ltsd as lt
 from ltsd.maths import phase as ph
 
 
@@ -70,7 +71,7 @@ def test_split_form_factors_equal_the_clipped_parts():
     for P in polygon_family(seed=9, count=600) + degenerate_polygons():
         au, al = 10 ** rng.uniform(-1.5, 0.3, 2)
         up, low = split_at_horizon(P)
-        Eu, El = ph.split_form_factors(P, au, al)
+        Eu, El = lt.split_form_factors(P, au, al)
         assert Eu == pytest.approx(ph.ltc_form_factor(up, au), rel=1e-9, abs=1e-13)
         assert El == pytest.approx(ph.ltc_form_factor(low, al), rel=1e-9, abs=1e-13)
         params = np.array([[au, 0.3, 0.5], [al, 0.2, 0.7]])

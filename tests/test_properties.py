@@ -37,7 +37,8 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, note, reject, settings
 from hypothesis import strategies as st
 
-from ltsd.maths import phase as ph
+from ltsd.maths import ltsd as lt
+
 from ltsd.maths import polygon as pg
 from ltsd.gpu.compute import run_kernel
 from ltsd.gpu.renderer import Renderer
@@ -129,7 +130,7 @@ def test_polygon_twins_on_edge_cases(ctx, synth_dir):
         par = np.tile(rows.reshape(1, 6), (len(P), 1)).astype(np.float32)
         r = run_kernel(ctx, KERNEL, {"poly": packed, "par": par}, {"y": 3}, includes=["ltsd.glsl"])["y"].astype(np.float64)
         p64 = par[0].astype(np.float64).reshape(2, 3)
-        ref = np.array([[pg.solid_angle(p), pg.form_factor(p), ph.ltsd_integral_local(p, p64)] for p in P])
+        ref = np.array([[pg.solid_angle(p), pg.form_factor(p), lt.ltsd_integral_local(p, p64)] for p in P])
         note(f"g={g}, table={which}, rows={rows.tolist()}")
         assert np.all(np.isfinite(r)), [polys[i] for i in np.nonzero(~np.isfinite(r).all(1))[0]]
         assert np.all(np.isfinite(ref))

@@ -10,10 +10,13 @@ from __future__ import annotations
 import numpy as np
 
 from ltsd.gpu.context import create_context, describe
-from ltsd.scene import MAX_LIGHTS, MAX_OBJECTS, MODES, OBJECT_TYPES, Scene, check_g_range, check_image_size
-from ltsd.scene.pack import camera_uniforms, pack_scene_block
 from ltsd.gpu.shaders import Source, build_program, compose, read_glsl
 from ltsd.maths.tables import load_ltc, load_ltsd
+from ltsd.scene import (
+    LIGHT_TRANSMITTANCE, MAX_LIGHTS, MAX_OBJECTS, MODES, NODES, OBJECT_TYPES, PEAK_LOBES, Scene,
+    accuracy_options, check_g_range, check_image_size, uses_peak_table
+)
+from ltsd.scene.pack import camera_uniforms, pack_scene_block
 
 TILE = 512
 
@@ -149,12 +152,9 @@ class Renderer:
                       peak: str | None = None) -> dict:
         """Uniforms of the LTSD pass; the accuracy switches (issue 10) default to the scene's
         render.nodes / render.light_T / render.peak."""
-        from ltsd.maths.airlight import options, uses_peak_table
-        from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
-
         # issue 8: |g| beyond the table's g_max is clamped by ltsd_fetch; say so (GClampWarning)
         check_g_range(scene, load_ltsd(scene.form).g_max)
-        nodes, light_T, peak = options(scene, nodes, light_T, peak)
+        nodes, light_T, peak = accuracy_options(scene, nodes, light_T, peak)
         if nodes not in NODES or light_T not in LIGHT_TRANSMITTANCE or peak not in PEAK_LOBES:
             raise ValueError(f"nodes must be one of {NODES}, light_T one of {LIGHT_TRANSMITTANCE} "
                              f"and peak one of {PEAK_LOBES}")
@@ -220,10 +220,7 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
     light count and the object types (each object intersected by its own primitive only);
     the air-light loop unrolled over the lights with each one's own vertex count. The web page
     (ltsd.web, ltsd.js) follows the same rules."""
-    from ltsd.maths.airlight import options, uses_peak_table
-    from ltsd.scene import LIGHT_TRANSMITTANCE, NODES
-
-    nodes, light_T, peak = options(scene, nodes, light_T, peak)
+    nodes, light_T, peak = accuracy_options(scene, nodes, light_T, peak)
     lobe2 = 0
     if uses_peak_table(scene, peak):
         _, second = peak_table.params(scene.g)  # as ltsd_peak_fetch interpolates it

@@ -9,9 +9,9 @@ import numpy as np
 from ltsd.maths import raycast as rc
 from ltsd.maths.ltsd import ltsd_integral_local
 from ltsd.maths.polygon import local_frame, vector_form_factor
-from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES, Scene  # noqa: F401  (the switches' names)
-from ltsd.scene.pack import camera_ray
 from ltsd.maths.tables import load_ltsd
+from ltsd.scene import Scene, accuracy_options, uses_peak_table
+from ltsd.scene.pack import camera_ray
 
 
 def light_closest_point(light, x) -> np.ndarray:
@@ -154,21 +154,14 @@ def quadrature_nodes(o, d, iv, light, N: int, nodes: str) -> list[tuple[float, f
     return [node(o, d, iv, light.centroid, radius, s, N) for s in range(N)]
 
 
-def options(scene: Scene, nodes=None, light_T=None, peak=None) -> tuple[str, str, str]:
-    """The accuracy switches: explicit values, else the scene's (render.nodes, .light_T, .peak)."""
-    return (scene.nodes if nodes is None else nodes, scene.light_T if light_T is None else light_T,
-            scene.peak if peak is None else peak)
 
 
-def uses_peak_table(scene: Scene, peak: str) -> bool:
-    """The two-lobe peak table replaces the shipped one for the affine form only."""
-    return peak == "two" and scene.form == "affine"
 
 
 def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=None,
              light_T=None, peak=None) -> np.ndarray:
     """sigma_s * quadrature of T(0,t) sum_l Le T(A) integral_A p (Algorithm 1; see airlight.glsl)."""
-    nodes, light_T, peak = options(scene, nodes, light_T, peak)
+    nodes, light_T, peak = accuracy_options(scene, nodes, light_T, peak)
     if iv[1] <= iv[0] or N < 1:
         return np.zeros(3)
     if uses_peak_table(scene, peak):
@@ -217,7 +210,7 @@ def surface_radiance(scene: Scene, x, n, v, obj_id: int, light_T=None) -> np.nda
 
 def pixel_total(scene: Scene, px: int, py: int, *, nodes=None, light_T=None, peak=None) -> np.ndarray:
     """The whole LTSD pixel as ltsd_main.frag computes it (mode full)."""
-    nodes, light_T, peak = options(scene, nodes, light_T, peak)
+    nodes, light_T, peak = accuracy_options(scene, nodes, light_T, peak)
     A, h, o, d, iv = pixel(scene, px, py, nodes=nodes, light_T=light_T, peak=peak)
     if h.kind == 1:
         A = A + rc.transmittance_ray(scene, iv, h.t) * surface_radiance(scene, o + h.t * d, h.n, -d, h.id, light_T)

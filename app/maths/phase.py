@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-# the closed form phase.ltsd_integral evaluates (also importable from here)
-from ltsd.maths.ltsd import FORMS, ltsd_integral_local, paper_to_affine, split_form_factors  # noqa: F401
+from ltsd.maths.ltsd import ltsd_integral_local
 from ltsd.maths.polygon import vector_form_factor
 
 

@@ -15,5 +15,6 @@ from ltsd.scene.checks import (  # noqa: F401
 )
 from ltsd.scene.model import (  # noqa: F401
     scenes_dir, default_scene_path, resolve_scene_path, Camera, Medium, Light, Material,
-    Object, Scene, SHORTHANDS, set_dotted, load_scene, parse_scene,
+    Object, Scene, SHORTHANDS, set_dotted, load_scene, parse_scene, accuracy_options,
+    uses_peak_table,
 )

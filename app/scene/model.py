@@ -425,3 +425,14 @@ def _parse_object(d, v: _V, materials: dict) -> Object:
         params = {"center": v.at("center").point(d["center"]),
                   "radius": v.at("radius").number(d["radius"], 0.0, SIZE_MAX, lo_open=True)}
     return Object(t, params, mat)
+
+
+def accuracy_options(scene: Scene, nodes=None, light_T=None, peak=None) -> tuple[str, str, str]:
+    """The accuracy switches: explicit values, else the scene's (render.nodes, .light_T, .peak)."""
+    return (scene.nodes if nodes is None else nodes, scene.light_T if light_T is None else light_T,
+            scene.peak if peak is None else peak)
+
+
+def uses_peak_table(scene: Scene, peak: str) -> bool:
+    """The two-lobe peak table replaces the shipped one for the affine form only."""
+    return peak == "two" and scene.form == "affine"
