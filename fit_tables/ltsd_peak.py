@@ -19,7 +19,7 @@ row in every variant), c = cos(theta) there, D_alpha the LTC of ltsd.maths.phase
 - two-polyfit  the two-lobe model fitted the same way on polygon-integral error.
 
 Validation: the fit report's quad family (ltsd.fit_tables.ltsd_validate.quad_family, seed
-2025) against the brute-force ltsd.maths.phase.hg_integral_reference, relative error per quad:
+2025) against the brute-force ltsd.reference.polar_rule.hg_integral_reference, relative error per quad:
 median and 95th percentile, overall and for quads on the peak side (entirely below the
 horizon) and straddling it. The polygon integrals use the same per-hemisphere parts and batched
 form factors as the fit report (ltsd_validate.Prepared / form_factor_batch), so the figures for

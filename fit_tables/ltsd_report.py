@@ -4,7 +4,7 @@ Writes fit_tables/reports/ltsd_hg.md and PNG plots. Every number in it is measur
 the tables as shipped (through LTSDTable.params, i.e. as the shader interpolates them):
 - pointwise errors per g at the grid points and between them (grid midpoints);
 - the relative error of integral_A p over a fixed random family of quads against the brute-force
-  reference (ltsd.maths.phase.hg_integral_reference), at g values between grid points;
+  reference (ltsd.reference.polar_rule.hg_integral_reference), at g values between grid points;
 - curves of HG and both fits along a great circle through wo;
 - the norm study and the paper tail-scale study behind the fit's decisions;
 - the accuracy of the reference and of the fit's quadrature.
@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ltsd.maths.phase import hg, hg_integral_reference, ltsd_integral
+from ltsd.maths.phase import hg, ltsd_integral
+from ltsd.reference.polar_rule import hg_integral_reference
 from ltsd.maths.polygon import solid_angle
 from ltsd.maths.tables import load_ltsd
 from . import ltsd_model as M

@@ -1,5 +1,5 @@
 """Validation of LTSD tables on real polygons: a fixed random family of quads, their brute-force
-HG integrals (ltsd.maths.phase.hg_integral_reference) and a vectorized evaluation of the closed form.
+HG integrals (ltsd.reference.polar_rule.hg_integral_reference) and a vectorized evaluation of the closed form.
 
 Quad family (`quad_family(seed, count)`): rectangles (aspect 0.25-1) in the local frame z = wo,
 centre direction uniform on the sphere (or near the horizon), distance log-uniform in [0.1, 10],
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ltsd.maths.phase import hg_integral_reference
+from ltsd.reference.polar_rule import hg_integral_reference
 from ltsd.maths.polygon import solid_angle, split_at_horizon
 
 KIND_NAMES = ("upper", "lower", "straddling")

@@ -28,6 +28,7 @@ from scipy import integrate
 from ltsd.maths import ltsd as lt
 from ltsd.maths import phase as ph
 from ltsd.maths import polygon as pg
+from ltsd.reference.polar_rule import hg_integral_reference
 from ltsd.fit_tables import ltsd_validate as V
 from ltsd.gpu.shaders import build_program, compose
 from ltsd.maths.tables import LTSD_KIND, TableError, lerp_index, load_ltsd, save_table
@@ -61,7 +62,7 @@ def test_reference_isotropic_equals_solid_angle():
     rng = np.random.default_rng(4)
     worst = 0.0
     for p, wo in zip(P, _unit(rng, len(P))):
-        worst = max(worst, abs(ph.hg_integral_reference(p, wo, 0.0) * 4 * np.pi / pg.solid_angle(p) - 1))
+        worst = max(worst, abs(hg_integral_reference(p, wo, 0.0) * 4 * np.pi / pg.solid_angle(p) - 1))
     print(f"\nreference at g = 0 vs S/4pi: max rel diff {worst:.1e} over {len(P)} polygons")
     assert worst < 1e-8
 
@@ -105,7 +106,7 @@ def test_reference_against_polar_antiderivative(g):
     val = sum(integrate.quad(lambda phi: _hg_cdf_polar(np.arctan(boundary(phi) / h), gam), a, b,
                              epsabs=0, epsrel=1e-12, limit=200)[0] for a, b in zip(edges[:-1], edges[1:]))
     wo = np.array([0.0, 0.0, 1.0])
-    got = ph.hg_integral_reference(P, wo, g)
+    got = hg_integral_reference(P, wo, g)
     print(f"\ng = {g}: reference {got:.12g}, polar antiderivative {val:.12g}, rel diff {abs(got / val - 1):.1e}")
     assert got == pytest.approx(val, rel=1e-8)
 
@@ -132,7 +133,7 @@ def test_reference_against_area_quadrature(case):
         return ph.hg(-np.dot(w, wo), g) * abs(np.dot(n, w)) / r2 * ea * eb
 
     val = integrate.dblquad(f, -1, 1, -1, 1, epsabs=0, epsrel=1e-10)[0]
-    got = ph.hg_integral_reference(P, wo, g)
+    got = hg_integral_reference(P, wo, g)
     print(f"\ncase {case}, g = {g}: reference {got:.12g}, area dblquad {val:.12g}, rel diff {abs(got / val - 1):.1e}")
     assert got == pytest.approx(val, rel=1e-8)
 
@@ -283,7 +284,7 @@ def quad_errors():
     for P in quads:  # random world orientation: wo = R z, polygon R P
         R = _random_rotation(rng)
         Pw, wo = P @ R.T, R[:, 2]
-        ref = ph.hg_integral_reference(Pw, wo, np.array(QUAD_G))
+        ref = hg_integral_reference(Pw, wo, np.array(QUAD_G))
         for f in FORMS:
             for g, r in zip(QUAD_G, ref):
                 errs[f][g].append(abs(ph.ltsd_integral(Pw, wo, g, form=f, peak="one") / r - 1))
