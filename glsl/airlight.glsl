@@ -4,13 +4,9 @@
 // with the LTSD closed form for the phase integral.
 //
 // Quadrature (LTSD_NODES): 0 = the paper's trapezoid over N equal intervals (N + 1 evaluations);
-// 1 = N equiangular nodes per light (Kulla & Fajardo 2012 made deterministic: the midpoint
-// rule in the angle subtended at the light's centre, whose density ~ 1/distance^2 follows
-// the in-scatter's falloff; nodes per light, since the integrand is a sum over lights);
-// 2 = "mis": N/2 uniform midpoint nodes and N - N/2 equiangular ones per light, every node
-// weighted by the balance heuristic 1 / (N_u p_u(t) + N_e p_e(t)) (Veach's multiple importance
-// sampling made deterministic): equiangular where the 1/r^2 falloff dominates, uniform where
-// the integrand is spread along the ray (backscatter, the forward peak far from the centre).
+// else N nodes per light (the integrand is a sum over lights) by node_rules.glsl: 1 = equiangular
+// (density ~ 1/distance^2 to the light's centre), 2 = "mis" (uniform + equiangular), 3 = "gauss"
+// (Gauss-Legendre in the equiangular angle, on the part of the ray the light shines on).
 // Light transmittance T(A) (LTSD_LIGHT_T; light_transmittance.glsl): 0 = to the centroid (the
 // paper); 1 = along the light's mean direction; 2 = the fan rule, a phase-weighted 3n-point
 // quadrature of the exact transmittance over the light.
@@ -28,49 +24,14 @@
 #include "ltsd_peak.glsl"
 #include "medium.glsl"
 #include "light_transmittance.glsl"
+#include "node_rules.glsl"
 
 #ifndef LTSD_NODES
-#define LTSD_NODES 1    // 0 uniform trapezoid (paper), 1 equiangular midpoint, 2 uniform + equiangular (MIS)
+#define LTSD_NODES 1    // 0 uniform trapezoid (paper), 1 equiangular, 2 uniform + equiangular (MIS), 3 gauss
 #endif
 #ifndef LTSD_PEAK
 #define LTSD_PEAK 1     // 0 the shipped one-lobe table, 1 the two-lobe peak table (ltsd_peak.glsl)
 #endif
-
-// The equiangular rule's per-light constants on the ray segment iv, for the light centred at c:
-// (tc, D, a, b) = the ray parameter closest to c, the distance there (widened by a quarter of
-// the light's radius squared), and the angles subtended at c by the segment's ends.
-vec4 equiangular_setup(vec3 o, vec3 d, vec2 iv, vec3 c, float radius) {
-    float tc = dot(c - o, d);
-    float D = sqrt(max(dot(c - o, c - o) - tc * tc, 0.0) + 0.25 * radius * radius);
-    return vec4(tc, D, atan(iv.x - tc, D), atan(iv.y - tc, D));
-}
-
-// Node k of N of the equiangular rule with constants eq (equiangular_setup): (t, weight).
-vec2 equiangular_node(vec4 eq, int k, int N) {
-    float th = eq.z + (float(k) + 0.5) * (eq.w - eq.z) / float(N);
-    float ct = cos(th);
-    return vec2(eq.x + eq.y * tan(th), (eq.w - eq.z) / float(N) * eq.y / (ct * ct));
-}
-
-// Equiangular node k of N for the light centred at c, on the ray segment iv: (t, weight).
-vec2 equiangular_node(vec3 o, vec3 d, vec2 iv, vec3 c, float radius, int k, int N) {
-    return equiangular_node(equiangular_setup(o, d, iv, c, radius), k, N);
-}
-
-// Node k of N of the "mis" rule for the light centred at c: (t, weight). Nodes 0 .. N/2 - 1 are
-// uniform midpoints (density p_u = 1/L), the rest equiangular midpoints (density
-// p_e(t) = D / ((b - a) (D^2 + (t - tc)^2))); weight 1 / (N_u p_u(t) + N_e p_e(t)).
-vec2 mis_node(vec3 o, vec3 d, vec2 iv, vec3 c, float radius, int k, int N) {
-    int Nu = N / 2, Ne = N - N / 2;
-    float tc = dot(c - o, d);
-    float D = sqrt(max(dot(c - o, c - o) - tc * tc, 0.0) + 0.25 * radius * radius);
-    float a = atan(iv.x - tc, D), b = atan(iv.y - tc, D);
-    float L = iv.y - iv.x;
-    float t = k < Nu ? iv.x + (float(k) + 0.5) * L / float(Nu)
-                     : tc + D * tan(a + (float(k - Nu) + 0.5) * (b - a) / float(Ne));
-    float u = t - tc;
-    return vec2(t, 1.0 / (float(Nu) / L + float(Ne) * D / ((b - a) * (D * D + u * u))));
-}
 
 // Light l's share of the air-light, Le sum_nodes w T(0,t) T(A) integral_A p; n = its vertex count
 // (a compile-time constant at each call of airlight: AIRLIGHT_LIGHTS).
@@ -87,6 +48,10 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
             vec3 c = u_light_centroid[l].xyz;
     #if LTSD_NODES == 1
             vec4 eq = equiangular_setup(o, d, iv, c, u_light_info[l].x);
+    #elif LTSD_NODES == 3
+            vec2 seg = lit_segment(o, d, iv, u_light_normal[l], light_two_sided(l));
+            if (seg.y <= seg.x) return vec3(0.0);  // the light shines on none of the ray
+            vec4 eq = equiangular_setup(o, d, seg, c, u_light_info[l].x);
     #endif
             vec3 sum = vec3(0.0);
             int count = LTSD_NODES == 0 ? N + 1 : N;
@@ -99,8 +64,11 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
     #elif LTSD_NODES == 1
                 vec2 tw = equiangular_node(eq, s, N);
                 t = tw.x; w = tw.y;
-    #else
+    #elif LTSD_NODES == 2
                 vec2 tw = mis_node(o, d, iv, c, u_light_info[l].x, s, N);
+                t = tw.x; w = tw.y;
+    #else
+                vec2 tw = gauss_node(eq, s, N);
                 t = tw.x; w = tw.y;
     #endif
                 vec3 x = o + t * d;

@@ -17,11 +17,12 @@ from numpy.polynomial.legendre import leggauss
 from ltsd.maths.phase import hg
 
 
-def polar_grade(levels: int = 8) -> np.ndarray:
-    """Panel ends in [0, 1], geometric toward both ends down to 0.5 x 10^-levels: an edge passing
-    close to the axis makes the extent change steeply right next to a vertex azimuth."""
+def polar_grade(levels: int = 8, panels: int = 2) -> np.ndarray:
+    """Panel ends in [0, 1]: `panels` equal panels, plus panels graded geometrically toward both
+    ends down to 0.5 x 10^-levels (an edge passing close to the axis makes the extent change
+    steeply right next to a vertex azimuth)."""
     e = 0.5 * 10.0 ** -np.arange(1, levels + 1)
-    return np.unique(np.concatenate([[0.0, 0.5, 1.0], e, 1.0 - e]))
+    return np.unique(np.concatenate([np.linspace(0.0, 1.0, panels + 1), e, 1.0 - e]))
 
 
 def polar_extent(Q, n_phi: int, grade=None):

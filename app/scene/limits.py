@@ -38,7 +38,7 @@ FORMS = ("affine", "paper")
 
 
 # accuracy switches (issue 10; docs/accuracy.md): the first value of each is the paper's rule
-NODES = ("uniform", "equiangular", "mis")                     # render.nodes
+NODES = ("uniform", "equiangular", "mis", "gauss")            # render.nodes
 
 
 LIGHT_TRANSMITTANCE = ("centroid", "mean-direction", "fan-rule")  # render.light_T

@@ -1,0 +1,128 @@
+"""LTSD against the deterministic whole-image references (ltsd.reference.deterministic): the
+committed references (`ltsd ground-truth`, docs/accuracy_refs/deterministic/), the accuracy table
+per scene and N with its error split (`ltsd accuracy`, docs/accuracy.json), and the figures
+tests/test_accuracy_pins.py re-measures.
+
+Metric: rel. RMSE = RMSE / RMS over pixels x channels, linear radiance:
+sqrt(sum (LTSD - ref)^2 / sum ref^2), of the air-light alone (mode "airlight" against the reference's air-light) and of the
+whole image (mode "full" against air-light + surfaces + lights seen). No debiasing: the
+reference has no noise (its own error is measured by refining it, docs/accuracy.md).
+
+Error split at each N, as differences of images (each reported as its rel. RMSE):
+- quadrature: LTSD(N) - LTSD(1024), the node rule's error;
+- phase fit (air-light) / LTC (surfaces): LTSD(1024, centroid T(A)) - reference(centroid T(A)),
+  both with Algorithm 1's T(A) = T(x, centroid), so what remains is the closed forms' error;
+- T(A): the rest, (LTSD(1024) - reference) - (LTSD(1024, centroid) - reference(centroid)): the
+  scene's T(A) rule against the exact transmittance (for the centroid rule, reference(centroid)
+  - reference).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+SIZE = (96, 54)               # the committed references' size
+NS = (4, 8, 16, 32)           # the table's node counts
+N_CONVERGED = 1024            # "N -> infinity" of the quadrature split
+DEFAULT_REF_DIR = Path("docs") / "accuracy_refs" / "deterministic"
+
+
+def rel_rmse(img, ref) -> float:
+    """RMSE / RMS of the reference over pixels x channels (linear radiance)."""
+    return share(np.asarray(img, np.float64) - ref, ref)
+
+
+def share(diff, ref) -> float:
+    """An error image's RMS relative to the reference's RMS."""
+    rms = float(np.sqrt(np.mean(np.asarray(ref, np.float64) ** 2)))
+    return float(np.sqrt(np.mean(np.asarray(diff, np.float64) ** 2)) / rms) if rms > 0 else 0.0
+
+
+def reference_path(ref_dir, name: str) -> Path:
+    return Path(ref_dir) / f"{name}.npz"
+
+
+def reference_scene(name: str, **overrides):
+    """The shipped scene `name` at the references' size (LTSD's switches may be overridden)."""
+    from ltsd.scene import load_scene
+
+    return load_scene(name).with_overrides(width=SIZE[0], height=SIZE[1], mode="full", **overrides)
+
+
+def write_reference(name: str, ref_dir, orders=None, workers=None, progress=None) -> float:
+    """Render and save the deterministic reference of `name`; returns the seconds it took."""
+    from ltsd.reference.deterministic import Orders, reference_image, save_reference
+
+    orders = Orders() if orders is None else orders
+    scene = reference_scene(name)
+    t = time.perf_counter()
+    images = reference_image(scene, orders, workers, progress)
+    seconds = time.perf_counter() - t
+    save_reference(reference_path(ref_dir, name), scene, images, orders, seconds)
+    return seconds
+
+
+def check_pixels(scene, images, count: int, rng_seed: int = 0):
+    """The pixels a refinement check re-renders: the `count` // 2 brightest of the air-light and
+    of the surfaces (where a g = 0.9 lobe looks into a light, or a glossy surface mirrors one), and
+    the rest spread uniformly at random."""
+    H, W = scene.height, scene.width
+    picks = []
+    for key in ("air", "surface"):
+        Y = images[key].sum(-1).ravel()
+        picks += list(np.argsort(-Y)[: count // 4])
+    rng = np.random.default_rng(rng_seed)
+    rest = [i for i in rng.permutation(H * W) if i not in set(picks)]
+    picks += rest[: count - len(picks)]
+    return [(int(i % W), int(i // W)) for i in picks]
+
+
+def refinement_error(name: str, ref_dir, count: int = 64, workers=None) -> dict:
+    """The committed reference against a run with every order doubled, at check_pixels: rel. RMSE
+    over those pixels of the air-light and of the whole image (exact transmittance)."""
+    from ltsd.reference.deterministic import Orders, load_reference, reference_pixels
+
+    scene = reference_scene(name)
+    images = load_reference(reference_path(ref_dir, name), scene)
+    orders = Orders(**images["meta"]["orders"]).refined()
+    pix = check_pixels(scene, images, count)
+    fine = reference_pixels(scene, pix, orders, workers)
+    base = {k: np.array([images[k][py, px] for px, py in pix]) for k in ("air", "surface")}
+    return {"pixels": len(pix), "orders": orders.__dict__,
+            "air": rel_rmse(base["air"], fine["air"]),
+            "total": rel_rmse(base["air"] + base["surface"], fine["air"] + fine["surface"])}
+
+
+def measure(renderer, name: str, ref_dir, Ns=NS, **switches) -> dict:
+    """LTSD on `name` at each N against the committed reference, with the error split (see the
+    module's docstring); switches: render.nodes / .light_T / .peak overrides (default: the scene's)."""
+    from ltsd.reference.deterministic import load_reference
+
+    scene = reference_scene(name, **switches)
+    ref = load_reference(reference_path(ref_dir, name), scene)
+    ref_total, ref_total_c = ref["air"] + ref["surface"], ref["air_centroid"] + ref["surface_centroid"]
+
+    def render(N, mode, **kw):
+        return renderer.render(scene.with_overrides(N=N, mode=mode, **kw))
+
+    conv = {m: render(N_CONVERGED, m) for m in ("airlight", "full")}
+    conv_c = {m: render(N_CONVERGED, m, light_T="centroid") for m in ("airlight", "full")}
+    fit_air = conv_c["airlight"] - ref["air_centroid"]
+    fit_surf = (conv_c["full"] - conv_c["airlight"]) - ref["surface_centroid"]
+    out = {"nodes": scene.nodes, "light_T": scene.light_T, "peak": scene.peak, "g": scene.g,
+           "converged_air": share(conv["airlight"] - ref["air"], ref["air"]),
+           "converged_total": share(conv["full"] - ref_total, ref_total),
+           "phase_fit_air": share(fit_air, ref["air"]),
+           "ltc_surface": share(fit_surf, ref_total),
+           "light_T_air": share(conv["airlight"] - ref["air"] - fit_air, ref["air"]),
+           "light_T_total": share(conv["full"] - ref_total - fit_air - fit_surf, ref_total),
+           "centroid_T_vs_exact": share(ref_total_c - ref_total, ref_total), "N": {}}
+    for N in Ns:
+        air, full = render(N, "airlight"), render(N, "full")
+        out["N"][str(N)] = {"air": share(air - ref["air"], ref["air"]), "total": share(full - ref_total, ref_total),
+                            "quadrature_air": share(air - conv["airlight"], ref["air"]),
+                            "quadrature_total": share(full - conv["full"], ref_total)}
+    return out
