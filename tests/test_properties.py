@@ -216,12 +216,13 @@ def scenes(draw, g_max):
             L["rect"] = {"center": centre.tolist(), "size": [size, size * draw(st.floats(0.2, 1.0))], "normal": normal.tolist()}
         lights.append(L)
     # ---- the camera
-    from ltsd.scene.model import _parse_light
-    from ltsd.scene.validate import _V  # the validated polygon of light 0
+    from pydantic import ValidationError
+
+    from ltsd.scene.schema import LightTable  # the validated polygon of light 0
 
     try:
-        V0 = _parse_light(lights[0], _V("<gen>")).vertices
-    except SceneError:
+        V0 = LightTable.model_validate(lights[0]).polygon
+    except ValidationError:
         reject()
     # A camera ON a light is refused by the loader (ltsd.scene.CAMERA_CLEARANCE); these put it
     # 3 clearances off the light: in its plane just outside a vertex or an edge, or just in

@@ -1,6 +1,7 @@
-"""Scenes: the TOML format, its validation (validate: the key-path messages; checks: the domain
-checks), the immutable scene model (model), and the std140 packing of the shader's uniform block
-(pack). `ltsd.scene` re-exports the model's names."""
+"""Scenes: the TOML format as pydantic models and its JSON Schema (schema), its validation
+(validate: the key-path messages; checks: the domain checks; geometry: the shapes they derive),
+the immutable scene model (model), and the std140 packing of the shader's uniform block (pack).
+`ltsd.scene` re-exports the model's names."""
 
 from ltsd.scene.limits import (  # noqa: F401
     MAX_LIGHTS, MAX_LIGHT_VERTS, MAX_OBJECTS, N_MAX, COORD_MAX, SIZE_MAX, MAX_IMAGE_DIM,

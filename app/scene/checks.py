@@ -1,6 +1,9 @@
 """Domain checks of a scene beyond types and ranges (issue 8): light polygons planar, convex,
 simple and robust to float32 rounding; the camera clear of lights and surfaces; the image size
-within the GL implementation's limits; g within the LTSD table's range (clamped, with a warning)."""
+within the GL implementation's limits; g within the LTSD table's range (clamped, with a warning).
+
+The first three run inside the schema's validators (ltsd.scene.schema) and raise DomainError,
+which pydantic reports at the validated key; `at` names a key below it."""
 
 from __future__ import annotations
 
@@ -9,35 +12,35 @@ import warnings
 
 import numpy as np
 
-from ltsd.scene.limits import CAMERA_CLEARANCE, F32_AREA_TOL, MAX_IMAGE_DIM, MAX_LIGHT_VERTS
-from ltsd.scene.validate import _V, GClampWarning, SceneError, _show
+from ltsd.scene.limits import CAMERA_CLEARANCE, F32_AREA_TOL, MAX_IMAGE_DIM
+from ltsd.scene.validate import DomainError, GClampWarning, SceneError
 
 
-def _parse_polygon(x, v: _V) -> np.ndarray:
-    if not isinstance(x, list) or not 3 <= len(x) <= MAX_LIGHT_VERTS:
-        v.fail(f"expected a list of 3 to {MAX_LIGHT_VERTS} vertices [x, y, z], got {_show(x)}")
-    P = np.array([v.at(i).point(p) for i, p in enumerate(x)])
+def check_polygon(vertices: list) -> list:
+    """A light's polygon (3 to MAX_LIGHT_VERTS points, already validated as coordinates) must be
+    planar, convex, simple and survive float32 rounding. Returns it unchanged."""
+    P = np.array(vertices, dtype=float)
     C = P - P.mean(0)
     scale = max(np.abs(C).max(), 1e-300)
     sv, basis = np.linalg.svd(C)[1:]  # best-fit plane: normal = basis[2]
     if sv[1] <= 1e-9 * scale:
-        v.fail("polygon has zero area (collinear or repeated vertices)")
+        raise DomainError("polygon has zero area (collinear or repeated vertices)")
     off = np.abs(C @ basis[2]).max()
     if off > 1e-4 * scale:
-        v.fail(f"polygon is not planar (a vertex is {off:.3g} off its plane; allowed 1e-4 of its size)")
+        raise DomainError(f"polygon is not planar (a vertex is {off:.3g} off its plane; allowed 1e-4 of its size)")
     A = _area_vector(P)  # right-hand-rule area vector: the emitting side
     if abs(A @ basis[2]) <= 1e-9 * scale * scale:  # spans a plane, yet its parts' areas cancel (a bow tie)
-        v.fail("polygon is self-intersecting (the signed areas of its parts cancel): "
-               "give vertices of a convex polygon in order")
+        raise DomainError("polygon is self-intersecting (the signed areas of its parts cancel): "
+                          "give vertices of a convex polygon in order")
     n = A / np.linalg.norm(A)
     k = len(P)
     for i in range(k):
         e0, e1 = P[(i + 1) % k] - P[i], P[(i + 2) % k] - P[(i + 1) % k]
         if np.dot(np.cross(e0, e1), n) < -1e-9 * scale * scale:
-            v.fail(f"polygon is not convex (turns the other way at vertex {(i + 1) % k}); "
-                   "give vertices of a convex polygon in order")
+            raise DomainError(f"polygon is not convex (turns the other way at vertex {(i + 1) % k}); "
+                              "give vertices of a convex polygon in order")
         if np.linalg.norm(e0) <= 1e-9 * scale:
-            v.at(i).fail("repeated vertex (zero-length edge)")
+            raise DomainError("repeated vertex (zero-length edge)", at=(i,))
     # Turning one way everywhere does not make a polygon convex: a star (pentagram) does too,
     # winding around its centre twice. The turning angles of a simple convex polygon sum to 2 pi.
     E = np.roll(P, -1, axis=0) - P
@@ -45,10 +48,10 @@ def _parse_polygon(x, v: _V) -> np.ndarray:
     turn = np.arctan2(np.cross(E, E1) @ n, np.einsum("ij,ij->i", E, E1)).sum()
     winding = int(round(turn / (2 * np.pi)))
     if winding != 1:
-        v.fail(f"polygon is self-intersecting (its outline winds around {winding} times; allowed 1): "
-               "give vertices of a convex polygon in order")
-    _check_float32(P, v)
-    return P
+        raise DomainError(f"polygon is self-intersecting (its outline winds around {winding} times; allowed 1): "
+                          "give vertices of a convex polygon in order")
+    check_float32(P)
+    return vertices
 
 
 def _area_vector(P) -> np.ndarray:
@@ -56,7 +59,7 @@ def _area_vector(P) -> np.ndarray:
     return 0.5 * np.sum(np.cross(E[:-1], E[1:]), axis=0)
 
 
-def _check_float32(P, v: _V) -> None:
+def check_float32(P, at=()) -> None:
     """The shader stores vertices as float32: refuse a light that this rounding distorts
     (a tiny light far from the world origin collapses to a sliver or a point)."""
     a64 = np.linalg.norm(_area_vector(P))
@@ -65,9 +68,9 @@ def _check_float32(P, v: _V) -> None:
     if change > F32_AREA_TOL:
         size = np.sqrt(a64)
         dist = np.abs(P).max()
-        v.fail(f"light of size {size:.3g} at distance {dist:.3g} from the world origin is too small for "
-               f"float32 vertices (its area changes by {100 * change:.2g}% when rounded; allowed "
-               f"{100 * F32_AREA_TOL:g}%): enlarge it or move the scene closer to the origin")
+        raise DomainError(f"light of size {size:.3g} at distance {dist:.3g} from the world origin is too small "
+                          f"for float32 vertices (its area changes by {100 * change:.2g}% when rounded; allowed "
+                          f"{100 * F32_AREA_TOL:g}%): enlarge it or move the scene closer to the origin", at)
 
 
 def _polygon_distance(P, x) -> float:
@@ -99,18 +102,20 @@ def _surface_distance(obj, x) -> float:
     return float(outside if outside > 0 else -q.max())
 
 
-def _check_camera_clearance(camera, lights, objects, v: _V) -> None:
-    x = camera.position
+def check_camera_clearance(position, light_polygons, objects, at=()) -> None:
+    """The camera keeps CAMERA_CLEARANCE x (1 + |position|) from every light polygon and every
+    object surface (objects: anything with the `type` and `params` of ltsd.scene.Object)."""
+    x = np.asarray(position, dtype=float)
     tol = CAMERA_CLEARANCE * (1.0 + float(np.abs(x).max()))
-    for kind, items, dist in (("lights", lights, lambda L: _polygon_distance(L.vertices, x)),
+    for kind, items, dist in (("lights", light_polygons, lambda P: _polygon_distance(P, x)),
                               ("objects", objects, lambda o: _surface_distance(o, x))):
         for i, item in enumerate(items):
             d = dist(item)
             if d <= tol:
                 what = "light" if kind == "lights" else f"surface of a {item.type}"
-                v.fail(f"{x.tolist()} lies on {kind}[{i}] (the {what}, {d:.3g} away); allowed: at least "
-                       f"{tol:.3g} = {CAMERA_CLEARANCE:g} x (1 + |position|) from every light and surface "
-                       "(rays starting on a surface hit it or not by rounding)")
+                raise DomainError(f"{x.tolist()} lies on {kind}[{i}] (the {what}, {d:.3g} away); allowed: at least "
+                                  f"{tol:.3g} = {CAMERA_CLEARANCE:g} x (1 + |position|) from every light and surface "
+                                  "(rays starting on a surface hit it or not by rounding)", at)
 
 
 def check_image_size(scene, max_texture_size, max_viewport_dims, width=None, height=None) -> None:

@@ -1,8 +1,11 @@
 """Scene files (TOML) -> validated, immutable scene objects.
 
-Every error names the file, the TOML key path, the bad value and what is allowed
-(`SceneError`). Unknown keys get a "did you mean". Units: scene units for lengths, 1/units
-for sigma, degrees for angles. See scenes/default.toml for a commented example.
+The format, its checks and its defaults are the pydantic models of ltsd.scene.schema; this module
+reads the file, validates it there and converts the result into the frozen dataclasses below,
+which the renderer and everything else use. Every error names the file, the TOML key path, the
+bad value and what is allowed (`SceneError`, worded by ltsd.scene.validate). Unknown keys get a
+"did you mean". Units: scene units for lengths, 1/units for sigma, degrees for angles. See
+scenes/default.toml for a commented example, and `ltsd schema` for the format as a JSON Schema.
 
 Decisions (issue 8):
 - Anything the shader cannot represent is refused here, before a GL call: NaN/Inf (TOML has
@@ -20,8 +23,8 @@ Decisions (issue 8):
   anything visible but above float32 rounding) is refused: every ray would start on the
   surface, and whether it hits it at t ~ 0 is decided by rounding (found: a camera on a
   two-sided light's face rendered black in GLSL and fog in the float64 twin).
-- Every failure is a `SceneError`; no other exception type escapes `load_scene`/`parse_scene`
-  for any input (tests/test_scene_fuzz.py).
+- Every failure is a `SceneError`; no other exception type (pydantic's ValidationError
+  included) escapes `load_scene`/`parse_scene` for any input (tests/test_scene_fuzz.py).
 """
 
 from __future__ import annotations
@@ -33,13 +36,11 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+from pydantic import ValidationError
 
-from ltsd.scene.checks import _check_camera_clearance, _check_float32, _parse_polygon
-from ltsd.scene.limits import (
-    ACCURACY_DEFAULTS, AIRLIGHT_SCALES, FORMS, LIGHT_TRANSMITTANCE, MAX_IMAGE_DIM, MAX_LIGHTS, MAX_OBJECTS, MODES,
-    N_MAX, NODES, OBJECT_TYPES, PEAK_LOBES, SIZE_MAX, TONE_CURVES
-)
-from ltsd.scene.validate import _V, SceneError, _show
+from ltsd.scene.limits import ACCURACY_DEFAULTS
+from ltsd.scene.schema import LightTable, MaterialTable, MediumTable, SceneFile
+from ltsd.scene.validate import SceneError, _show, scene_error
 
 
 def scenes_dir() -> Path:
@@ -62,9 +63,6 @@ def resolve_scene_path(name) -> Path:
         return shipped
     names = ", ".join(sorted(f.stem for f in scenes_dir().glob("*.toml")))
     raise SceneError(f"{name}: no such scene file (shipped scenes: {names})")
-
-
-# --------------------------------------------------------------------------- validation helpers
 
 
 # --------------------------------------------------------------------------- scene objects
@@ -227,204 +225,46 @@ def load_scene(path=None) -> Scene:
 def parse_scene(raw: dict, source: str = "<scene>") -> Scene:
     """Validate TOML data (a dict as tomllib returns it) into a Scene, or raise SceneError."""
     try:
-        return _parse_scene(raw, source)
+        validated = SceneFile.model_validate(raw)
+    except ValidationError as exc:
+        raise scene_error(exc, SceneFile, raw, source) from None
+    try:
+        return _to_scene(validated, source, raw)
     except RecursionError:  # only pathological nesting (deepcopy of the raw data) gets here
         raise SceneError(f"{source}: data nested too deeply") from None
 
 
-def _parse_scene(raw: dict, source: str) -> Scene:
-    v = _V(source)
-    v.table(raw, {"camera": True, "medium": False, "lights": True, "objects": False, "materials": False,
-                  "render": False, "title": False, "description": False})
-    for k in ("title", "description"):
-        if k in raw:
-            v.at(k).string(raw[k])
-    materials = _parse_materials(raw.get("materials", {}), v.at("materials"))
-    camera = _parse_camera(raw["camera"], v.at("camera"))
-    medium = _parse_medium(raw.get("medium", {}), v.at("medium"))
-    lights_raw = raw["lights"]
-    if not isinstance(lights_raw, list):
-        v.at("lights").fail("expected an array of tables ([[lights]])")
-    if not 1 <= len(lights_raw) <= MAX_LIGHTS:
-        v.at("lights").fail(f"{len(lights_raw)} lights; the shader allows 1 to {MAX_LIGHTS}")
-    lights = tuple(_parse_light(d, v.at("lights").at(i)) for i, d in enumerate(lights_raw))
-    objects_raw = raw.get("objects", [])
-    if not isinstance(objects_raw, list):
-        v.at("objects").fail("expected an array of tables ([[objects]])")
-    if len(objects_raw) > MAX_OBJECTS:
-        v.at("objects").fail(f"{len(objects_raw)} objects; the shader allows at most {MAX_OBJECTS}")
-    objects = tuple(_parse_object(d, v.at("objects").at(i), materials) for i, d in enumerate(objects_raw))
-    _check_camera_clearance(camera, lights, objects, v.at("camera").at("position"))
-    r = raw.get("render", {})
-    rv = v.at("render")
-    rv.table(r, {"width": False, "height": False, "N": False, "exposure": False, "tone": False,
-                 "form": False, "mode": False, "nodes": False, "light_T": False, "peak": False,
-                 "airlight_scale": False})
+def _to_scene(f: SceneFile, source: str, raw: dict) -> Scene:
+    """The validated file as the immutable Scene (a named material is one Material, shared)."""
+    named = {name: _material(m) for name, m in f.materials.items()}
+    c, r = f.camera, f.render
     return Scene(
-        camera=camera, medium=medium, lights=lights, objects=objects,
-        width=rv.at("width").integer(r.get("width", 640), 1, MAX_IMAGE_DIM),
-        height=rv.at("height").integer(r.get("height", 360), 1, MAX_IMAGE_DIM),
-        N=rv.at("N").integer(r.get("N", 32), 1, N_MAX),
-        exposure=rv.at("exposure").number(r.get("exposure", 0.0), -30, 30),
-        tone=rv.at("tone").choice(r.get("tone", "aces"), TONE_CURVES),
-        form=rv.at("form").choice(r.get("form", "affine"), FORMS),
-        mode=rv.at("mode").choice(r.get("mode", "full"), MODES),
-        nodes=rv.at("nodes").choice(r.get("nodes", ACCURACY_DEFAULTS["nodes"]), NODES),
-        light_T=rv.at("light_T").choice(r.get("light_T", ACCURACY_DEFAULTS["light_T"]), LIGHT_TRANSMITTANCE),
-        peak=rv.at("peak").choice(r.get("peak", ACCURACY_DEFAULTS["peak"]), PEAK_LOBES),
-        airlight_scale=_airlight_scale(r.get("airlight_scale", 1), rv.at("airlight_scale")),
+        camera=Camera(np.array(c.position), np.array(c.look_at), np.array(c.up), c.fov),
+        medium=_medium(f.medium),
+        lights=tuple(_light(L) for L in f.lights),
+        objects=tuple(Object(o.type, o.params, _object_material(o.material, named)) for o in f.objects),
+        width=r.width, height=r.height, N=r.N, exposure=r.exposure, tone=r.tone, form=r.form, mode=r.mode,
+        nodes=r.nodes, light_T=r.light_T, peak=r.peak, airlight_scale=r.airlight_scale,
         source=source, raw=copy.deepcopy(raw),
     )
 
 
-def _airlight_scale(x, v: _V) -> int:
-    if isinstance(x, bool) or not isinstance(x, int) or x not in AIRLIGHT_SCALES:
-        v.fail(f"{_show(x)} is not allowed; choose one of {', '.join(map(str, AIRLIGHT_SCALES))}")
-    return x
+def _object_material(m: str | MaterialTable, named: dict) -> Material:
+    """An object's material: by name (defined: the schema checked it) or inline."""
+    return named[m] if isinstance(m, str) else _material(m)
 
 
-def _parse_camera(d, v: _V) -> Camera:
-    v.table(d, {"position": True, "look_at": True, "up": False, "fov": False})
-    pos = v.at("position").point(d["position"])
-    at = v.at("look_at").point(d["look_at"])
-    if np.linalg.norm(at - pos) <= 1e-6 * max(1.0, np.abs(pos).max()):
-        v.at("look_at").fail(f"{at.tolist()} must differ from camera.position {pos.tolist()} "
-                             "(by more than 1e-6 of its magnitude)")
-    up = v.at("up").unit(d.get("up", [0.0, 1.0, 0.0]))
-    f = (at - pos) / np.linalg.norm(at - pos)
-    if np.linalg.norm(np.cross(f, up)) < 1e-6:
-        v.at("up").fail("must not be parallel to the viewing direction")
-    fov = v.at("fov").number(d.get("fov", 45.0), 0.0, 179.0, lo_open=True)
-    return Camera(pos, at, up, fov)
+def _medium(m: MediumTable) -> Medium:
+    box_min, box_max = (None, None) if m.box is None else (np.array(m.box.min), np.array(m.box.max))
+    return Medium(m.scattering, np.array(m.sigma_a), m.g, box_min, box_max, m.max_distance)
 
 
-def _parse_medium(d, v: _V) -> Medium:
-    v.table(d, {"sigma_s": False, "sigma_a": False, "g": False, "box": False, "max_distance": False,
-                "color": False, "density": False})
-    if "density" in d or "color" in d:  # colour + density shorthand for sigma_s
-        if "sigma_s" in d:
-            v.at("sigma_s").fail("give either sigma_s or color + density, not both")
-        col = v.at("color").vec3(d.get("color", [1.0, 1.0, 1.0]), 0.0, 1e6, scalar_ok=True)
-        sigma_s = col * v.at("density").number(d.get("density", 0.0), 0.0, 1e6)
-    else:
-        sigma_s = v.at("sigma_s").vec3(d.get("sigma_s", 0.0), 0.0, 1e6, scalar_ok=True)
-    sigma_a = v.at("sigma_a").vec3(d.get("sigma_a", 0.0), 0.0, 1e6, scalar_ok=True)
-    g = v.at("g").number(d.get("g", 0.0), -1.0, 1.0, lo_open=True, hi_open=True)
-    box_min = box_max = None
-    if "box" in d:
-        bv = v.at("box")
-        bv.table(d["box"], {"min": True, "max": True})
-        box_min, box_max = bv.at("min").point(d["box"]["min"]), bv.at("max").point(d["box"]["max"])
-        if np.any(box_max <= box_min):
-            bv.at("max").fail(f"must exceed box.min in every component ({box_min.tolist()} vs {box_max.tolist()})")
-    max_distance = v.at("max_distance").number(d.get("max_distance", 100.0), 0.0, 1e7, lo_open=True)
-    return Medium(sigma_s, sigma_a, g, box_min, box_max, max_distance)
+def _light(L: LightTable) -> Light:
+    return Light(L.polygon, np.array(L.color) * L.intensity, L.two_sided)
 
 
-def _rect_vertices(center, size, normal, up, v: _V) -> np.ndarray:
-    """Rectangle corners, counter-clockwise seen from the side `normal` points to."""
-    vv = up - np.dot(up, normal) * normal
-    if np.linalg.norm(vv) < 1e-6:
-        vv = np.array([0.0, 0.0, 1.0]) if abs(normal[1]) > 0.9 else np.array([0.0, 1.0, 0.0])
-        vv = vv - np.dot(vv, normal) * normal
-    vv = vv / np.linalg.norm(vv)
-    u = np.cross(vv, normal)  # (u, vv, normal) right-handed
-    hu, hv = 0.5 * size[0] * u, 0.5 * size[1] * vv
-    return np.array([center - hu - hv, center + hu - hv, center + hu + hv, center - hu + hv])
-
-
-def _parse_rect(d, v: _V):
-    center = v.at("center").point(d["center"])
-    size = d["size"]
-    if not isinstance(size, list) or len(size) != 2:
-        v.at("size").fail(f"expected [width, height], got {_show(size)}")
-    size = np.array([v.at("size").at(i).number(s, 0.0, SIZE_MAX, lo_open=True) for i, s in enumerate(size)])
-    normal = v.at("normal").unit(d["normal"])
-    up = v.at("up").unit(d.get("up", [0.0, 1.0, 0.0]))
-    return center, size, normal, up
-
-
-def _parse_light(d, v: _V) -> Light:
-    v.table(d, {"vertices": False, "rect": False, "color": False, "intensity": False, "two_sided": False})
-    if ("vertices" in d) == ("rect" in d):
-        v.fail("give exactly one of 'vertices' (a convex polygon) or 'rect' (centre/size/normal)")
-    if "rect" in d:
-        rv = v.at("rect")
-        rv.table(d["rect"], {"center": True, "size": True, "normal": True, "up": False})
-        verts = _rect_vertices(*_parse_rect(d["rect"], rv), rv)
-        _check_float32(verts, rv)
-    else:
-        verts = _parse_polygon(d["vertices"], v.at("vertices"))
-    color = v.at("color").vec3(d.get("color", [1.0, 1.0, 1.0]), 0.0, 1e9, scalar_ok=True)
-    intensity = v.at("intensity").number(d.get("intensity", 1.0), 0.0, 1e9)
-    return Light(verts, color * intensity, v.at("two_sided").boolean(d.get("two_sided", False)))
-
-
-def _parse_material(d, v: _V) -> Material:
-    v.table(d, {"albedo": False, "roughness": False, "f0": False})
-    return Material(
-        albedo=v.at("albedo").vec3(d.get("albedo", 0.5), 0.0, 1.0, scalar_ok=True),
-        roughness=v.at("roughness").number(d.get("roughness", 0.5), 0.0, 1.0),
-        f0=v.at("f0").vec3(d.get("f0", 0.04), 0.0, 1.0, scalar_ok=True),
-    )
-
-
-def _parse_materials(d, v: _V) -> dict:
-    if not isinstance(d, dict):
-        v.fail("expected a table of named materials")
-    return {k: _parse_material(m, v.at(k)) for k, m in d.items()}
-
-
-def _euler_matrix(deg) -> np.ndarray:
-    rx, ry, rz = np.radians(deg)
-    cx, sx, cy, sy, cz, sz = np.cos(rx), np.sin(rx), np.cos(ry), np.sin(ry), np.cos(rz), np.sin(rz)
-    Rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    Ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    Rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    return Rz @ Ry @ Rx
-
-
-def _parse_object(d, v: _V, materials: dict) -> Object:
-    if not isinstance(d, dict):
-        v.fail(f"expected a table, got {_show(d)}")
-    t = v.at("type").choice(v.required(d, "type"), OBJECT_TYPES)
-    common = {"type": True, "material": False}
-    if "material" in d and isinstance(d["material"], str):
-        if d["material"] not in materials:
-            v.at("material").fail(f"no material named {d['material']!r}; defined: {', '.join(materials) or 'none'}")
-        mat = materials[d["material"]]
-    else:
-        mat = _parse_material(d.get("material", {}), v.at("material"))
-    if t == "plane":
-        v.table(d, {**common, "normal": True, "point": False})
-        n = v.at("normal").unit(d["normal"])
-        p = v.at("point").point(d.get("point", [0.0, 0.0, 0.0]))
-        params = {"normal": n, "offset": float(np.dot(n, p))}
-    elif t == "rectangle":
-        v.table(d, {**common, "center": True, "size": True, "normal": True, "up": False})
-        verts = _rect_vertices(*_parse_rect(d, v), v)
-        params = {"center": verts.mean(0), "u": 0.5 * (verts[1] - verts[0]), "v": 0.5 * (verts[3] - verts[0])}
-    elif t == "box":
-        v.table(d, {**common, "center": False, "size": False, "rotation": False, "min": False, "max": False})
-        if "min" in d or "max" in d:
-            if "center" in d or "size" in d or "rotation" in d:
-                v.fail("give either min/max (axis-aligned) or center/size[/rotation], not both")
-            lo, hi = v.at("min").point(v.required(d, "min")), v.at("max").point(v.required(d, "max"))
-            if np.any(hi <= lo):
-                v.at("max").fail("must exceed min in every component")
-            center, half, R = 0.5 * (lo + hi), 0.5 * (hi - lo), np.eye(3)
-        else:
-            center = v.at("center").point(d.get("center", [0.0, 0.0, 0.0]))
-            half = 0.5 * v.at("size").vec3(d.get("size", [1.0, 1.0, 1.0]), 0.0, SIZE_MAX)
-            if np.any(half <= 0):
-                v.at("size").fail("every component must be > 0")
-            R = _euler_matrix(v.at("rotation").vec3(d.get("rotation", [0.0, 0.0, 0.0]), -3600.0, 3600.0))
-        params = {"center": center, "axes": R.T * half[:, None]}  # rows: half-extent vectors
-    else:  # sphere
-        v.table(d, {**common, "center": True, "radius": True})
-        params = {"center": v.at("center").point(d["center"]),
-                  "radius": v.at("radius").number(d["radius"], 0.0, SIZE_MAX, lo_open=True)}
-    return Object(t, params, mat)
+def _material(m: MaterialTable) -> Material:
+    return Material(albedo=np.array(m.albedo), roughness=m.roughness, f0=np.array(m.f0))
 
 
 def accuracy_options(scene: Scene, nodes=None, light_T=None, peak=None) -> tuple[str, str, str]:

@@ -1,14 +1,23 @@
-"""Validation context for scene files: every failure is a SceneError naming the file, the TOML key
-path, the bad value and what is allowed; unknown keys get a "did you mean"."""
+"""Scene-file errors: every failure is one SceneError line naming the file, the TOML key path,
+the bad value and what is allowed; unknown keys get a "did you mean".
+
+The types, ranges and keys are checked by pydantic (ltsd.scene.schema); `scene_error` turns its
+ValidationError into that line. Pydantic's own messages name only the violated bound and its
+locations carry union tags, so the wording here is rebuilt from the schema's types: the
+error's location is walked through the models' annotations to find the field's full
+constraints (both bounds, the choices, the required and allowed keys)."""
 
 from __future__ import annotations
 
 import difflib
 import math
+import types
+from dataclasses import dataclass
+from typing import Annotated, Union, get_args, get_origin
 
-import numpy as np
-
-from ltsd.scene.limits import COORD_MAX
+import annotated_types as at
+from pydantic import BaseModel, Tag, ValidationError
+from pydantic.fields import FieldInfo
 
 
 class SceneError(ValueError):
@@ -19,97 +28,230 @@ class GClampWarning(UserWarning):
     """The scene's g lies beyond the LTSD table's g_max; the table lookup clamps it."""
 
 
-class _V:
-    """Validation context: the file name and a key path, for messages."""
+class DomainError(ValueError):
+    """A failed domain check inside a schema validator (a ValueError, so pydantic reports it
+    with the validated value's location). `at`: the key path below that location that the
+    message is about, e.g. (1,) for vertices[1] or ("max",) from a box's model validator."""
 
-    def __init__(self, source: str, path: str = ""):
-        self.source, self.path = source, path
+    def __init__(self, message: str, at=()):
+        super().__init__(message)
+        self.at = tuple(at)
 
-    def at(self, key) -> "_V":
-        if isinstance(key, int):
-            return _V(self.source, f"{self.path}[{key}]")
-        return _V(self.source, f"{self.path}.{key}" if self.path else str(key))
 
-    def fail(self, msg: str):
-        raise SceneError(f"{self.source}: {self.path or '<top level>'}: {msg}")
+@dataclass(frozen=True)
+class Expected:
+    """Schema annotation: what an array or table key holds, in the words of an error message
+    ("expected a list of 3 numbers, got 'x'"). `count_noun`: a count error of an array of
+    tables reads "9 lights; the shader allows 1 to 8" instead."""
 
-    def table(self, d, allowed: dict) -> dict:
-        """Check a TOML table: a dict whose keys are known. allowed: key -> required?"""
-        if not isinstance(d, dict):
-            self.fail(f"expected a table, got {_show(d)}")
-        for k in d:
-            if k not in allowed:
-                close = difflib.get_close_matches(k, list(allowed), n=1)
-                hint = f" (did you mean {close[0]!r}?)" if close else ""
-                self.at(k).fail(f"unknown key{hint}; allowed keys: {', '.join(sorted(allowed))}")
-        for k, req in allowed.items():
-            if req and k not in d:
-                self.at(k).fail(f"missing required key; required keys here: {', '.join(sorted(a for a, r in allowed.items() if r))}")
-        return d
-
-    def number(self, x, lo=-math.inf, hi=math.inf, *, lo_open=False, hi_open=False) -> float:
-        rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
-        if isinstance(x, bool) or not isinstance(x, (int, float)):
-            self.fail(f"expected a number, got {_show(x)}; allowed {rng}")
-        try:
-            xf = float(x)
-        except OverflowError:  # TOML integers have no size limit
-            self.fail(f"{_show(x)} is too large for a floating-point number; allowed {rng}")
-        if not math.isfinite(xf):
-            self.fail(f"must be a finite number, got {xf}; allowed {rng}")
-        if xf < lo or xf > hi or (lo_open and xf == lo) or (hi_open and xf == hi):
-            self.fail(f"{xf:g} is out of range; allowed {rng}")
-        return xf
-
-    def integer(self, x, lo, hi) -> int:
-        if isinstance(x, bool) or not isinstance(x, int):
-            self.fail(f"expected an integer, got {_show(x)}")
-        if not lo <= x <= hi:
-            self.fail(f"{x} is out of range; allowed [{lo}, {hi}]")
-        return int(x)
-
-    def vec3(self, x, lo=-math.inf, hi=math.inf, *, scalar_ok=False) -> np.ndarray:
-        if scalar_ok and isinstance(x, (int, float)) and not isinstance(x, bool):
-            return np.full(3, self.number(x, lo, hi))
-        if not isinstance(x, list) or len(x) != 3:
-            self.fail(f"expected a list of 3 numbers{' or one number' if scalar_ok else ''}, got {_show(x)}")
-        return np.array([self.at(i).number(v, lo, hi) for i, v in enumerate(x)])
-
-    def point(self, x) -> np.ndarray:
-        """A position: 3 numbers within +-COORD_MAX (float32 keeps them meaningful)."""
-        return self.vec3(x, -COORD_MAX, COORD_MAX)
-
-    def required(self, d: dict, key: str):
-        if key not in d:
-            self.at(key).fail("missing required key")
-        return d[key]
-
-    def string(self, x) -> str:
-        if not isinstance(x, str):
-            self.fail(f"expected a string, got {_show(x)}")
-        return x
-
-    def choice(self, x, options) -> str:
-        if not isinstance(x, str) or x not in options:
-            close = difflib.get_close_matches(str(x), options, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            self.fail(f"{_show(x)} is not allowed{hint}; choose one of {', '.join(options)}")
-        return x
-
-    def boolean(self, x) -> bool:
-        if not isinstance(x, bool):
-            self.fail(f"expected true or false, got {_show(x)}")
-        return x
-
-    def unit(self, x) -> np.ndarray:
-        v = self.vec3(x)
-        m = np.abs(v).max()
-        if m == 0.0:
-            self.fail(f"direction must be non-zero, got {_show(x)}")
-        v = v / m  # scale first: |v| of [1e300, 1e300, 0] would overflow
-        return v / np.linalg.norm(v)
+    what: str
+    show_got: bool = True
+    count_noun: str | None = None
 
 
 def _show(x) -> str:
     s = repr(x)
     return s if len(s) <= 60 else s[:57] + "..."
+
+
+def _format_path(path) -> str:
+    """('lights', 0, 'vertices', 2) -> 'lights[0].vertices[2]'; () -> '<top level>'."""
+    s = ""
+    for p in path:
+        s += f"[{p}]" if isinstance(p, int) else (f".{p}" if s else str(p))
+    return s or "<top level>"
+
+
+def scene_error(exc: ValidationError, root: type[BaseModel], raw, source: str) -> SceneError:
+    """The first of pydantic's errors in document order, as one SceneError line: keys compare by
+    their position in their table as tomllib returns it (the file's order), keys missing from
+    the file come last. `root`: the model that validated `raw`."""
+    found = [_describe(e, root, raw) for e in exc.errors(include_url=False)]
+    _, path, message = min(found, key=lambda f: f[0])
+    return SceneError(f"{source}: {_format_path(path)}: {message}")
+
+
+def _describe(e: dict, root, raw):
+    """(document-order key, key path, message) of one pydantic error."""
+    path, nodes = _walk(root, e["loc"])
+    error = (e.get("ctx") or {}).get("error")
+    if isinstance(error, DomainError):
+        path += error.at
+        message = str(error)
+    else:
+        message = _message(e, nodes[-1], nodes[-2] if len(nodes) > 1 else None)
+        if e["type"].startswith("union_tag_"):  # the object's `type` key picks the member
+            path.append("type")
+    path, order = _in_document(raw, path)
+    return order, path, message
+
+
+# --------------------------------------------------------------------------- the schema's types
+
+def _unpack(tp, metadata=()):
+    """(bare type, its constraints and markers) of an annotation. `X | None` is unwrapped:
+    pydantic validates it without a location step (TOML has no null: the key is optional)."""
+    md = list(metadata)
+    while True:
+        if get_origin(tp) is Annotated:
+            tp, *extra = get_args(tp)
+            md.extend(extra)
+        elif _is_union(tp) and type(None) in get_args(tp) and len(get_args(tp)) == 2:
+            tp = next(a for a in get_args(tp) if a is not type(None))
+        else:
+            break
+    flat = []
+    for m in md:
+        flat.append(m)
+        if isinstance(m, FieldInfo):
+            flat.extend(m.metadata)
+    return tp, flat
+
+
+def _is_union(tp) -> bool:
+    return get_origin(tp) in (Union, types.UnionType)
+
+
+def _is_model(tp) -> bool:
+    return get_origin(tp) is None and isinstance(tp, type) and issubclass(tp, BaseModel)
+
+
+def _walk(root, loc):
+    """The key path of a pydantic location, without the tags of discriminated unions, and the
+    type node (bare type, metadata) at each prefix of it (None past an unknown key)."""
+    node, path, nodes = _unpack(root), [], []
+    nodes.append(node)
+    for part in loc:
+        tp = node[0] if node else None
+        if tp is not None and _is_union(tp):  # part is the tag of the member that validated
+            node = _member(tp, part)
+            nodes[-1] = node
+            continue
+        path.append(part)
+        if tp is None:
+            node = None
+        elif get_origin(tp) is list:
+            node = _unpack(get_args(tp)[0])
+        elif get_origin(tp) is dict:
+            node = _unpack(get_args(tp)[1])
+        elif _is_model(tp) and part in tp.model_fields:
+            f = tp.model_fields[part]
+            node = _unpack(f.annotation, [f])
+        else:
+            node = None
+        nodes.append(node)
+    return path, nodes
+
+
+def _member(union, tag):
+    for m in get_args(union):
+        tp, md = _unpack(m)
+        if any(isinstance(x, Tag) and x.tag == tag for x in md) or tag in _tags_of(tp):
+            return tp, md
+    return None
+
+
+def _tags_of(tp) -> tuple:
+    """The values of a union member's `type` key (Literal["sphere"] -> ("sphere",))."""
+    if _is_model(tp) and "type" in tp.model_fields:
+        return get_args(tp.model_fields["type"].annotation)
+    return ()
+
+
+def _in_document(raw, path):
+    """(path, order key): the key's position at each level of the document, missing keys after
+    the present ones. A path into a scalar is cut there: a number given for [x, x, x] reports
+    as the key, not as its first component."""
+    node, order = raw, []
+    for i, part in enumerate(path):
+        if isinstance(node, dict):
+            order.append(list(node).index(part) if part in node else math.inf)
+            node = node.get(part)
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            order.append(part)
+            node = node[part]
+        elif node is None:
+            order.append(math.inf)
+        else:
+            return path[:i], order
+    return path, order
+
+
+# --------------------------------------------------------------------------- messages
+
+def _message(e: dict, node, parent) -> str:
+    kind, x = e["type"], e.get("input")
+    tp, md = node if node else (None, [])
+    fields = parent[0].model_fields if parent and _is_model(parent[0]) else None
+    if kind == "missing" and fields is not None:
+        required = sorted(k for k, f in fields.items() if f.is_required())
+        return f"missing required key; required keys here: {', '.join(required)}"
+    if kind == "extra_forbidden" and fields is not None:
+        allowed = list(fields)
+        key = str(e["loc"][-1])
+        close = difflib.get_close_matches(key, allowed, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        return f"unknown key{hint}; allowed keys: {', '.join(sorted(allowed))}"
+    if kind in ("float_type", "finite_number", "greater_than", "greater_than_equal", "less_than",
+                "less_than_equal"):
+        return _number_message(kind, x, tp, md)
+    simple = {"int_type": "an integer", "bool_type": "true or false", "string_type": "a string"}
+    if kind in simple:
+        return f"expected {simple[kind]}, got {_show(x)}"
+    if kind == "literal_error":
+        return _choice_message(x, get_args(tp))
+    if kind == "union_tag_invalid" and isinstance(x, dict):
+        return _choice_message(x.get("type"), [t for m in get_args(tp) for t in _tags_of(_unpack(m)[0])])
+    if kind == "union_tag_not_found":
+        return "missing required key"
+    if kind in ("model_type", "model_attributes_type", "dict_type", "list_type", "too_short", "too_long"):
+        return _shape_message(kind, x, md, "a table" if kind.startswith(("model", "dict")) else "a list")
+    return f"{e['msg']}, got {_show(x)}"  # a kind this schema does not produce today: still one clean line
+
+
+def _number_message(kind, x, tp, md) -> str:
+    rng = _range(md)
+    if kind == "float_type":
+        if isinstance(x, int) and not isinstance(x, bool):  # TOML integers have no size limit
+            return f"{_show(x)} is too large for a floating-point number; allowed {rng}"
+        return f"expected a number, got {_show(x)}; allowed {rng}"
+    if kind == "finite_number":
+        return f"must be a finite number, got {float(x)}; allowed {rng}"
+    return f"{x if tp is int else format(float(x), 'g')} is out of range; allowed {rng}"
+
+
+def _range(md) -> str:
+    """'(0, 179]' from the annotated_types bounds of a number (unbounded: inf)."""
+    lo, hi, lo_open, hi_open = -math.inf, math.inf, False, False
+    for m in md:
+        if isinstance(m, at.Ge):
+            lo = m.ge
+        elif isinstance(m, at.Gt):
+            lo, lo_open = m.gt, True
+        elif isinstance(m, at.Le):
+            hi = m.le
+        elif isinstance(m, at.Lt):
+            hi, hi_open = m.lt, True
+    return f"{'(' if lo_open else '['}{_bound(lo)}, {_bound(hi)}{')' if hi_open else ']'}"
+
+
+def _bound(b) -> str:
+    return format(b, "g") if isinstance(b, float) else str(b)
+
+
+def _choice_message(x, options) -> str:
+    options = [str(o) for o in options]
+    close = difflib.get_close_matches(x, options, n=1) if isinstance(x, str) else []
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return f"{_show(x)} is not allowed{hint}; choose one of {', '.join(options)}"
+
+
+def _shape_message(kind, x, md, default_what) -> str:
+    expected = next((m for m in md if isinstance(m, Expected)), Expected(default_what))
+    if expected.count_noun and kind in ("too_short", "too_long"):
+        lo = next((m.min_length for m in md if isinstance(m, at.MinLen)), 0)
+        hi = next((m.max_length for m in md if isinstance(m, at.MaxLen)), None)
+        allows = f"at least {lo}" if hi is None else f"{lo} to {hi}" if lo else f"at most {hi}"
+        return f"{len(x)} {expected.count_noun}; the shader allows {allows}"
+    return f"expected {expected.what}" + (f", got {_show(x)}" if expected.show_got else "")
+
