@@ -51,7 +51,7 @@ def _registrars():
 
     out = []
     for mod in ("ltsd.cli.render", "ltsd.cli.reference", "ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc", "ltsd.cli.view",
-                "ltsd.cli.web", "ltsd.cli.export"):
+                "ltsd.cli.web", "ltsd.cli.export", "ltsd.cli.schema"):
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as exc:
