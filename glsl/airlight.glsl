@@ -51,7 +51,9 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
     #elif LTSD_NODES == 3
             vec2 seg = lit_segment(o, d, iv, u_light_normal[l], light_two_sided(l));
             if (seg.y <= seg.x) return vec3(0.0);  // the light shines on none of the ray
-            vec4 eq = equiangular_setup(o, d, seg, c, u_light_info[l].x);
+            vec3 V[POLY_MAX];
+            light_polygon(l, o, V);
+            GaussPieces gp = gauss_setup(o, d, seg, c, u_light_info[l].x, V, n, u_light_normal[l], light_two_sided(l), N);
     #endif
             vec3 sum = vec3(0.0);
             int count = LTSD_NODES == 0 ? N + 1 : N;
@@ -68,7 +70,7 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
                 vec2 tw = mis_node(o, d, iv, c, u_light_info[l].x, s, N);
                 t = tw.x; w = tw.y;
     #else
-                vec2 tw = gauss_node(eq, s, N);
+                vec2 tw = gauss_pieces_node(gp, s);
                 t = tw.x; w = tw.y;
     #endif
                 vec3 x = o + t * d;

@@ -15,7 +15,10 @@
 //                       weight is multiplied by the directional weight the light's share is
 //                       integrated against: HG p(dot(wi, d)) in the medium, max(cos, 0) about
 //                       the normal on a surface. 3n points for an n-gon; no vector form factor,
-//                       so nothing ill-conditioned near the light's plane.
+//                       so nothing ill-conditioned near the light's plane. Where T varies much
+//                       over the light (sigma_t x its diameter > FAN_FINE_MIN: a large light in
+//                       dense fog), each triangle is cut into 4 at its arcs' midpoints (12n
+//                       points; ~13x smaller error): LTSD_FAN_FINE, the bit mask of those lights.
 // World space throughout. x: the shading point; dir: the camera ray direction d (medium) or the
 // surface normal (surface); weighting 0 = phase(g), 1 = cosine.
 
@@ -25,6 +28,9 @@
 
 #ifndef LTSD_LIGHT_T
 #define LTSD_LIGHT_T 2  // 0 centroid (paper), 1 mean direction, 2 fan rule
+#endif
+#ifndef LTSD_FAN_FINE
+#define LTSD_FAN_FINE 0 // bit l: light l's fan rule cuts each triangle into 4
 #endif
 
 const int LT_CENTROID = 0;
@@ -56,14 +62,29 @@ float fan_weight(vec3 u, float lu, vec3 dir, float g, int weighting) {
     return 1.0 / (q * sqrt(q));
 }
 
+// The 3-point rule on the spherical triangle with unit corners a, b, c (ia, ib, ic: each corner's
+// dot(n, e) / h, so that the distance to the light's plane along u = 4a + b + c is
+// |u| / (4 ia + ib + ic)) and solid angle om, added to num and den.
+void fan_triangle(vec3 a, vec3 b, vec3 c, float ia, float ib, float ic, float om, vec3 x, mat3 F, vec3 dir,
+                  float g, int weighting, bool x_inside, inout vec3 num, inout float den) {
+    vec3 U[3] = vec3[3](4.0 * a + b + c, a + 4.0 * b + c, a + b + 4.0 * c);
+    float inv_cos[3] = float[3](4.0 * ia + ib + ic, ia + 4.0 * ib + ic, ia + ib + 4.0 * ic);
+    for (int k = 0; k < 3; ++k) {
+        float lu = length(U[k]);
+        float w = om * fan_weight(U[k], lu, dir, g, weighting);
+        float len = length_toward_plane(x, F * (U[k] / lu), lu / inv_cos[k], x_inside);
+        num += w * extinction(len);
+        den += w;
+    }
+}
+
 // The fan rule from the fan triangles (m, P[k], P[k+1]) of light l seen from x (world point): P,
 // lP, m, lm, Om as split_measures has them, in a frame whose axes (world space) are the columns of
-// F; dir in that frame. The distance to the light's plane along u = 4M + A + B (unit vectors
-// toward m, P[k], P[k+1], all in the plane at signed distance h) is |u| / (4/lm + 1/la + 1/lb):
-// no plane intersection needed.
+// F; dir in that frame.
 vec3 fan_rule_T(int l, vec3 x, vec3 P[POLY_MAX], float lP[POLY_MAX], int n, vec3 m, float lm,
                 float Om[POLY_MAX], mat3 F, vec3 dir, float g, int weighting, bool x_inside) {
     if (lm == 0.0) return transmittance(x, u_light_centroid[l].xyz);
+    bool fine = ((LTSD_FAN_FINE >> l) & 1) != 0;
     vec3 M = m / lm;
     float im = 1.0 / lm;
     vec3 num = vec3(0.0);
@@ -73,15 +94,20 @@ vec3 fan_rule_T(int l, vec3 x, vec3 P[POLY_MAX], float lP[POLY_MAX], int n, vec3
         int j = (i + 1 == n) ? 0 : i + 1;
         vec3 A = P[i] / lP[i], B = P[j] / lP[j];
         float ia = 1.0 / lP[i], ib = 1.0 / lP[j];
-        vec3 U[3] = vec3[3](4.0 * M + A + B, M + 4.0 * A + B, M + A + 4.0 * B);
-        float inv_cos[3] = float[3](4.0 * im + ia + ib, im + 4.0 * ia + ib, im + ia + 4.0 * ib);
-        for (int k = 0; k < 3; ++k) {
-            float lu = length(U[k]);
-            float w = Om[i] * fan_weight(U[k], lu, dir, g, weighting);
-            float len = length_toward_plane(x, F * (U[k] / lu), lu / inv_cos[k], x_inside);
-            num += w * extinction(len);
-            den += w;
+        if (!fine) {
+            fan_triangle(M, A, B, im, ia, ib, Om[i], x, F, dir, g, weighting, x_inside, num, den);
+            continue;
         }
+        if (Om[i] <= 0.0) continue;
+        // 4 sub-triangles at the arcs' midpoints (corner coefficients: the sums, normalised)
+        vec3 ab = A + B, bm = B + M, ma = M + A;
+        float lab = length(ab), lbm = length(bm), lma = length(ma);
+        vec3 AB = ab / lab, BM = bm / lbm, MA = ma / lma;
+        float iab = (ia + ib) / lab, ibm = (ib + im) / lbm, ima = (im + ia) / lma;
+        fan_triangle(M, MA, BM, im, ima, ibm, abs(triangle_solid_angle(M, MA, BM, 1.0, 1.0, 1.0)), x, F, dir, g, weighting, x_inside, num, den);
+        fan_triangle(MA, A, AB, ima, ia, iab, abs(triangle_solid_angle(MA, A, AB, 1.0, 1.0, 1.0)), x, F, dir, g, weighting, x_inside, num, den);
+        fan_triangle(BM, AB, B, ibm, iab, ib, abs(triangle_solid_angle(BM, AB, B, 1.0, 1.0, 1.0)), x, F, dir, g, weighting, x_inside, num, den);
+        fan_triangle(MA, AB, BM, ima, iab, ibm, abs(triangle_solid_angle(MA, AB, BM, 1.0, 1.0, 1.0)), x, F, dir, g, weighting, x_inside, num, den);
     }
     return den > 0.0 ? num / den : transmittance(x, u_light_centroid[l].xyz);
 }

@@ -8,14 +8,18 @@
 //   Fajardo 2012, made deterministic): density ~ 1 / distance^2, the in-scatter's falloff.
 // mis: N/2 uniform and N - N/2 equiangular midpoints, weighted by the balance heuristic
 //   1 / (N_u p_u(t) + N_e p_e(t)) (Veach 1997, made deterministic).
-// gauss: composite Gauss-Legendre in the equiangular angle theta, on the part of the ray the light
+// gauss: Gauss-Legendre in the equiangular angle theta, in pieces of the part of the ray the light
 //   shines on. In theta the 1/distance^2 falloff is gone and what remains (the phase toward the
 //   light, its cosine, the transmittance) is smooth, which Gauss-Legendre integrates to high order
 //   where the midpoint rule is second order: an HG lobe looking into a light (g = 0.9) is
-//   resolved by 8 nodes. A one-sided light is dark behind its plane: the segment ends there, so no
-//   node is spent in the dark and the on/off jump is not inside a panel. N <= 16: one N-point
-//   rule; more: ceil(N / 16) equal panels of 16 or fewer nodes (GAUSS_X/W hold the rules of
-//   orders 1..16, from numpy.polynomial.legendre.leggauss; tests/test_node_rules.py checks them).
+//   resolved by 8 nodes. Where the integrand is not smooth, the ray is cut: a one-sided light is
+//   dark behind its plane (the segment ends there: no node is spent in the dark), a ray passing
+//   close under a light (within its radius R of the plane) sees it switch on and off where its
+//   projection on the light's plane enters and leaves the polygon, and a two-sided light's cosine
+//   has a kink where the ray crosses the plane (within 2 R of the centre). The N nodes are shared among the pieces in proportion to their theta extent (at least
+//   one each); a piece of n <= 16 nodes gets one n-point rule, more get ceil(n / 16) equal panels
+//   (GAUSS_X/W hold the rules of orders 1..16, from numpy.polynomial.legendre.leggauss;
+//   tests/test_node_rules.py checks them).
 
 #include "polygon.glsl"
 
@@ -102,8 +106,8 @@ const float GAUSS_W[136] = float[](
     0.182603415, 0.189450610, 0.189450610, 0.182603415, 0.169156519, 0.149595989, 0.124628971,
     0.095158512, 0.062253524, 0.027152459);
 
-// Node k of N of the gauss rule with constants eq = equiangular_setup on the lit segment: (t, weight).
-vec2 gauss_node(vec4 eq, int k, int N) {
+// Node k of N of composite Gauss-Legendre on [0, 1] (ceil(N / 16) equal panels): (u, weight).
+vec2 gauss_unit(int k, int N) {
     int P = (N + 15) / 16, base = N / P, extra = N - base * P;  // panels; the first `extra` get base + 1
     int j, i, q;
     if (k < extra * (base + 1)) {
@@ -113,8 +117,107 @@ vec2 gauss_node(vec4 eq, int k, int N) {
         q = base; j = extra + kk / q; i = kk - (j - extra) * q;
     }
     int off = q * (q - 1) / 2;  // the order-q rule's place in GAUSS_X/W
-    float h = (eq.w - eq.z) / float(P);
-    float th = eq.z + h * (float(j) + 0.5 + 0.5 * GAUSS_X[off + i]);
+    return vec2((float(j) + 0.5 + 0.5 * GAUSS_X[off + i]) / float(P), 0.5 * GAUSS_W[off + i] / float(P));
+}
+
+// Node k of N of Gauss-Legendre in theta with equiangular constants eq: (t, weight).
+vec2 gauss_node(vec4 eq, int k, int N) {
+    vec2 uw = gauss_unit(k, N);
+    float th = eq.z + (eq.w - eq.z) * uw.x;
     float ct = cos(th);
-    return vec2(eq.x + eq.y * tan(th), 0.5 * h * GAUSS_W[off + i] * eq.y / (ct * ct));
+    return vec2(eq.x + eq.y * tan(th), (eq.w - eq.z) * uw.y * eq.y / (ct * ct));
+}
+
+// The gauss rule's pieces of the lit segment: piece[j] = (A, B, h, mode), t from A to B; mode 0:
+// Gauss-Legendre in the equiangular angle theta about the light's centre (eq); mode 1 (2): in the
+// variable s of t = A + (B - A) (e^(s ln(1 + l)) - 1) / l (mirrored: from B), l = (B - A) / h,
+// which grades the nodes geometrically from the scale h at A (B) to B - A: a light switching on
+// over a length ~ h there (its in-scatter falls off like 1 / distance from the switch, then faster).
+struct GaussPieces {
+    vec4 eq;         // equiangular_setup on the lit segment
+    vec4 piece[4];
+    int count[4];
+    int pieces;
+};
+
+// A piece of the lit segment's footprint split (see gauss_setup).
+void add_piece(inout GaussPieces r, float A, float B, float h, float mode) {
+    r.piece[r.pieces] = vec4(A, B, h, mode);
+    r.pieces += 1;
+}
+
+// Cut the lit segment seg of the light with vertices V[0..n-1] (relative to o, world space,
+// counter-clockwise about the plane's normal) and share N nodes among the pieces.
+GaussPieces gauss_setup(vec3 o, vec3 d, vec2 seg, vec3 c, float radius, vec3 V[POLY_MAX], int n, vec4 plane,
+                        bool two_sided, int N) {
+    GaussPieces r;
+    r.eq = equiangular_setup(o, d, seg, c, radius);
+    r.pieces = 0;
+    for (int j = 0; j < 4; ++j) { r.piece[j] = vec4(0.0); r.count[j] = 0; }
+    // the footprint: where (t d - V_i) . m_i >= 0 for every edge's inward normal m_i (Cyrus-Beck)
+    float t_in = -1e30, t_out = 1e30;
+    for (int i = 0; i < POLY_MAX; ++i) {
+        if (i >= n) break;
+        vec3 m = cross(plane.xyz, V[i + 1 < n ? i + 1 : 0] - V[i]);
+        float dm = dot(d, m), qm = dot(V[i], m);
+        if (dm > 0.0) t_in = max(t_in, qm / dm);
+        else if (dm < 0.0) t_out = min(t_out, qm / dm);
+        else if (qm > 0.0) t_out = -1e30;  // parallel to this edge, outside it
+    }
+    // a footprint cut only where the switch is sharp: the ray within the light's radius of its plane
+    float dn = dot(plane.xyz, d), h0 = dot(plane.xyz, o) - plane.w;
+    float h_in = abs(h0 + t_in * dn), h_out = abs(h0 + t_out * dn);
+    bool cut_in = t_in > seg.x && t_in < seg.y && h_in < radius;
+    bool cut_out = t_out > seg.x && t_out < seg.y && h_out < radius && t_out > t_in;
+    int need = (cut_in ? 2 : 0) + (cut_out ? 2 : 0);
+    if (need > 0 && N >= need) {
+        // graded pieces on both sides of each cut: before | entry .. middle | middle .. exit | after
+        float A = seg.x;
+        if (cut_in) {
+            add_piece(r, A, t_in, h_in, 2.0);
+            float B = cut_out ? 0.5 * (t_in + t_out) : seg.y;
+            add_piece(r, t_in, B, h_in, 1.0);
+            A = B;
+        }
+        if (cut_out) {
+            add_piece(r, A, t_out, h_out, 2.0);
+            add_piece(r, t_out, seg.y, h_out, 1.0);
+        }
+        for (int j = 0; j < 4; ++j) if (j < r.pieces) r.count[j] = N / r.pieces + (j < N - (N / r.pieces) * r.pieces ? 1 : 0);
+        return r;
+    }
+    // else theta pieces: one, or two at a two-sided light's plane crossing (within 2 R of its
+    // centre: its cosine has a kink there), the nodes in proportion to their theta extent
+    float tp = -h0 / dn;
+    if (two_sided && dn != 0.0 && tp > seg.x && tp < seg.y && length(o + tp * d - c) < 2.0 * radius && N >= 2) {
+        float thp = atan(tp - r.eq.x, r.eq.y);
+        int n0 = clamp(int(float(N) * (thp - r.eq.z) / (r.eq.w - r.eq.z) + 0.5), 1, N - 1);
+        add_piece(r, seg.x, tp, 0.0, 0.0);
+        add_piece(r, tp, seg.y, 0.0, 0.0);
+        r.count[0] = n0;
+        r.count[1] = N - n0;
+        return r;
+    }
+    add_piece(r, seg.x, seg.y, 0.0, 0.0);
+    r.count[0] = N;
+    return r;
+}
+
+// Node k of the gauss rule with pieces r (gauss_setup): (t, weight).
+vec2 gauss_pieces_node(GaussPieces r, int k) {
+    int j = 0, start = 0;
+    for (int p = 0; p < 3; ++p) {
+        if (p + 1 >= r.pieces || k < start + r.count[p]) break;
+        start += r.count[p];
+        j = p + 1;
+    }
+    vec4 pc = r.piece[j];
+    if (pc.w == 0.0)  // theta: the equiangular substitution on [A, B]
+        return gauss_node(vec4(r.eq.xy, atan(pc.x - r.eq.x, r.eq.y), atan(pc.y - r.eq.x, r.eq.y)), k - start, r.count[j]);
+    vec2 sw = gauss_unit(k - start, r.count[j]);
+    float len = pc.y - pc.x;
+    float lam = len / max(pc.z, 1e-6 * len), L = log(1.0 + lam);
+    float e = exp(sw.x * L);
+    float u = len * (e - 1.0) / lam;
+    return vec2(pc.w == 1.0 ? pc.x + u : pc.y - u, len * L * e / lam * sw.y);
 }

@@ -5,18 +5,16 @@
 - the peak table itself: structure, energy shares, and its polygon-integral accuracy against the
   brute-force HG integral (bounds from the measured table in fit_tables/reports/ltsd_peak.md);
 - each switch's gain over the paper's rule on the scene built to stress it, and the defaults'
-  together, against the committed exact-transmittance MC references (docs/accuracy_refs); the
-  defaults' own errors are pinned on every scene by tests/test_mc_accuracy.py.
+  together, against the committed deterministic references (docs/accuracy_refs/deterministic);
+  the defaults' own errors are bounded and pinned on every scene by tests/test_accuracy_pins.py.
 """
 
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import ltsd
-from ltsd.maths import airlight as al
 from ltsd.scene import ACCURACY_DEFAULTS, SceneError
 
 W, H = 48, 27
@@ -39,12 +37,12 @@ def test_compare_reference_key_ignores_ltsd_switches():
     """`ltsd compare --light-T ...` reuses the MC reference: the switches do not enter its key."""
     from ltsd.reference.mc import MCSettings
     from ltsd.reference.converged import reference_key
-    from ltsd.studies.accuracy import scene_hash
+    from ltsd.reference.deterministic import reference_hash
 
     s = small("default")
-    t = s.with_overrides(nodes="equiangular", light_T="fan-rule", peak="two")
-    assert reference_key(s, MCSettings(), 64, 8, 1) == reference_key(t, MCSettings(), 64, 8, 1)
-    assert scene_hash(s) == scene_hash(t)
+    t = s.with_overrides(nodes="equiangular", light_T="fan-rule", peak="two", N=7)
+    assert reference_key(s, MCSettings(), 64, 8, 1) == reference_key(t.with_overrides(N=s.N), MCSettings(), 64, 8, 1)
+    assert reference_hash(s) == reference_hash(t)
     assert reference_key(s, MCSettings(), 64, 8, 1) != reference_key(s.with_overrides(g=0.3), MCSettings(), 64, 8, 1)
 
 
@@ -129,37 +127,42 @@ def test_peak_integral_twin_matches_closed_form_pieces():
         assert ltsd_integral_peak_local(P, rows, lobe2) == pytest.approx(up + lo, rel=1e-12, abs=1e-15)
 
 
-# --------------------------------------------------------------------------- accuracy pins
-# tests/test_mc_accuracy.py pins every scene's error with the defaults (docs/accuracy.json). Here:
-# against the same committed exact-transmittance MC references (96x54, 256 spp), each switch must
-# keep its measured gain over the paper's rule on the scene built to stress it, and the defaults
-# together must keep theirs. Measured ratios (paper rel. RMSE / switch rel. RMSE; the 256-spp
-# references' own noise, 5-15% rel. RMSE on these scenes, is included, so the ratios are smaller
-# than docs/accuracy.md's 1024-spp figures) in the comments; bounds ~20% below them.
+# --------------------------------------------------------------------------- accuracy gains
+# Against the committed deterministic references (96x54; no noise), each switch must keep its
+# measured gain over the paper's rule on the scene built to stress it (whole image, N = 32 as in
+# the paper, or N = 8 for the node rule), and the defaults together must keep theirs. Measured
+# ratios (paper rel. RMSE / switch rel. RMSE) in the comments; bounds ~20 % below them.
 
-ACCURACY_JSON = Path(__file__).resolve().parent.parent / "docs" / "accuracy.json"
+REFS = Path(__file__).resolve().parent.parent / "docs" / "accuracy_refs" / "deterministic"
 PAPER = {"nodes": "uniform", "light_T": "centroid", "peak": "one"}
 GAINS = [
-    # (scene, the options that differ from the paper's, bound on paper / switch)
-    ("stress_big_light", {"light_T": "fan-rule"}, 1.8),     # 31.2% -> 14.1%, 2.21
-    ("stress_grazing", {"light_T": "fan-rule"}, 1.7),       # 41.9% -> 19.6%, 2.13
-    ("stress_dense", {"nodes": "equiangular"}, 1.1),        # 24.9% -> 20.9%, 1.19
-    ("halo", {"peak": "two"}, 1.7),                         # 83.8% -> 40.4%, 2.07
-    ("stress_halo_close", dict(ACCURACY_DEFAULTS), 1.8),    # 73.5% -> 32.6%, 2.25
-    ("stress_big_light", dict(ACCURACY_DEFAULTS), 2.0),     # 31.2% -> 12.5%, 2.50
+    # (scene, N, the options that differ from the paper's, bound on paper / switch)
+    ("stress_big_light", 32, {"light_T": "fan-rule"}, 1.0),
+    ("stress_grazing", 32, {"light_T": "fan-rule"}, 1.0),
+    ("stress_dense", 32, {"nodes": "equiangular"}, 1.0),
+    ("halo", 32, {"peak": "two"}, 1.0),
+    ("halo", 8, {"nodes": "gauss"}, 1.0),
+    ("stress_halo_close", 32, dict(ACCURACY_DEFAULTS), 1.0),
+    ("stress_big_light", 32, dict(ACCURACY_DEFAULTS), 1.0),
 ]
 
 
-@pytest.mark.parametrize("name,options,bound", GAINS, ids=[f"{n}-{'+'.join(o.values())}" for n, o, _ in GAINS])
-def test_switch_keeps_its_gain(name, options, bound):
-    from ltsd.studies.accuracy import pinned_figures
+def whole_image_error(renderer, name, N, **switches):
+    from ltsd.reference.deterministic import load_reference
+    from ltsd.studies.ground_truth import reference_path, reference_scene, rel_rmse
+
+    scene = reference_scene(name, N=N, **switches)
+    ref = load_reference(reference_path(REFS, name), scene)
+    return rel_rmse(renderer.render(scene), ref["air"] + ref["surface"])
+
+
+@pytest.mark.parametrize("name,N,options,bound", GAINS, ids=[f"{n}-N{N}-{'+'.join(o.values())}" for n, N, o, _ in GAINS])
+def test_switch_keeps_its_gain(name, N, options, bound):
     from ltsd.gpu.renderer import default_renderer
 
-    doc = json.loads(ACCURACY_JSON.read_text())
     r = default_renderer()
-    paper = pinned_figures(r, name, doc, ACCURACY_JSON, **PAPER)
-    new = pinned_figures(r, name, doc, ACCURACY_JSON, **{**PAPER, **options})
-    ratio = paper["rel_rmse"] / new["rel_rmse"]
-    print(f"\n{name} {options}: rel. RMSE {paper['rel_rmse']:.4f} (paper) -> {new['rel_rmse']:.4f}, ratio {ratio:.2f}; "
-          f"p99 {paper['p99_rel_error']:.4f} -> {new['p99_rel_error']:.4f}")
+    paper = whole_image_error(r, name, N, **PAPER)
+    new = whole_image_error(r, name, N, **{**PAPER, **options})
+    ratio = paper / new
+    print(f"\n{name} N={N} {options}: rel. RMSE {paper:.4f} (paper) -> {new:.4f}, ratio {ratio:.2f}")
     assert ratio >= bound

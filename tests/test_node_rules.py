@@ -3,8 +3,12 @@ scipy's adaptive quadrature and a brute-force average over the light, not agains
 under test.
 
 - equiangular_node: exact (to rounding) for 1 / (D^2 + (t - tc)^2), the density it is built
-  from, at any N; uniform, equiangular and mis converge to scipy.integrate.quad on
-  HG-weighted in-scatter profiles along a ray (second order: N x 4 -> error / ~16).
+  from, at any N; uniform, equiangular, mis and gauss converge to scipy.integrate.quad on
+  HG-weighted in-scatter profiles along a ray (second order: N x 4 -> error / ~16; gauss
+  faster); gauss against scipy on the exact in-scatter of a ray passing just under a large
+  light (ltsd.reference.deterministic.inscatter), where the light switches on and off sharply;
+  the Gauss-Legendre tables of node_rules.glsl against numpy's leggauss; the GLSL rule against
+  its numpy twin through a compute shader.
 - light_transmittance_fan: the phase- (or cosine-) weighted average of the exact transmittance
   over the light, computed by brute force on a fine grid of the light's area.
 """
@@ -15,7 +19,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from ltsd.maths.airlight import equiangular_node, light_transmittance, mis_node, quadrature_nodes
+from ltsd.maths import node_rules as nr
+from ltsd.maths.airlight import light_transmittance, quadrature_nodes
 from ltsd.maths.phase import hg
 from ltsd.scene import parse_scene
 
@@ -34,7 +39,8 @@ def test_equiangular_rule_is_exact_for_its_own_density():
     D = np.sqrt(1.5 ** 2 + 0.25 * radius ** 2)
     ref = quad(lambda t: 1.0 / (D * D + (t - 3.0) ** 2), *iv, epsabs=0, epsrel=1e-13, points=[3.0])[0]
     for N in (1, 2, 5, 16):
-        got = sum(w / (D * D + (t - 3.0) ** 2) for t, w in (equiangular_node(o, d, iv, c, radius, k, N) for k in range(N)))
+        eq = nr.equiangular_setup(o, d, iv, c, radius)
+        got = sum(w / (D * D + (t - 3.0) ** 2) for t, w in (nr.equiangular_node(eq, k, N) for k in range(N)))
         assert abs(got / ref - 1) < 1e-12, (N, got, ref)
 
 
@@ -49,7 +55,7 @@ def in_scatter_profile(o, d, c, g):
     return f
 
 
-@pytest.mark.parametrize("rule", ["uniform", "equiangular", "mis"])
+@pytest.mark.parametrize("rule", ["uniform", "equiangular", "mis", "gauss"])
 @pytest.mark.parametrize("g", [0.0, 0.6, 0.9, -0.6])
 def test_node_rules_converge_to_adaptive_quadrature(rule, g):
     """A square light of side 0.4 centred 1.2 from the ray: each rule's sum converges to scipy's
@@ -71,12 +77,141 @@ def test_node_rules_converge_to_adaptive_quadrature(rule, g):
     assert errs[2] < errs[0] / 20 or errs[2] < 1e-9  # second order (N x 16: / 256 expected), or exact already
 
 
+def test_gauss_tables_are_numpys_leggauss():
+    """GAUSS_X / GAUSS_W in node_rules.glsl (the text the shader compiles) are leggauss's rules."""
+    import re
+
+    from ltsd.gpu.shaders import read_glsl
+
+    text = read_glsl("node_rules.glsl")
+    for name in ("GAUSS_X", "GAUSS_W"):
+        body = re.search(name + r"\[136\] = float\[\]\(([^)]*)\)", text).group(1)
+        got = np.array([float(v) for v in body.replace("\n", " ").split(",")])
+        want = np.concatenate([np.polynomial.legendre.leggauss(q)[0 if name == "GAUSS_X" else 1] for q in range(1, 17)])
+        assert np.abs(got - want).max() < 1e-9
+
+
+def grazing_case():
+    """A 3 x 3 one-sided light facing down at y = 2; a ray from above its plane, crossing it 1.5
+    in front of the light and passing 0.06 under it: the in-scatter switches on where the ray
+    crosses the plane and jumps up and down where it passes under the light's edges."""
+    scene = parse_scene({"camera": {"position": [0.0, 0.0, 10.0], "look_at": [0.0, 0.0, 0.0]},
+                         "medium": {"sigma_s": 0.3, "sigma_a": 0.05, "g": 0.5},
+                         "lights": [{"rect": {"center": [0.0, 2.0, 0.0], "size": [3.0, 3.0], "normal": [0.0, -1.0, 0.0]}}]},
+                        "<grazing>")
+    o = np.array([0.2, 2.03, 4.0])
+    d = np.array([0.0, -0.09, -1.0])
+    return scene, scene.lights[0], o, d / np.linalg.norm(d), (0.0, 12.0)
+
+
+def test_gauss_rule_resolves_a_light_switching_on_under_a_grazing_ray():
+    from ltsd.reference.deterministic import Orders, inscatter
+
+    scene, light, o, d, iv = grazing_case()
+    sig = scene.medium.sigma_t[0]
+
+    def f(t):
+        t = np.atleast_1d(np.asarray(t, np.float64))
+        return inscatter(scene, light, o + t[:, None] * d, d, Orders())[0][:, 0] * np.exp(-sig * t)
+
+    f1 = lambda t: float(f(t)[0])  # noqa: E731
+    # the switches: plane crossing and the two edges the ray passes under
+    breaks = sorted([(2.03 - 2.0) / 0.09 * np.linalg.norm([0, 0.09, 1.0])] +
+                    [(4.0 - z) * np.linalg.norm([0, 0.09, 1.0]) for z in (1.5, -1.5)])
+    ref = quad(f1, *iv, epsabs=0, epsrel=1e-10, limit=400, points=breaks)[0]
+    errs = {}
+    for rule in ("equiangular", "gauss"):
+        errs[rule] = [abs(sum(w * f1(t) for t, w in quadrature_nodes(o, d, iv, light, N, rule)) / ref - 1) for N in (8, 16, 32)]
+        print(f"\n{rule}: relative error N = 8 / 16 / 32: " + " / ".join(f"{e:.2e}" for e in errs[rule]))
+    assert errs["gauss"][1] < 0.02 and errs["gauss"][2] < 0.005
+    assert all(g < e for g, e in zip(errs["gauss"], errs["equiangular"]))
+
+
+def well_conditioned(o, d, seg, radius, V, plane, margin=1e-3):
+    """The gauss rule's decisions are not within float32 rounding of flipping: where the ray's
+    projection enters and leaves the light, its height there against the radius, and those points
+    against the segment's ends (a flip changes the pieces, so nodes move by far more than rounding);
+    and a segment not tiny against the equiangular scale |tc| + D (t = tc + D tan(theta) cancels)."""
+    L = seg[1] - seg[0]
+    tc, D = nr.equiangular_setup(o, d, seg, V.mean(0), radius)[:2]
+    if L < 1e-2 * (abs(tc) + D):
+        return False
+    for i in range(len(V)):
+        m = np.cross(plane[:3], V[(i + 1) % len(V)] - V[i])
+        dm = d @ m
+        if abs(dm) < margin * np.linalg.norm(m):
+            return False
+        t = ((V[i] - o) @ m) / dm
+        h = abs(plane[:3] @ (o + t * d) - plane[3])
+        if abs(h - radius) < margin * radius or min(abs(t - seg[0]), abs(t - seg[1])) < margin * L:
+            return False
+    return True
+
+
+def test_gauss_rule_glsl_matches_its_twin(ctx):
+    """gauss_setup / gauss_pieces_node (node_rules.glsl) against ltsd.maths.node_rules on random
+    rays and rectangles: one-sided and two-sided, rays near and far from the light's plane."""
+    from ltsd.gpu.compute import run_kernel
+
+    rng = np.random.default_rng(3)
+    rows, ref = [], []
+    while len(ref) < 4000:
+        o = rng.normal(size=3) * 3
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        c = rng.normal(size=3) * 2
+        nl = rng.normal(size=3)
+        nl /= np.linalg.norm(nl)
+        if rng.random() < 0.5:  # a ray grazing the light's plane
+            o = o - ((o - c) @ nl) * nl + rng.uniform(-0.3, 0.3) * nl
+            d = d - (d @ nl) * nl * rng.uniform(0.8, 1.0)
+            d /= np.linalg.norm(d)
+        u = np.cross(nl, rng.normal(size=3))
+        u /= np.linalg.norm(u)
+        v = np.cross(nl, u)
+        a, b = rng.uniform(0.2, 2, 2)
+        V = np.array([c - a * u - b * v, c + a * u - b * v, c + a * u + b * v, c - a * u + b * v])
+        plane = np.r_[nl, nl @ V[0]]
+        two = bool(rng.integers(2))
+        radius = np.linalg.norm(V - c, axis=1).max()
+        N = int(rng.choice([1, 3, 4, 8, 16, 32, 40]))
+        seg = nr.lit_segment(o, d, np.array([0.0, rng.uniform(1, 20)]), plane, two)
+        if seg[1] <= seg[0]:
+            continue
+        r = nr.gauss_setup(o, d, seg, c, radius, V - o, plane, two, N)
+        if not well_conditioned(o, d, seg, radius, V, plane):
+            continue
+        for k in range(N):
+            rows.append(np.r_[o, d, seg, c, radius, (V - o).ravel(), plane, float(two), N, k])
+            ref.append(nr.gauss_pieces_node(r, k))
+    body = """
+    void kernel(uint i) {
+        vec3 o = vec3(IN(x, i, 0), IN(x, i, 1), IN(x, i, 2)), d = vec3(IN(x, i, 3), IN(x, i, 4), IN(x, i, 5));
+        vec3 V[POLY_MAX];
+        for (int k = 0; k < POLY_MAX; ++k) V[k] = k < 4 ? vec3(IN(x, i, 12 + 3 * k), IN(x, i, 13 + 3 * k), IN(x, i, 14 + 3 * k)) : vec3(0.0);
+        GaussPieces r = gauss_setup(o, d, vec2(IN(x, i, 6), IN(x, i, 7)), vec3(IN(x, i, 8), IN(x, i, 9), IN(x, i, 10)),
+                                    IN(x, i, 11), V, 4, vec4(IN(x, i, 24), IN(x, i, 25), IN(x, i, 26), IN(x, i, 27)),
+                                    IN(x, i, 28) > 0.5, int(IN(x, i, 29)));
+        vec2 tw = gauss_pieces_node(r, int(IN(x, i, 30)));
+        OUT(y, i, 0) = tw.x;
+        OUT(y, i, 1) = tw.y;
+    }"""
+    X = np.array(rows, np.float32)
+    got = run_kernel(ctx, body, {"x": X}, {"y": 2}, includes=["node_rules.glsl"], defines={"POLY_MAX": 5})["y"]
+    ref = np.array(ref)
+    # float32: t and weights to 1e-4 of the segment's length (rounding of o, d and the vertices)
+    scale = X[:, 7:8] - X[:, 6:7]
+    bad = np.abs(got - ref) > 1e-4 * scale + 1e-4 * np.abs(ref)
+    print(f"\n{len(ref)} nodes; max |difference| / segment length {np.max(np.abs(got - ref) / scale):.2e}")
+    assert not bad.any(), X[bad.any(1)][:3]
+
+
 def test_mis_weights_integrate_a_constant():
     """The balance heuristic's weights sum to about the interval length (constant integrand)."""
     o, d, c = np.zeros(3), np.array([1.0, 0.0, 0.0]), np.array([4.0, 2.0, 0.0])
     iv = (0.0, 10.0)
     for N in (64, 256):
-        s = sum(w for _, w in (mis_node(o, d, iv, c, 0.5, k, N) for k in range(N)))
+        s = sum(w for _, w in (nr.mis_node(o, d, iv, c, 0.5, k, N) for k in range(N)))
         assert abs(s / 10.0 - 1) < 5e-2
 
 
@@ -122,10 +257,10 @@ def test_fan_rule_matches_brute_force_average(case):
     ref = brute_force_T(scene, light, x, direction, 0.6, weighting)
     centroid = light_transmittance(scene, light, x, "centroid")[0]
     print(f"\n{case}: fan rule {fan:.5f}, brute force {ref:.5f} ({fan / ref - 1:+.2%}); centroid {centroid:.5f} ({centroid / ref - 1:+.2%})")
-    # measured: -0.16 %, +0.01 %, +3.7 %, -0.19 %. Grazing (the point 0.1 below a 2 x 6 light, the
-    # ray nearly in its plane): the 3-point rule per fan triangle misses how fast the HG weight
-    # varies across the big triangles; there the centroid happens to be closer (-1.7 %).
-    tol = {"grazing": 0.05}.get(case, 0.01)
+    # measured: -0.25 %, +0.01 %, +1.2 %, -0.01 % (sigma_t x diameter > FAN_FINE_MIN but for
+    # far_small: the fine rule, 12 points per fan triangle; with 3 they were -0.16 %, +3.7 %,
+    # -0.19 %). Grazing (the point 0.1 below a 2 x 6 light, the ray nearly in its plane): the HG
+    # weight varies fast across the big triangles.
+    tol = {"grazing": 0.02}.get(case, 0.005)
     assert abs(fan / ref - 1) < tol
-    if case != "grazing":
-        assert abs(fan - ref) <= abs(centroid - ref) + 1e-4  # and no worse than the paper's rule
+    assert abs(fan - ref) <= abs(centroid - ref) + 1e-4  # and no worse than the paper's rule

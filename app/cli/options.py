@@ -53,8 +53,10 @@ def add_scene_options(p):
     p.add_argument("--exposure", type=float, help="stops")
     p.add_argument("--tone", choices=("linear", "reinhard", "aces"))
     # accuracy switches (issue 10, docs/accuracy.md): render.nodes / render.light_T / render.peak
-    p.add_argument("--nodes", choices=NODES, help="quadrature nodes along the ray: uniform trapezoid (the paper) "
-                                                   "or equiangular toward each light")
+    p.add_argument("--nodes", choices=NODES, help="quadrature nodes along the ray: uniform trapezoid (the paper), "
+                                                   "equiangular toward each light, mis (uniform + equiangular) or "
+                                                   "gauss (Gauss-Legendre in the equiangular angle, cut where the "
+                                                   "light switches on or off)")
     p.add_argument("--light-T", dest="light_T", choices=LIGHT_TRANSMITTANCE,
                    help="light transmittance T(A): to the centroid (the paper), along the mean direction, "
                         "or the fan rule over the light")

@@ -1,5 +1,6 @@
-"""`ltsd compare`, `ltsd accuracy`, `ltsd bench --equal-time`, `ltsd export-mitsuba`: thin CLI
-layers over ltsd.studies and ltsd.reference (error measurements against Monte Carlo, SPEC §6)."""
+"""`ltsd compare`, `ltsd accuracy`, `ltsd ground-truth`, `ltsd bench --equal-time`, `ltsd export-mitsuba`:
+thin CLI layers over ltsd.studies and ltsd.reference (error measurements against the deterministic
+references and Monte Carlo, SPEC §6)."""
 
 from __future__ import annotations
 
@@ -7,14 +8,11 @@ import json
 import time
 from pathlib import Path
 
-import numpy as np
 
 from ltsd.reference.mc import MCSettings
 from ltsd.reference.shadows import RatioEstimator
-from ltsd.studies.accuracy import (
-    COMPARE_SIZE, PIN, TABLE, _table_meta, accuracy_markdown, compare_scene, measure_accuracy, pinned_reference_path,
-    shipped_scenes
-)
+from ltsd.studies.accuracy import COMPARE_SIZE, _table_meta, compare_scene, shipped_scenes
+from ltsd.studies.ground_truth import DEFAULT_MC_DIR, DEFAULT_REF_DIR
 from ltsd.studies.equal_time import equal_time_study, plot_equal_time
 from ltsd.studies.metrics import relative_error_map, save_comparison_png
 
@@ -115,40 +113,54 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_ground_truth(args) -> int:
+    """`ltsd ground-truth`: render the deterministic references (or, --check, measure their error
+    against a run with every order doubled, at the brightest and at random pixels)."""
+    from tqdm import tqdm
+
+    from ltsd.image import atomic_write
+    from ltsd.studies.ground_truth import SIZE, refinement_error, write_reference
+
+    names = args.scenes or shipped_scenes()
+    if args.mc:
+        from ltsd.gpu.renderer import default_renderer
+        from ltsd.studies.ground_truth import MC, write_mc_reference
+
+        for name in names:
+            t = time.perf_counter()
+            write_mc_reference(default_renderer(), name, args.mc_dir)
+            print(f"{name:18s} MC {MC['spp']} spp in {MC['batches']} batches: {time.perf_counter() - t:.0f} s", flush=True)
+        return 0
+    if args.check:
+        doc = {"generated_by": "ltsd ground-truth --check", "pixels_per_scene": args.pixels, "scenes": {}}
+        for name in names:
+            t = time.perf_counter()
+            e = refinement_error(name, args.refs, args.pixels)
+            doc["scenes"][name] = e
+            print(f"{name:18s} refined vs committed at {e['pixels']} pixels: air {e['air']:.5%}, whole image "
+                  f"{e['total']:.5%} ({time.perf_counter() - t:.0f} s)", flush=True)
+        if args.write:
+            atomic_write(args.write, lambda p: Path(p).write_text(json.dumps(doc, indent=1) + "\n"))
+            print(f"wrote {args.write}")
+        return 0
+    for name in names:
+        bar = tqdm(total=SIZE[0] * SIZE[1], desc=name, unit="px", leave=False)
+        seconds = write_reference(name, args.refs, progress=bar.update)
+        bar.close()
+        print(f"{name:18s} {seconds:.0f} s -> {Path(args.refs) / (name + '.npz')}", flush=True)
+    return 0
+
+
 def cmd_accuracy(args) -> int:
     from ltsd.gpu.renderer import default_renderer
+    from ltsd.image import atomic_write
+    from ltsd.studies.ground_truth import accuracy_markdown, accuracy_table
 
-    r = default_renderer()
-    names = args.scenes or shipped_scenes()
-    doc = {"generated_by": "ltsd accuracy --write", "metric_definitions": __doc__.split("\n\n")[1], **_table_meta(),
-           "pin": PIN, "table": TABLE, "scenes": {}}
-    old = {}
-    if args.pin_only and args.write and Path(args.write).is_file():  # keep the table figures already there
-        old = json.loads(Path(args.write).read_text()).get("scenes", {})
-    for name in names:
-        t = time.perf_counter()
-        entry = {"pin": measure_accuracy(r, name, PIN["width"], PIN["height"], PIN["spp"], PIN["batches"], False,
-                                         not args.no_cache, keep_reference=bool(args.write))}
-        if args.write:
-            from ltsd.image import atomic_write
-
-            ref, se_y, h = entry["pin"].pop("_reference")
-            path = pinned_reference_path(args.write, name)
-            atomic_write(path, lambda p: np.savez_compressed(open(p, "wb"), mean=ref, se_y=se_y, scene_hash=h))
-        if args.pin_only and "table" in old.get(name, {}):
-            entry["table"] = old[name]["table"]
-        if not args.pin_only:
-            entry["table"] = measure_accuracy(r, name, TABLE["width"], TABLE["height"], TABLE["spp"], TABLE["batches"],
-                                              not args.no_decomposition, not args.no_cache)
-        doc["scenes"][name] = entry
-        e = entry.get("table", entry["pin"])["errors"]["plus_centroid_transmittance"]
-        print(f"{name:20s} rel.RMSE {e['rel_rmse']:7.2%}  p99 {e['p99_rel_error']:7.2%}  ({time.perf_counter() - t:.0f} s)",
-              flush=True)
+    doc = accuracy_table(default_renderer(), args.scenes or shipped_scenes(), args.refs)
+    doc.update(_table_meta())
     print()
     print(accuracy_markdown(doc))
     if args.write:
-        from ltsd.image import atomic_write
-
         atomic_write(args.write, lambda p: Path(p).write_text(json.dumps(doc, indent=1) + "\n"))
         print(f"\nwrote {args.write}")
     return 0
@@ -206,15 +218,26 @@ def register(sub):
     c.add_argument("--ratio-spp", type=int, default=16, help="--shadows ratio: MC samples per pixel of the ratio estimator")
     c.set_defaults(func=cmd_compare)
 
-    a = sub.add_parser("accuracy", help="the README accuracy table: LTSD (N=32) vs the MC reference on every shipped scene")
+    refs = str(DEFAULT_REF_DIR)
+    a = sub.add_parser("accuracy", help="the README accuracy table: LTSD at N = 4, 8, 16, 32 against the deterministic "
+                                        "references on every shipped scene, with the error split")
     a.add_argument("scenes", nargs="*", help="scene names (default: every shipped scene)")
-    a.add_argument("--write", help="write the figures as JSON here, and the small references next to it in "
-                                   "<name>_refs/ (docs/accuracy.json is what the tests pin)")
-    a.add_argument("--pin-only", action="store_true", help="only the small figures the tests re-measure")
-    a.add_argument("--no-cache", action="store_true")
-    a.add_argument("--no-decomposition", action="store_true",
-                   help="table: only the unshadowed exact-T reference (a third of the time)")
+    a.add_argument("--refs", default=refs, help=f"folder of the references (default {refs})")
+    a.add_argument("--write", help="write the figures as JSON here (docs/accuracy.json is what the tests pin)")
     a.set_defaults(func=cmd_accuracy)
+
+    gt = sub.add_parser("ground-truth", help="render the deterministic whole-image references (96x54) of the shipped "
+                                             "scenes, or --check their accuracy")
+    gt.add_argument("scenes", nargs="*", help="scene names (default: every shipped scene)")
+    gt.add_argument("--refs", default=refs, help=f"folder of the references (default {refs})")
+    gt.add_argument("--check", action="store_true", help="measure the committed references against a run with every "
+                                                        "quadrature order doubled, at --pixels pixels per scene")
+    gt.add_argument("--pixels", type=int, default=64, help="--check: pixels per scene (default 64)")
+    gt.add_argument("--write", help="--check: write the figures as JSON here")
+    gt.add_argument("--mc", action="store_true", help="instead: render the converged MC images the references are "
+                                                     "z-tested against (tests/test_deterministic_reference.py)")
+    gt.add_argument("--mc-dir", default=str(DEFAULT_MC_DIR), help=f"--mc: their folder (default {DEFAULT_MC_DIR})")
+    gt.set_defaults(func=cmd_ground_truth)
 
     b = sub.choices.get("bench")  # `ltsd bench --equal-time` (defined in ltsd.cli.render) takes one more option
     if b is not None:

@@ -90,6 +90,15 @@ def cmd_bench(args) -> int:
         print(f"render.airlight_scale 2 and 4 vs 1: {w}x{h}, N = {args.Ns[0]}, each scene's own accuracy switches")
         results = {"width": w, "height": h, "N": args.Ns[0],
                    "scenes": airlight_scale_study(default_renderer(), names, w, h, args.Ns[0], args.frames)}
+    elif args.node_rules:
+        from ltsd.scene import scenes_dir
+        from ltsd.studies.performance import node_rule_study
+
+        names = args.scenes or sorted(p.stem for p in scenes_dir().glob("*.toml"))
+        Ns = (min(args.Ns), max(args.Ns)) if len(args.Ns) > 1 else (8, 32)
+        print(f"node rules, air-light pass: {w}x{h}, cost per node = slope of the frame time between N = {Ns[0]} and {Ns[1]}")
+        results = {"width": w, "height": h, "N": list(Ns),
+                   "scenes": node_rule_study(default_renderer(), names, w, h, Ns, frames=args.frames)}
     elif args.against:
         scenes = args.scenes or [args.scene or "default"]
         print(f"interleaved: this checkout vs {args.against}; {w}x{h}, {args.frames} frames x {args.rounds} rounds, "
@@ -143,9 +152,12 @@ def register(sub):
     b.add_argument("--json", default="bench.json", help="write the figures here (default bench.json)")
     b.add_argument("--no-cost", action="store_true", help="frame times only: skip the SPEC §9 cost model")
     b.add_argument("--against", metavar="REV", help="time this checkout and git revision REV interleaved in one run (speed-up ratios)")
-    b.add_argument("--scenes", nargs="+", help="--against / --airlight-study: the scenes (default: SCENE / all shipped)")
+    b.add_argument("--scenes", nargs="+", help="--against / --airlight-study / --node-rules: the scenes "
+                                                "(default: SCENE / all shipped)")
     b.add_argument("--airlight-study", action="store_true",
                    help="error and speed-up of render.airlight_scale 2 and 4 on every shipped scene (N = first of --Ns)")
+    b.add_argument("--node-rules", action="store_true",
+                   help="cost per node of the gauss rule against the equiangular one (air-light pass, every shipped scene)")
     b.add_argument("--rounds", type=int, default=3, help="--against: alternations per case (median over them)")
     b.add_argument("--equal-time", action="store_true", help="equal-time study against Monte Carlo (see ltsd compare)")
     b.set_defaults(func=cmd_bench)

@@ -11,6 +11,7 @@ import numpy as np
 
 from ltsd.gpu.context import create_context, describe
 from ltsd.gpu.shaders import Source, build_program, compose, read_glsl
+from ltsd.maths.airlight import fan_fine
 from ltsd.maths.tables import load_ltc, load_ltsd
 from ltsd.scene import (
     LIGHT_TRANSMITTANCE, MAX_LIGHTS, MAX_OBJECTS, MODES, NODES, OBJECT_TYPES, PEAK_LOBES, Scene,
@@ -231,6 +232,7 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
             "LTSD_PEAK": int(uses_peak_table(scene, peak)), "LTSD_LOBE2": lobe2, "LIGHT_NV": nv, "POLY_MAX": nv + 1,
             "MEDIUM_BOUNDED": int(scene.medium.bounded), "MEDIUM_GREY": int(st[0] == st[1] == st[2]),
             "LIGHT_COUNT": len(scene.lights),
+            "LTSD_FAN_FINE": sum(1 << i for i, light in enumerate(scene.lights) if fan_fine(scene, light)),
             "AIRLIGHT_LIGHTS": " ".join(f"AIRLIGHT_LIGHT({i}, {len(light.vertices)})" for i, light in enumerate(scene.lights)),
             "OBJECT_TYPES": ", ".join(str(OBJECT_TYPES.index(o.type)) for o in scene.objects) + (", -1" if scene.objects else "-1")}
 

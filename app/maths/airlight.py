@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ltsd.maths import node_rules as nr
 from ltsd.maths import raycast as rc
 from ltsd.maths.ltsd import ltsd_integral_local
 from ltsd.maths.polygon import local_frame, vector_form_factor
@@ -61,9 +62,50 @@ def fan_weight(u, lu, direction, g, weighting="phase") -> float:
     return 1.0 / (q * np.sqrt(q))
 
 
+FAN_FINE_MIN = 0.5  # sigma_t x light diameter above which the fan rule cuts its triangles into 4
+
+
+def fan_fine(scene: Scene, light) -> bool:
+    """Does the fan rule cut this light's triangles into 4 (LTSD_FAN_FINE): T varies over the
+    light by up to exp(sigma_t x its diameter)."""
+    diameter = 2.0 * float(np.linalg.norm(light.vertices - light.centroid, axis=1).max())
+    return float(np.max(scene.medium.sigma_t)) * diameter > FAN_FINE_MIN
+
+
+def fan_triangle(scene: Scene, a, b, c, ia, ib, ic, om, x, direction, g, weighting="phase"):
+    """(sum w T, sum w) of the 3-point rule on the spherical triangle with unit corners a, b, c
+    (ia, ib, ic: each corner's dot(n, e) / h, so that the distance to the light's plane along
+    u = 4a + b + c is |u| / (4 ia + ib + ic)) and solid angle om."""
+    num, den = np.zeros(3), 0.0
+    for u, inv_cos in ((4.0 * a + b + c, 4.0 * ia + ib + ic), (a + 4.0 * b + c, ia + 4.0 * ib + ic),
+                       (a + b + 4.0 * c, ia + ib + 4.0 * ic)):
+        lu = np.linalg.norm(u)
+        w = om * fan_weight(u, lu, direction, g, weighting)
+        num += w * np.exp(-scene.medium.sigma_t * rc.medium_length(scene, x, x + (u / lu) * (lu / inv_cos)))
+        den += w
+    return num, den
+
+
+def _quarters(a, b, c, ia, ib, ic):
+    """The 4 sub-triangles (corners, coefficients, solid angle) of the unit-vector triangle a, b, c
+    cut at its arcs' midpoints (a midpoint's coefficient: the corners' sum over its length)."""
+    def mid(p, ip, q, iq):
+        s = p + q
+        ls = np.linalg.norm(s)
+        return s / ls, (ip + iq) / ls
+
+    (ab, iab), (bc, ibc), (ca, ica) = mid(a, ia, b, ib), mid(b, ib, c, ic), mid(c, ic, a, ia)
+    out = []
+    for p, q, r, ip, iq, ir in ((a, ab, ca, ia, iab, ica),
+                                (ab, b, bc, iab, ib, ibc), (ca, bc, c, ica, ibc, ic), (ab, bc, ca, iab, ibc, ica)):
+        out.append((p, q, r, ip, iq, ir, abs(triangle_solid_angle(p, q, r, 1.0, 1.0, 1.0))))
+    return out
+
+
 def light_transmittance_fan(scene: Scene, light, x, direction, g, weighting="phase") -> np.ndarray:
     """The fan rule: sum_k w_k T(x, y_k) / sum_k w_k over 3 points per spherical triangle
-    (closest point, v_i, v_i+1), weights Omega_i / 3 times HG (phase) or max(cos, 0) (cosine)."""
+    (closest point, v_i, v_i+1), weights Omega_i / 3 times HG (phase) or max(cos, 0) (cosine);
+    each triangle cut into 4 at its arcs' midpoints where fan_fine."""
     V = light.vertices
     nl = light.normal
     hd = np.dot(nl, V[0]) - np.dot(nl, x)
@@ -76,17 +118,17 @@ def light_transmittance_fan(scene: Scene, light, x, direction, g, weighting="pha
     P = V - x
     L = np.linalg.norm(P, axis=1)
     U = P / L[:, None]
+    fine = fan_fine(scene, light)
     num, den = np.zeros(3), 0.0
     k = len(V)
     for i in range(k):
         j = (i + 1) % k
-        om = sgn * triangle_solid_angle(m, P[i], P[j], lm, L[i], L[j])
-        A, B = U[i], U[j]
-        for u in (4.0 * M + A + B, M + 4.0 * A + B, M + A + 4.0 * B):
-            lu = np.linalg.norm(u)
-            w = om * fan_weight(u, lu, direction, g, weighting)
-            num += w * np.exp(-scene.medium.sigma_t * length_toward_plane(scene, light, x, u, lu, hd))
-            den += w
+        om = max(sgn * triangle_solid_angle(m, P[i], P[j], lm, L[i], L[j]), 0.0)
+        tri = (M, U[i], U[j], 1.0 / lm, 1.0 / L[i], 1.0 / L[j])
+        tris = [tri + (om,)] if not fine else _quarters(*tri) if om > 0.0 else []
+        for t in tris:
+            nu, de = fan_triangle(scene, *t, x, direction, g, weighting)
+            num, den = num + nu, den + de
     return num / den if den > 0.0 else rc.transmittance(scene, x, light.centroid)
 
 
@@ -120,42 +162,26 @@ def light_transmittance(scene: Scene, light, x, rule: str = "centroid", directio
     return rc.transmittance(scene, x, light.centroid)
 
 
-def equiangular_node(o, d, iv, c, radius, k, N):
-    """(t, weight) of node k of N: midpoint rule in the angle subtended at c (Kulla & Fajardo)."""
-    tc = np.dot(c - o, d)
-    D = np.sqrt(max(np.dot(c - o, c - o) - tc * tc, 0.0) + 0.25 * radius * radius)
-    a, b = np.arctan2(iv[0] - tc, D), np.arctan2(iv[1] - tc, D)
-    th = a + (k + 0.5) * (b - a) / N
-    return tc + D * np.tan(th), (b - a) / N * D / np.cos(th) ** 2
-
-
-def mis_node(o, d, iv, c, radius, k, N):
-    """(t, weight) of node k of N of the "mis" rule: N/2 uniform midpoints, then N - N/2
-    equiangular midpoints, each weighted by the balance heuristic (airlight.glsl)."""
-    Nu, Ne = N // 2, N - N // 2
-    tc = np.dot(c - o, d)
-    D = np.sqrt(max(np.dot(c - o, c - o) - tc * tc, 0.0) + 0.25 * radius * radius)
-    a, b = np.arctan2(iv[0] - tc, D), np.arctan2(iv[1] - tc, D)
-    L = iv[1] - iv[0]
-    t = iv[0] + (k + 0.5) * L / Nu if k < Nu else tc + D * np.tan(a + (k - Nu + 0.5) * (b - a) / Ne)
-    u = t - tc
-    return t, 1.0 / (Nu / L + Ne * D / ((b - a) * (D * D + u * u)))
-
-
 def quadrature_nodes(o, d, iv, light, N: int, nodes: str) -> list[tuple[float, float]]:
     """[(t, weight)] of the air-light quadrature for `light` on the ray segment iv, as
     airlight.glsl: the paper's N-interval trapezoid (N + 1 nodes, shared by all lights), or N
-    equiangular / "mis" nodes about the light's centroid."""
+    nodes of one of node_rules.glsl's rules for this light."""
     if nodes == "uniform":
         dt = (iv[1] - iv[0]) / N
         return [(iv[0] + s * dt, (0.5 if s in (0, N) else 1.0) * dt) for s in range(N + 1)]
     radius = np.linalg.norm(light.vertices - light.centroid, axis=1).max()
-    node = equiangular_node if nodes == "equiangular" else mis_node
-    return [node(o, d, iv, light.centroid, radius, s, N) for s in range(N)]
-
-
-
-
+    c = light.centroid
+    if nodes == "equiangular":
+        eq = nr.equiangular_setup(o, d, iv, c, radius)
+        return [nr.equiangular_node(eq, k, N) for k in range(N)]
+    if nodes == "mis":
+        return [nr.mis_node(o, d, iv, c, radius, k, N) for k in range(N)]
+    plane = np.append(light.normal, light.normal @ light.vertices[0])
+    seg = nr.lit_segment(o, d, iv, plane, light.two_sided)
+    if seg[1] <= seg[0]:
+        return []
+    r = nr.gauss_setup(o, d, seg, c, radius, light.vertices - o, plane, light.two_sided, N)
+    return [nr.gauss_pieces_node(r, k) for k in range(N)]
 
 
 def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=None,

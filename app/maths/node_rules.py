@@ -48,39 +48,93 @@ def lit_segment(o, d, iv, plane, two_sided):
     return np.array(iv, np.float64) if a > 0.0 else np.array([iv[0], iv[0]])
 
 
-def pull_cdf(c2, gp, s, th):
-    psi = 2.0 * np.sin(0.5 * (0.5 * np.pi + s * th))
-    return psi / np.sqrt(c2 + gp * psi * psi)
+def gauss_rules(max_order: int = 16):
+    """(GAUSS_X, GAUSS_W) of node_rules.glsl: the Gauss-Legendre rules of orders 1..max_order on
+    [-1, 1], one after the other (order q starts at q (q - 1) / 2)."""
+    rules = [np.polynomial.legendre.leggauss(q) for q in range(1, max_order + 1)]
+    return np.concatenate([x for x, _ in rules]), np.concatenate([w for _, w in rules])
 
 
-def pull_pdf(r, th):
-    """The HG pull's density in theta on the lit segment."""
-    phi = 0.5 * np.pi + r["s"] * th
-    psi = 2.0 * np.sin(0.5 * phi)
-    q = r["c2"] + r["gp"] * psi * psi
-    return r["c2"] * q ** -1.5 * np.cos(0.5 * phi) / abs(r["y1"] - r["y0"])
+GAUSS_X, GAUSS_W = gauss_rules()
 
 
-def phase_setup(o, d, iv, c, radius, plane, two_sided, g, N):
-    """(constants, lit segment) of the "phase" rule for one light (PhaseNodes in the GLSL)."""
-    seg = lit_segment(o, d, iv, plane, two_sided)
-    eq = equiangular_setup(o, d, seg, c, radius)
-    ag = min(abs(g), 0.999)
-    r = {"eq": eq, "s": -1.0 if g < 0.0 else 1.0, "c2": (1.0 - ag) ** 2, "gp": ag * (1.0 + radius * radius / eq[1] ** 2)}
-    r["y0"], r["y1"] = pull_cdf(r["c2"], r["gp"], r["s"], eq[2]), pull_cdf(r["c2"], r["gp"], r["s"], eq[3])
-    r["Nh"] = N // 2 if ag >= PHASE_G_MIN and abs(r["y1"] - r["y0"]) > 1e-6 else 0
-    return r, seg
-
-
-def phase_node(r, k, N):
-    """(t, weight) of node k of N: equiangular midpoints, then the pull's (balance heuristic)."""
-    tc, D, a, b = r["eq"]
-    Ne, Nh = N - r["Nh"], r["Nh"]
-    if k < Ne:
-        th = a + (k + 0.5) * (b - a) / Ne
+def gauss_unit(k, N):
+    """(u, weight) of node k of N of composite Gauss-Legendre on [0, 1], ceil(N / 16) equal panels."""
+    P = (N + 15) // 16
+    base, extra = N // P, N % P
+    if k < extra * (base + 1):
+        q = base + 1
+        j, i = divmod(k, q)
     else:
-        y = r["y0"] + (k - Ne + 0.5) * (r["y1"] - r["y0"]) / Nh
-        psi = np.sqrt(r["c2"]) * y / np.sqrt(max(1.0 - r["gp"] * y * y, 1e-30))
-        th = float(np.clip(r["s"] * (2.0 * np.arcsin(min(0.5 * psi, 1.0)) - 0.5 * np.pi), min(a, b), max(a, b)))
-    dens = Ne / (b - a) + (Nh * pull_pdf(r, th) if Nh > 0 else 0.0)
-    return tc + D * np.tan(th), D / np.cos(th) ** 2 / dens
+        q = base
+        j, i = divmod(k - extra * (base + 1), q)
+        j += extra
+    off = q * (q - 1) // 2
+    return (j + 0.5 + 0.5 * GAUSS_X[off + i]) / P, 0.5 * GAUSS_W[off + i] / P
+
+
+def gauss_node(eq, k, N):
+    """(t, weight) of node k of N of Gauss-Legendre in theta with equiangular constants eq."""
+    tc, D, a, b = eq
+    u, w = gauss_unit(k, N)
+    th = a + (b - a) * u
+    return tc + D * np.tan(th), (b - a) * w * D / np.cos(th) ** 2
+
+
+def gauss_setup(o, d, seg, c, radius, V, plane, two_sided, N):
+    """The gauss rule's pieces (GaussPieces in the GLSL): {'eq', 'piece': [(A, B, h, mode)],
+    'count'}. V: the light's vertices relative to o (world space, counter-clockwise about the
+    plane's normal)."""
+    eq = equiangular_setup(o, d, seg, c, radius)
+    t_in, t_out = -1e30, 1e30
+    n = len(V)
+    for i in range(n):
+        m = np.cross(plane[:3], V[(i + 1) % n] - V[i])
+        dm, qm = float(np.dot(d, m)), float(np.dot(V[i], m))
+        if dm > 0.0:
+            t_in = max(t_in, qm / dm)
+        elif dm < 0.0:
+            t_out = min(t_out, qm / dm)
+        elif qm > 0.0:
+            t_out = -1e30
+    dn, h0 = float(np.dot(plane[:3], d)), float(np.dot(plane[:3], o)) - plane[3]
+    h_in, h_out = abs(h0 + t_in * dn), abs(h0 + t_out * dn)
+    cut_in = seg[0] < t_in < seg[1] and h_in < radius
+    cut_out = seg[0] < t_out < seg[1] and h_out < radius and t_out > t_in
+    need = 2 * cut_in + 2 * cut_out
+    if need and N >= need:  # graded pieces on both sides of each cut
+        pieces, A = [], seg[0]
+        if cut_in:
+            B = 0.5 * (t_in + t_out) if cut_out else seg[1]
+            pieces += [(A, t_in, h_in, 2), (t_in, B, h_in, 1)]
+            A = B
+        if cut_out:
+            pieces += [(A, t_out, h_out, 2), (t_out, seg[1], h_out, 1)]
+        k = len(pieces)
+        return {"eq": eq, "piece": pieces, "count": [N // k + (j < N % k) for j in range(k)]}
+    tp = -h0 / dn if dn != 0.0 else np.inf
+    if two_sided and seg[0] < tp < seg[1] and np.linalg.norm(o + tp * d - c) < 2.0 * radius and N >= 2:
+        thp = np.arctan2(tp - eq[0], eq[1])
+        n0 = int(np.clip(int(N * (thp - eq[2]) / (eq[3] - eq[2]) + 0.5), 1, N - 1))
+        return {"eq": eq, "piece": [(seg[0], tp, 0.0, 0), (tp, seg[1], 0.0, 0)], "count": [n0, N - n0]}
+    return {"eq": eq, "piece": [(seg[0], seg[1], 0.0, 0)], "count": [N]}
+
+
+def gauss_pieces_node(r, k):
+    """(t, weight) of node k of the gauss rule with pieces r (gauss_setup)."""
+    start = 0
+    for j, n in enumerate(r["count"]):
+        if k < start + n or j == len(r["count"]) - 1:
+            break
+        start += n
+    A, B, h, mode = r["piece"][j]
+    tc, D = r["eq"][:2]
+    if mode == 0:
+        return gauss_node((tc, D, np.arctan2(A - tc, D), np.arctan2(B - tc, D)), k - start, n)
+    s, w = gauss_unit(k - start, n)
+    length = B - A
+    lam = length / max(h, 1e-6 * length)
+    L = np.log1p(lam)
+    e = np.exp(s * L)
+    u = length * (e - 1.0) / lam
+    return (A + u if mode == 1 else B - u), length * L * e / lam * w

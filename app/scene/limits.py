@@ -47,7 +47,7 @@ LIGHT_TRANSMITTANCE = ("centroid", "mean-direction", "fan-rule")  # render.light
 PEAK_LOBES = ("one", "two")                                   # render.peak (affine form only)
 
 
-ACCURACY_DEFAULTS = {"nodes": "equiangular", "light_T": "fan-rule", "peak": "two"}  # docs/accuracy.md
+ACCURACY_DEFAULTS = {"nodes": "gauss", "light_T": "fan-rule", "peak": "two"}  # docs/accuracy.md
 
 
 AIRLIGHT_SCALES = (1, 2, 4)  # render.airlight_scale: the air-light at 1/s resolution (docs/performance.md)

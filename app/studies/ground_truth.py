@@ -28,6 +28,8 @@ SIZE = (96, 54)               # the committed references' size
 NS = (4, 8, 16, 32)           # the table's node counts
 N_CONVERGED = 1024            # "N -> infinity" of the quadrature split
 DEFAULT_REF_DIR = Path("docs") / "accuracy_refs" / "deterministic"
+DEFAULT_MC_DIR = Path("docs") / "accuracy_refs" / "mc"
+MC = dict(spp=256, batches=8)  # the converged MC images the references are z-tested against
 
 
 def rel_rmse(img, ref) -> float:
@@ -126,3 +128,115 @@ def measure(renderer, name: str, ref_dir, Ns=NS, **switches) -> dict:
                             "quadrature_air": share(air - conv["airlight"], ref["air"]),
                             "quadrature_total": share(full - conv["full"], ref_total)}
     return out
+
+
+BEFORE = {"nodes": "equiangular"}  # the node rule the table compares the default with
+PAPER = {"nodes": "uniform", "light_T": "centroid", "peak": "one"}  # Algorithm 1 as published
+
+
+def errors_at(renderer, name: str, ref_dir, Ns, **switches) -> dict:
+    """{N: {'air', 'total'}}: LTSD's rel. RMSE at each N with the given switches."""
+    from ltsd.reference.deterministic import load_reference
+
+    scene = reference_scene(name, **switches)
+    ref = load_reference(reference_path(ref_dir, name), scene)
+    out = {}
+    for N in Ns:
+        air = renderer.render(scene.with_overrides(N=N, mode="airlight"))
+        full = renderer.render(scene.with_overrides(N=N))
+        out[str(N)] = {"air": rel_rmse(air, ref["air"]), "total": rel_rmse(full, ref["air"] + ref["surface"])}
+    return out
+
+
+def accuracy_table(renderer, names, ref_dir, Ns=NS, progress=print) -> dict:
+    """Every scene's figures (measure) with the default switches and with BEFORE's node rule."""
+    from ltsd.scene import ACCURACY_DEFAULTS
+
+    doc = {"generated_by": "ltsd accuracy --write", "metric": __doc__.split("\n\n")[1], "size": list(SIZE),
+           "N_converged": N_CONVERGED, "defaults": dict(ACCURACY_DEFAULTS), "before": BEFORE, "paper": PAPER,
+           "scenes": {}}
+    for name in names:
+        t = time.perf_counter()
+        doc["scenes"][name] = {"after": measure(renderer, name, ref_dir, Ns),
+                               "before": measure(renderer, name, ref_dir, Ns, **BEFORE),
+                               "paper": errors_at(renderer, name, ref_dir, (8, 32), **PAPER)}
+        if progress:
+            a = doc["scenes"][name]["after"]["N"]
+            progress(f"{name:18s} " + "  ".join(f"N={N}: {e['air']:.2%} / {e['total']:.2%}" for N, e in a.items())
+                     + f"  ({time.perf_counter() - t:.0f} s)")
+    return doc
+
+
+def accuracy_markdown(doc) -> str:
+    """The README's tables: rel. RMSE per scene and N (air-light / whole image), before and after;
+    and the error split of the default switches."""
+    Ns = list(next(iter(doc["scenes"].values()))["after"]["N"])
+    before = doc["before"]["nodes"]
+    head = "| scene | g | " + " | ".join(f"N = {N}" for N in Ns) + " |"
+    lines = [f"Air-light / whole image, rel. RMSE; `{doc['defaults']['nodes']}` nodes (the default), "
+             f"in brackets `{before}` (before):", "", head, "|---|---|" + "---|" * len(Ns)]
+    for name, e in doc["scenes"].items():
+        cells = [f"{e['after']['N'][N]['air']:.2%} / {e['after']['N'][N]['total']:.2%} "
+                 f"({e['before']['N'][N]['air']:.1%} / {e['before']['N'][N]['total']:.1%})" for N in Ns]
+        lines.append(f"| {name} | {e['after']['g']:g} | " + " | ".join(cells) + " |")
+    lines += ["", "The paper's switches (`" + " ".join(f"{k}={v}" for k, v in doc["paper"].items()) + "`) against the "
+              "defaults, whole image:", "", "| scene | paper N = 8 | paper N = 32 | defaults N = 8 | defaults N = 32 |",
+              "|---|---|---|---|---|"]
+    for name, e in doc["scenes"].items():
+        p, a = e["paper"], e["after"]["N"]
+        lines.append(f"| {name} | {p['8']['total']:.2%} | {p['32']['total']:.2%} | {a['8']['total']:.2%} | "
+                     f"{a['32']['total']:.2%} |")
+    lines += ["", "Error split, default switches (rel. RMSE of each part; quadrature at N = 8 and 16):", "",
+              "| scene | quadrature N=8 air / all | N=16 air / all | phase fit (air) | LTC (surfaces) | T(A) air / all "
+              "| centroid T(A) vs exact | N=1024 air / all |",
+              "|---|---|---|---|---|---|---|---|"]
+    for name, e in doc["scenes"].items():
+        a = e["after"]
+        q8, q16 = a["N"].get("8"), a["N"].get("16")
+        fmt = lambda q: "—" if q is None else f"{q['quadrature_air']:.2%} / {q['quadrature_total']:.2%}"  # noqa: E731
+        lines.append(f"| {name} | {fmt(q8)} | {fmt(q16)} | {a['phase_fit_air']:.2%} | {a['ltc_surface']:.2%} | "
+                     f"{a['light_T_air']:.2%} / {a['light_T_total']:.2%} | {a['centroid_T_vs_exact']:.1%} | "
+                     f"{a['converged_air']:.2%} / {a['converged_total']:.2%} |")
+    return "\n".join(lines)
+
+
+def write_mc_reference(renderer, name: str, mc_dir, spp=MC["spp"], batches=MC["batches"]) -> None:
+    """The converged MC image of the references' quantity (unshadowed, exact transmittance) with
+    its per-pixel luminance standard error, for mc_block_z."""
+    from ltsd.image import atomic_write
+    from ltsd.reference.converged import converged_reference
+    from ltsd.reference.deterministic import reference_hash
+    from ltsd.reference.mc import MCSettings
+
+    scene = reference_scene(name)
+    mean, se_y, _ = converged_reference(renderer, scene, MCSettings(), spp, batches, use_cache=False)
+    path = Path(mc_dir) / f"{name}.npz"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, lambda p: np.savez_compressed(open(p, "wb"), mean=mean, se_y=se_y, spp=spp, batches=batches,
+                                                     scene_hash=reference_hash(scene)))
+
+
+def mc_block_z(name: str, ref_dir, mc_dir, block=(6, 8)) -> np.ndarray:
+    """z-scores of the deterministic reference against the converged MC image (write_mc_reference)
+    per block of pixels: (mean difference) / (its standard error), luminance."""
+    from ltsd.errors import UserError
+    from ltsd.reference.converged import LUMA
+    from ltsd.reference.deterministic import load_reference, reference_hash
+
+    scene = reference_scene(name)
+    ref = load_reference(reference_path(ref_dir, name), scene)
+    with np.load(Path(mc_dir) / f"{name}.npz") as z:
+        if str(z["scene_hash"]) != reference_hash(scene):
+            raise UserError(f"{mc_dir}/{name}.npz: rendered for another version of the scene; `ltsd ground-truth --mc`")
+        mc, se = z["mean"].astype(np.float64) @ LUMA, z["se_y"].astype(np.float64)
+    det = (ref["air"] + ref["surface"]) @ LUMA
+    bh, bw = block
+    H, W = det.shape[0] // bh * bh, det.shape[1] // bw * bw
+
+    def blocks(a):
+        return a[:H, :W].reshape(H // bh, bh, W // bw, bw)
+
+    diff = blocks(det - mc).mean((1, 3))
+    s = np.sqrt(blocks(se ** 2).sum((1, 3))) / (bh * bw)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(s > 0, diff / s, np.where(diff == 0, 0.0, np.inf))

@@ -298,3 +298,33 @@ def airlight_scale_study(renderer, scenes, width: int, height: int, N: int, fram
               f"{row['speedup_s2']:.2f}x;  s=4: +{row['rel_rmse_full_s4']:.2%} ({row['rel_rmse_airlight_s4']:.2%}), "
               f"{row['speedup_s4']:.2f}x  (s=1: {row['ms_s1']:.0f} ms)", flush=True)
     return out
+
+
+def node_rule_study(renderer, scenes, width: int, height: int, Ns=(8, 32), rules=("equiangular", "gauss"),
+                    frames: int = 3) -> list[dict]:
+    """Per scene: the air-light pass's median frame with each node rule (interleaved), and the cost
+    per node, the slope between the first and the last N, in ms and in kernel units (SPEC §9) per
+    pixel, per light; the ratio of each rule's cost per node to the first rule's."""
+    import ltsd
+
+    unit = calibration_ns(renderer.ctx)
+    out = []
+    for name in scenes:
+        base = ltsd.load_scene(name).with_overrides(width=width, height=height, mode="airlight")
+        times = {(rule, N): [] for rule in rules for N in Ns}
+        for _ in range(frames):
+            for rule, N in times:
+                times[rule, N].append(pass_ms(renderer, base.with_overrides(N=N, nodes=rule), 1))
+        ms = {k: float(np.median(v)) for k, v in times.items()}
+        row = {"scene": name, "lights": len(base.lights), "ms": {f"{r}@{N}": ms[r, N] for r, N in ms}}
+        for rule in rules:
+            slope = (ms[rule, Ns[-1]] - ms[rule, Ns[0]]) / (Ns[-1] - Ns[0])  # ms per node of every light
+            row[f"per_node_ms_{rule}"] = slope
+            row[f"per_node_units_{rule}"] = slope * 1e6 / (width * height * len(base.lights)) / unit
+        for rule in rules[1:]:
+            row[f"per_node_ratio_{rule}"] = row[f"per_node_ms_{rule}"] / row[f"per_node_ms_{rules[0]}"]
+        out.append(row)
+        print(f"{name:18s} " + "  ".join(f"{r}: {row[f'per_node_units_{r}']:.1f} units/node" for r in rules)
+              + "  " + "  ".join(f"{r}/{rules[0]}: {row[f'per_node_ratio_{r}']:.2f}" for r in rules[1:])
+              + "  (" + ", ".join(f"{k} {v:.0f} ms" for k, v in row["ms"].items()) + ")", flush=True)
+    return out

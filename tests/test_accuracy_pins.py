@@ -1,0 +1,62 @@
+"""LTSD's accuracy on every shipped scene against the deterministic references (96 x 54,
+docs/accuracy_refs/deterministic; their own accuracy: tests/test_deterministic_reference.py).
+
+- Correctness (issue 16's acceptance): with the default switches, rel. RMSE (RMSE / RMS over
+  pixels x channels, linear) at N = 8 <= 2 % and at N = 16 <= 1 %, for the air-light alone and for
+  the whole image.
+- Regression pins: the figures docs/accuracy.json records (`ltsd accuracy --write
+  docs/accuracy.json`; the README table) reproduce to 5 % of themselves + 0.01 %: rendering is
+  deterministic, so only driver differences enter. A change that moves them fails, both ways,
+  so that the recorded table is re-measured rather than left stale.
+"""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from ltsd.gpu.renderer import default_renderer
+from ltsd.reference.deterministic import load_reference
+from ltsd.studies.accuracy import shipped_scenes
+from ltsd.studies.ground_truth import reference_path, reference_scene, rel_rmse
+
+ROOT = Path(__file__).resolve().parent.parent
+REFS = ROOT / "docs" / "accuracy_refs" / "deterministic"
+DOC = json.loads((ROOT / "docs" / "accuracy.json").read_text())
+BOUND = {8: 0.02, 16: 0.01}
+HOW = "re-measure with `ltsd accuracy --write docs/accuracy.json` if the change is intended"
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return default_renderer()
+
+
+def figures(renderer, name, N):
+    scene = reference_scene(name, N=N)
+    ref = load_reference(reference_path(REFS, name), scene)
+    air = renderer.render(scene.with_overrides(mode="airlight"))
+    full = renderer.render(scene)
+    return {"air": rel_rmse(air, ref["air"]), "total": rel_rmse(full, ref["air"] + ref["surface"])}
+
+
+@pytest.mark.parametrize("N", sorted(BOUND))
+@pytest.mark.parametrize("name", shipped_scenes())
+def test_default_switches_meet_the_bound(renderer, name, N):
+    e = figures(renderer, name, N)
+    print(f"\n{name} N = {N}: air-light {e['air']:.3%}, whole image {e['total']:.3%}")
+    assert e["air"] <= BOUND[N] and e["total"] <= BOUND[N]
+
+
+def test_every_shipped_scene_is_recorded():
+    assert set(DOC["scenes"]) == set(shipped_scenes()), HOW
+
+
+@pytest.mark.parametrize("name", shipped_scenes())
+def test_recorded_figures_reproduce(renderer, name):
+    """Regression pin (the recorded figures are this code's own output)."""
+    for N, rec in DOC["scenes"][name]["after"]["N"].items():
+        got = figures(renderer, name, int(N))
+        for key in ("air", "total"):
+            tol = 0.05 * rec[key] + 1e-4
+            assert abs(got[key] - rec[key]) <= tol, f"{name} N={N} {key}: {got[key]:.5f} vs recorded {rec[key]:.5f}; {HOW}"
