@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ltsd.maths.phase import hg, ltsd_integral
+from ltsd.maths.phase import analytic_in_scatter, hg
 from ltsd.reference.polar_rule import hg_integral_reference
 from ltsd.maths.polygon import solid_angle
 from ltsd.maths.tables import load_ltsd
@@ -106,12 +106,12 @@ def write_report(tables_dir=None, out_dir=None, count: int = 1200, progress: boo
         for g in REPORT_G:
             quad_stats[f][g] = V.summarize(V.quad_errors(prep, ref[:, col[g]], t.params(g)), kinds)
 
-    # consistency of the batched closed form with the shipped ltsd_integral (first 100 quads)
+    # consistency of the batched closed form with the shipped analytic_in_scatter (first 100 quads)
     cons = 0.0
     for f, t in tabs.items():
         for g in (0.3, 0.9, -0.7):
             batch = V.ltsd_batch(prep, t.params(g))[:100]
-            direct = np.array([ltsd_integral(P, V.Z, g, form=f, peak="one") for P in quads[:100]])
+            direct = np.array([analytic_in_scatter(P, V.Z, g, form=f, peak="one") for P in quads[:100]])
             cons = max(cons, float(np.max(np.abs(batch - direct) / np.abs(direct))))
 
     # ---------------------------------------------------------------- norm study (affine)
@@ -368,7 +368,7 @@ def write_report(tables_dir=None, out_dir=None, count: int = 1200, progress: boo
         f"{len(sub)} quads of the family: max relative difference "
         + ", ".join(f"{v:.1e} at g = {g}" for g, v in zip(acc_g, ref_acc)) + ".")
     add(f"- At g = 0 it equals S/4pi (exact solid angle, ltsd.maths.polygon) to {g0_acc:.1e} (max relative, all {count} quads).")
-    add(f"- Batched closed form used here vs the shipped `ltsd.maths.phase.ltsd_integral`: max relative difference {cons:.1e}.")
+    add(f"- Batched closed form used here vs the shipped `ltsd.maths.phase.analytic_in_scatter`: max relative difference {cons:.1e}.")
     add("")
     add("## Timings")
     add("")

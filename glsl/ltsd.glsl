@@ -1,21 +1,14 @@
 // ltsd.glsl — closed-form integral of the HG phase function over a polygonal light with
 // Linearly Transformed Spherical Distributions (SPEC §4; Algorithm 1, Eq. 21 of the paper).
-// numpy twin: ltsd/phase.py (ltsd_integral_local).
+// numpy twin: ltsd/maths/ltsd.py (ltsd_integral).
 //
 // Frame: polygon relative to the medium point, local frame z = wo. Per hemisphere h
 // (upper; lower mirrored into z > 0): integral_{A_h} p ~ a_h S(A_h) + b_h E(M_h^-1 A_h),
-// M_h = diag(alpha_h, alpha_h, 1). params rows are (alpha, a, b) in the affine form, or
-// (alpha, amplitude, tail_scale) in the paper form: tail lobe amp (S - c E) for c >= 0, peak
-// lobe amp E marked by c < 0 — both special cases of a S + b E, which is what tables store.
+// M_h = diag(alpha_h, alpha_h, 1). params rows are (alpha, a, b), the affine form: the paper's
+// form (alpha, amplitude, tail_scale) is a special case of a S + b E, and the tables store it so
+// (ltsd.maths.ltsd.paper_to_affine).
 
 #include "phase.glsl"
-
-const int FORM_AFFINE = 0;
-const int FORM_PAPER = 1;
-
-vec3 paper_to_affine(vec3 p) {
-    return p.z >= 0.0 ? vec3(p.x, p.y, -p.y * p.z) : vec3(p.x, 0.0, p.y);
-}
 
 // z component of edge (a, b)'s term of vector_form_factor (unscaled by 1/2pi).
 float edge_term_z(vec3 a, vec3 b) {
@@ -129,8 +122,7 @@ float ltsd_combine(vec2 S, vec2 E, vec2 E2, vec3 upper, vec3 lower, vec3 upper2,
          + max(lower.y * Sl + lower.z * E.y + lower2.y * E2.y, 0.0);
 }
 
-float ltsd_integral(vec3 P[POLY_MAX], int n, vec3 upper, vec3 lower, int form) {
-    if (form == FORM_PAPER) { upper = paper_to_affine(upper); lower = paper_to_affine(lower); }
+float ltsd_integral(vec3 P[POLY_MAX], int n, vec3 upper, vec3 lower) {
     vec2 S, E, E2;
     split_measures(P, n, vec2(upper.x, lower.x), vec2(upper.x, lower.x), S, E, E2);
     return ltsd_combine(S, E, vec2(0.0), upper, lower, vec3(0.0), vec3(0.0));

@@ -1,6 +1,6 @@
 // ltsd_table.glsl — LTSD table lookup and the analytic in-scatter of Algorithm 1
 // (analyticInScatter, without the transmittance factor); numpy twins: LTSDTable.params in
-// ltsd/tables.py and ltsd_integral(P_world, wo, g) in ltsd/phase.py.
+// ltsd/tables.py and analytic_in_scatter(P_world, wo, g) in ltsd/maths/phase.py.
 //
 // Table texture: width n (a uniform g grid over [u_ltsd_grid.x, u_ltsd_grid.y]), height 2
 // (row 0 upper hemisphere z > 0, row 1 mirrored lower), texels (alpha, a, b) of the affine
@@ -36,5 +36,5 @@ float analytic_in_scatter(vec3 P_world[POLY_MAX], int n, vec3 wo, float g) {
     for (int i = 0; i < POLY_MAX; ++i) P[i] = to_local(P_world[i], F);
     vec3 upper, lower;
     ltsd_fetch(g, upper, lower);
-    return ltsd_integral(P, n, upper, lower, FORM_AFFINE);
+    return ltsd_integral(P, n, upper, lower);
 }

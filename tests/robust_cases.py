@@ -238,6 +238,6 @@ def airlight_magnitude(scene, o, d, params) -> np.ndarray:
             x = o + t * d
             if rc.light_reaches(L, x):
                 acc += w * phase_integral_magnitude((L.vertices - x) @ F.T, params) \
-                    * rc.transmittance_ray(scene, iv, t) * al.light_transmittance(scene, L, x, scene.light_T, d, scene.g)
+                    * rc.transmittance_ray(scene, iv, t) * al.light_transmittance_T(scene, L, x, d, scene.g, rule=scene.light_T)
         total += L.radiance * acc
     return scene.medium.sigma_s * total

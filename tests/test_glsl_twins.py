@@ -159,22 +159,17 @@ def test_ltsd_integral(ctx, polys):
         vec3 P[POLY_MAX]; int n = read_poly(i, P);
         vec3 up = vec3(IN(par, i, 0), IN(par, i, 1), IN(par, i, 2));
         vec3 lo = vec3(IN(par, i, 3), IN(par, i, 4), IN(par, i, 5));
-        OUT(y, i, 0) = ltsd_integral(P, n, up, lo, FORM_AFFINE);
+        OUT(y, i, 0) = ltsd_integral(P, n, up, lo);
         vec2 E = split_form_factors(P, n, up.x, lo.x);
         OUT(e, i, 0) = E.x; OUT(e, i, 1) = E.y;
-        OUT(y, i, 1) = ltsd_integral(P, n, vec3(up.x, up.y, abs(up.z)), lo, FORM_PAPER);  // upper: tail lobe
     }"""
-    r = run_kernel(ctx, body, {"poly": packed, "par": params}, {"y": 2, "e": 2}, includes=["ltsd.glsl"])
+    r = run_kernel(ctx, body, {"poly": packed, "par": params}, {"y": 1, "e": 2}, includes=["ltsd.glsl"])
     p32 = params.astype(np.float32).astype(np.float64)
-    aff = np.array([ph.ltsd_integral(p, q.reshape(2, 3), "affine") for p, q in zip(P, p32)])
-    q_paper = p32.copy()
-    q_paper[:, 2] = np.abs(q_paper[:, 2])
-    pap = np.array([ph.ltsd_integral(p, q.reshape(2, 3), "paper") for p, q in zip(P, q_paper)])
+    aff = np.array([lt.ltsd_integral(p, q.reshape(2, 3), "affine") for p, q in zip(P, p32)])
     E = np.array([lt.split_form_factors(p, q[0], q[3]) for p, q in zip(P, p32)])
     _rel_report("split_form_factors (upper)", r["e"][:, 0], E[:, 0], atol=2e-6, mask=well)
     _rel_report("split_form_factors (lower)", r["e"][:, 1], E[:, 1], atol=2e-6, mask=well)
     _rel_report("ltsd_integral affine", r["y"][:, 0], aff, atol=2e-6, mask=well)
-    _rel_report("ltsd_integral paper", r["y"][:, 1], pap, atol=2e-6, mask=well)
     _ill_report("ltsd_integral affine", np.abs(r["y"][:, 0]), np.abs(aff), well)
 
 

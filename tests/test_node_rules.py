@@ -20,7 +20,7 @@ import pytest
 from scipy.integrate import quad
 
 from ltsd.maths import node_rules as nr
-from ltsd.maths.airlight import light_transmittance, quadrature_nodes
+from ltsd.maths.airlight import light_transmittance_T, quadrature_nodes
 from ltsd.maths.phase import hg
 from ltsd.scene import parse_scene
 
@@ -253,9 +253,9 @@ def test_fan_rule_matches_brute_force_average(case):
     x = np.array([0.3, 0.0, 0.2])
     direction = np.array([0.0, 1.0, 0.0]) if case == "cosine" else np.array([0.6, 0.0, -0.8])
     weighting = "cosine" if case == "cosine" else "phase"
-    fan = light_transmittance(scene, light, x, "fan-rule", direction, 0.6, weighting)[0]
+    fan = light_transmittance_T(scene, light, x, direction, 0.6, weighting, rule="fan-rule")[0]
     ref = brute_force_T(scene, light, x, direction, 0.6, weighting)
-    centroid = light_transmittance(scene, light, x, "centroid")[0]
+    centroid = light_transmittance_T(scene, light, x, rule="centroid")[0]
     print(f"\n{case}: fan rule {fan:.5f}, brute force {ref:.5f} ({fan / ref - 1:+.2%}); centroid {centroid:.5f} ({centroid / ref - 1:+.2%})")
     # measured: -0.25 %, +0.01 %, +1.2 %, -0.01 % (sigma_t x diameter > FAN_FINE_MIN but for
     # far_small: the fine rule, 12 points per fan triangle; with 3 they were -0.16 %, +3.7 %,

@@ -76,4 +76,4 @@ def test_split_form_factors_equal_the_clipped_parts():
         assert El == pytest.approx(ph.ltc_form_factor(low, al), rel=1e-9, abs=1e-13)
         params = np.array([[au, 0.3, 0.5], [al, 0.2, 0.7]])
         direct = 0.3 * solid_angle(up) + 0.5 * ph.ltc_form_factor(up, au) + 0.2 * solid_angle(low) + 0.7 * ph.ltc_form_factor(low, al)
-        assert ph.ltsd_integral(P, params) == pytest.approx(direct, rel=1e-8, abs=1e-12)
+        assert lt.ltsd_integral(P, params) == pytest.approx(direct, rel=1e-8, abs=1e-12)

@@ -110,7 +110,7 @@ void kernel(uint i) {
     vec3 lo = vec3(IN(par, i, 3), IN(par, i, 4), IN(par, i, 5));
     OUT(y, i, 0) = solid_angle(P, n);
     OUT(y, i, 1) = form_factor(P, n);
-    OUT(y, i, 2) = ltsd_integral(P, n, up, lo, FORM_AFFINE);
+    OUT(y, i, 2) = ltsd_integral(P, n, up, lo);
 }"""
 
 
@@ -130,7 +130,7 @@ def test_polygon_twins_on_edge_cases(ctx, synth_dir):
         par = np.tile(rows.reshape(1, 6), (len(P), 1)).astype(np.float32)
         r = run_kernel(ctx, KERNEL, {"poly": packed, "par": par}, {"y": 3}, includes=["ltsd.glsl"])["y"].astype(np.float64)
         p64 = par[0].astype(np.float64).reshape(2, 3)
-        ref = np.array([[pg.solid_angle(p), pg.form_factor(p), lt.ltsd_integral_local(p, p64)] for p in P])
+        ref = np.array([[pg.solid_angle(p), pg.form_factor(p), lt.ltsd_integral(p, p64)] for p in P])
         note(f"g={g}, table={which}, rows={rows.tolist()}")
         assert np.all(np.isfinite(r)), [polys[i] for i in np.nonzero(~np.isfinite(r).all(1))[0]]
         assert np.all(np.isfinite(ref))

@@ -36,7 +36,7 @@ def _isotropic_airlight(scene, px, py):
         for t, w in al.quadrature_nodes(o, d, iv, L, scene.N, scene.nodes):
             x = o + t * d
             if rc.light_reaches(L, x):
-                acc += w * L.radiance * al.light_transmittance(scene, L, x, scene.light_T, d, 0.0) \
+                acc += w * L.radiance * al.light_transmittance_T(scene, L, x, d, 0.0, rule=scene.light_T) \
                     * solid_angle(L.vertices - x) / (4 * np.pi) * rc.transmittance_ray(scene, iv, t)
     return scene.medium.sigma_s * acc
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from ltsd.maths import node_rules as nr
 from ltsd.maths import raycast as rc
-from ltsd.maths.ltsd import ltsd_integral_local
+from ltsd.maths.ltsd import ltsd_integral
 from ltsd.maths.polygon import local_frame, vector_form_factor
 from ltsd.maths.tables import load_ltsd
 from ltsd.scene import Scene, accuracy_options, uses_peak_table
@@ -150,8 +150,8 @@ def light_transmittance_mean(scene: Scene, light, x) -> np.ndarray:
     return rc.transmittance(scene, x, x + r * w)
 
 
-def light_transmittance(scene: Scene, light, x, rule: str = "centroid", direction=None, g: float = 0.0,
-                        weighting: str = "phase") -> np.ndarray:
+def light_transmittance_T(scene: Scene, light, x, direction=None, g: float = 0.0, weighting: str = "phase",
+                          rule: str = "centroid") -> np.ndarray:
     """T(A) seen from x (light_transmittance.glsl): to the centroid (the paper), along the light's
     mean direction, or by the fan rule weighted by HG about `direction` (the camera ray's d) or
     by the cosine about `direction` (a surface normal)."""
@@ -201,7 +201,7 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=Non
     else:
         table = load_ltsd(scene.form)
         params = table.params(g) if params is None else params
-        integral = lambda P: ltsd_integral_local(P, params, "affine")  # noqa: E731
+        integral = lambda P: ltsd_integral(P, params, "affine")  # noqa: E731
         grid = table.g
     gc = float(np.clip(g, grid[0], grid[-1]))  # the fan rule's phase weight: g as the table lookup clamps it
     F = local_frame(-d)
@@ -213,7 +213,7 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=Non
             if not rc.light_reaches(light, x):
                 continue
             f = integral((light.vertices - x) @ F.T)
-            s_sum += w * f * rc.transmittance_ray(scene, iv, t) * light_transmittance(scene, light, x, light_T, d, gc)
+            s_sum += w * f * rc.transmittance_ray(scene, iv, t) * light_transmittance_T(scene, light, x, d, gc, rule=light_T)
         total += light.radiance * s_sum
     return scene.medium.sigma_s * total
 
@@ -230,7 +230,7 @@ def surface_radiance(scene: Scene, x, n, v, obj_id: int, light_T=None) -> np.nda
         if not rc.light_reaches(light, x):
             continue
         f = ltc_shade(light.vertices - x, n, v, m.albedo, m.roughness, m.f0, True)
-        L += light.radiance * f * light_transmittance(scene, light, x, light_T, n, 0.0, "cosine")
+        L += light.radiance * f * light_transmittance_T(scene, light, x, n, 0.0, "cosine", rule=light_T)
     return L
 
 

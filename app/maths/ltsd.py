@@ -1,5 +1,5 @@
 """numpy twin of glsl/ltsd.glsl: the LTSD closed form over a polygon in the frame z = wo (SPEC §4):
-split_form_factors (the hemisphere form factors edge by edge), ltsd_integral_local (a S + b E per
+split_form_factors (the hemisphere form factors edge by edge), ltsd_integral (a S + b E per
 hemisphere), and the paper form's affine equivalent."""
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ def split_form_factors(P_local, alpha_u, alpha_l) -> tuple[float, float]:
     return min(abs(Fu) / (2 * np.pi), 1.0), min(abs(Fl) / (2 * np.pi), 1.0)  # at most the hemisphere, as in GLSL
 
 
-def ltsd_integral_local(P_local, params, form: str = "affine") -> float:
+def ltsd_integral(P_local, params, form: str = "affine") -> float:
     """Closed-form approximation of integral_A p(wo, wi) dwi (SPEC §4), polygon in the wo-frame.
 
     params: (2, 3) rows for the upper (z > 0) and the mirrored lower hemisphere. Affine form:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ltsd.maths.ltsd import ltsd_integral_local
+from ltsd.maths.ltsd import ltsd_integral
 from ltsd.maths.polygon import vector_form_factor
 
 
@@ -44,18 +44,13 @@ def ltc_form_factor(P_upper, alpha) -> float:
     return abs(vector_form_factor(transform_inv(P_upper, alpha))[2])
 
 
-def ltsd_integral(P, params_or_wo, g=None, form: str = "affine", peak: str | None = None) -> float:
-    """Closed-form integral_A p over a light polygon; two call forms.
-
-    - `ltsd_integral(P_local, params, form="affine")`: the GLSL twin, with explicit (2, 3)
-      per-hemisphere parameters and the polygon already in the wo-frame;
-    - `ltsd_integral(P_world, wo, g, form="affine", peak=None)`: world-oriented polygon relative
-      to the medium point, parameters looked up in the shipped table exactly as the shader does
-      (glsl analytic_in_scatter; with peak="two", the affine form's two-lobe peak table,
-      glsl analytic_in_scatter_peak). peak=None: the renderer's default (render.peak).
-    """
-    if g is None or isinstance(g, str):
-        return ltsd_integral_local(P, params_or_wo, g if isinstance(g, str) else form)
+def analytic_in_scatter(P_world, wo, g, form: str = "affine", peak: str | None = None) -> float:
+    """Closed-form integral_A p over a light polygon (relative to the medium point, world
+    orientation; wo the unit direction toward the camera), the parameters looked up in the shipped
+    table exactly as the shader does: the twin of glsl analytic_in_scatter (ltsd_table.glsl), or
+    with peak="two" and the affine form of analytic_in_scatter_peak (ltsd_peak.glsl).
+    peak=None: the renderer's default (render.peak). With explicit parameters in the wo-frame:
+    ltsd.maths.ltsd.ltsd_integral."""
     from ltsd.maths.polygon import to_local
     from ltsd.scene import ACCURACY_DEFAULTS, PEAK_LOBES
 
@@ -67,12 +62,12 @@ def ltsd_integral(P, params_or_wo, g=None, form: str = "affine", peak: str | Non
         from ltsd.maths.tables import load_peak
 
         rows, lobe2 = load_peak().params(g)
-        return ltsd_integral_peak_local(to_local(P, params_or_wo), rows, lobe2)
+        return ltsd_integral_peak_local(to_local(P_world, wo), rows, lobe2)
     from ltsd.maths.tables import load_ltsd
 
     params = load_ltsd(form).params(g)
     # table rows are affine (paper-form tables store their affine equivalents), as in the shader
-    return ltsd_integral_local(to_local(P, params_or_wo), params, "affine")
+    return ltsd_integral(to_local(P_world, wo), params, "affine")
 
 
 def _spherical(phi, cos_theta):
