@@ -1,9 +1,11 @@
 """Domain checks of a scene beyond types and ranges (issue 8): light polygons planar, convex,
-simple and robust to float32 rounding; the camera clear of lights and surfaces; the image size
-within the GL implementation's limits; g within the LTSD table's range (clamped, with a warning).
+simple and robust to float32 rounding; rectangles and boxes large enough for float32 and boxes
+ordered; the camera clear of lights and surfaces; the image size within the GL implementation's
+limits; g within the LTSD table's range (clamped, with a warning).
 
-The first three run inside the schema's validators (ltsd.scene.schema) and raise DomainError,
-which pydantic reports at the validated key; `at` names a key below it."""
+The check_* functions up to check_camera_clearance run inside the schema's validators
+(ltsd.scene.schema) and raise DomainError, which pydantic reports at the validated key; `at`
+names a key below it. Their comparisons are written so that NaN fails them (`not d > tol`)."""
 
 from __future__ import annotations
 
@@ -12,38 +14,46 @@ import warnings
 
 import numpy as np
 
-from ltsd.scene.limits import CAMERA_CLEARANCE, F32_AREA_TOL, MAX_IMAGE_DIM
+from ltsd.scene.geometry import length, unit
+from ltsd.scene.limits import CAMERA_CLEARANCE, F32_AREA_TOL, F32_HALF_EXTENT_MIN, MAX_IMAGE_DIM
 from ltsd.scene.validate import DomainError, GClampWarning, SceneError
 
 
 def check_polygon(vertices: list) -> list:
     """A light's polygon (3 to MAX_LIGHT_VERTS points, already validated as coordinates) must be
-    planar, convex, simple and survive float32 rounding. Returns it unchanged."""
+    planar, convex, simple and survive float32 rounding. Returns it unchanged.
+
+    The shape tests run on the polygon centred and divided by its size, so that every threshold
+    is relative and no product of tiny or huge coordinates underflows or overflows."""
     P = np.array(vertices, dtype=float)
     C = P - P.mean(0)
-    scale = max(np.abs(C).max(), 1e-300)
-    sv, basis = np.linalg.svd(C)[1:]  # best-fit plane: normal = basis[2]
-    if sv[1] <= 1e-9 * scale:
+    scale = float(np.abs(C).max())
+    if not scale > 0:
         raise DomainError("polygon has zero area (collinear or repeated vertices)")
-    off = np.abs(C @ basis[2]).max()
-    if off > 1e-4 * scale:
-        raise DomainError(f"polygon is not planar (a vertex is {off:.3g} off its plane; allowed 1e-4 of its size)")
-    A = _area_vector(P)  # right-hand-rule area vector: the emitting side
-    if abs(A @ basis[2]) <= 1e-9 * scale * scale:  # spans a plane, yet its parts' areas cancel (a bow tie)
+    Q = C / scale  # the polygon at unit size
+    sv, basis = np.linalg.svd(Q)[1:]  # best-fit plane: normal = basis[2]
+    if sv[1] <= 1e-9:
+        raise DomainError("polygon has zero area (collinear or repeated vertices)")
+    off = np.abs(Q @ basis[2]).max()
+    if off > 1e-4:
+        raise DomainError(f"polygon is not planar (a vertex is {off * scale:.3g} off its plane; "
+                          "allowed 1e-4 of its size)")
+    A = _area_vector(Q)  # right-hand-rule area vector: the emitting side
+    if abs(A @ basis[2]) <= 1e-9:  # spans a plane, yet its parts' areas cancel (a bow tie)
         raise DomainError("polygon is self-intersecting (the signed areas of its parts cancel): "
                           "give vertices of a convex polygon in order")
-    n = A / np.linalg.norm(A)
-    k = len(P)
+    n = unit(A)
+    k = len(Q)
     for i in range(k):
-        e0, e1 = P[(i + 1) % k] - P[i], P[(i + 2) % k] - P[(i + 1) % k]
-        if np.dot(np.cross(e0, e1), n) < -1e-9 * scale * scale:
+        e0, e1 = Q[(i + 1) % k] - Q[i], Q[(i + 2) % k] - Q[(i + 1) % k]
+        if np.dot(np.cross(e0, e1), n) < -1e-9:
             raise DomainError(f"polygon is not convex (turns the other way at vertex {(i + 1) % k}); "
                               "give vertices of a convex polygon in order")
-        if np.linalg.norm(e0) <= 1e-9 * scale:
+        if np.linalg.norm(e0) <= 1e-9:
             raise DomainError("repeated vertex (zero-length edge)", at=(i,))
     # Turning one way everywhere does not make a polygon convex: a star (pentagram) does too,
     # winding around its centre twice. The turning angles of a simple convex polygon sum to 2 pi.
-    E = np.roll(P, -1, axis=0) - P
+    E = np.roll(Q, -1, axis=0) - Q
     E1 = np.roll(E, -1, axis=0)
     turn = np.arctan2(np.cross(E, E1) @ n, np.einsum("ij,ij->i", E, E1)).sum()
     winding = int(round(turn / (2 * np.pi)))
@@ -61,11 +71,16 @@ def _area_vector(P) -> np.ndarray:
 
 def check_float32(P, at=()) -> None:
     """The shader stores vertices as float32: refuse a light that this rounding distorts
-    (a tiny light far from the world origin collapses to a sliver or a point)."""
-    a64 = np.linalg.norm(_area_vector(P))
-    a32 = np.linalg.norm(_area_vector(P.astype(np.float32).astype(np.float64)))
+    (a tiny light far from the world origin collapses to a sliver or a point), or whose area
+    underflows to 0 even in float64 (a side of ~1e-160 or less)."""
+    a64 = length(_area_vector(P))
+    if not a64 > 0:
+        span = float(np.ptp(P, axis=0).max())
+        raise DomainError(f"light spanning {span:.3g} is too small: its area underflows to 0 in floating point "
+                          "(allowed: an area > 0): enlarge it", at)
+    a32 = length(_area_vector(P.astype(np.float32).astype(np.float64)))
     change = abs(a32 - a64) / a64
-    if change > F32_AREA_TOL:
+    if not change <= F32_AREA_TOL:  # (NaN-safe)
         size = np.sqrt(a64)
         dist = np.abs(P).max()
         raise DomainError(f"light of size {size:.3g} at distance {dist:.3g} from the world origin is too small "
@@ -73,16 +88,33 @@ def check_float32(P, at=()) -> None:
                           f"{100 * F32_AREA_TOL:g}%): enlarge it or move the scene closer to the origin", at)
 
 
+def check_half_extents(half, what: str, at=()) -> None:
+    """The shader squares a rectangle's or a box's half-extents in float32 (dot(u, u),
+    cross(u, v) in scene.glsl): refuse one whose square underflows there (and whose area or
+    length the loader's own float64 geometry would round to 0 or NaN). `what`: the value as the
+    message names it."""
+    h = float(np.min(half))
+    if not h >= F32_HALF_EXTENT_MIN:
+        raise DomainError(f"{what} is too small: a half-extent of {h:.3g} underflows when the shader squares it in "
+                          f"float32; allowed sizes of at least {2 * F32_HALF_EXTENT_MIN:.3g}", at)
+
+
+def check_ordered(lo, hi, name: str, at=("max",)) -> None:
+    """A box's max exceeds its min (`name`: how the message names min) in every component."""
+    if np.any(np.array(hi) <= np.array(lo)):
+        raise DomainError(f"must exceed {name} in every component ({name} = {list(lo)}, got {list(hi)})", at)
+
+
 def _polygon_distance(P, x) -> float:
     """Distance from point x to the convex planar polygon P (filled), in 3-D."""
-    A = _area_vector(P)
-    n = A / np.linalg.norm(A)
+    n = unit(_area_vector(P))
     h = float(np.dot(x - P[0], n))
     foot = x - h * n
     E = np.roll(P, -1, axis=0) - P
     if np.all(np.cross(E, foot - P) @ n >= 0.0):
         return abs(h)
-    t = np.clip(np.einsum("ij,ij->i", x - P, E) / np.einsum("ij,ij->i", E, E), 0.0, 1.0)
+    EE = np.einsum("ij,ij->i", E, E)
+    t = np.clip(np.divide(np.einsum("ij,ij->i", x - P, E), EE, out=np.zeros_like(EE), where=EE > 0), 0.0, 1.0)
     return float(np.linalg.norm(P + t[:, None] * E - x, axis=1).min())
 
 
@@ -91,8 +123,7 @@ def _surface_distance(obj, x) -> float:
     if obj.type == "plane":
         return abs(float(np.dot(p["normal"], x)) - p["offset"])
     if obj.type == "rectangle":
-        c, u, w = p["center"], p["u"], p["v"]
-        return _polygon_distance(np.array([c - u - w, c + u - w, c + u + w, c - u + w]), x)
+        return _polygon_distance(obj.corners, x)
     if obj.type == "sphere":
         return abs(float(np.linalg.norm(x - p["center"])) - p["radius"])
     axes = p["axes"]  # box: rows are half-extent vectors
@@ -104,14 +135,15 @@ def _surface_distance(obj, x) -> float:
 
 def check_camera_clearance(position, light_polygons, objects, at=()) -> None:
     """The camera keeps CAMERA_CLEARANCE x (1 + |position|) from every light polygon and every
-    object surface (objects: anything with the `type` and `params` of ltsd.scene.Object)."""
+    object surface (objects: the schema's object tables, with `type`, `params` and a rectangle's
+    `corners`). A distance that is NaN counts as too close: no check passes by NaN."""
     x = np.asarray(position, dtype=float)
     tol = CAMERA_CLEARANCE * (1.0 + float(np.abs(x).max()))
     for kind, items, dist in (("lights", light_polygons, lambda P: _polygon_distance(P, x)),
                               ("objects", objects, lambda o: _surface_distance(o, x))):
         for i, item in enumerate(items):
             d = dist(item)
-            if d <= tol:
+            if not d > tol:
                 what = "light" if kind == "lights" else f"surface of a {item.type}"
                 raise DomainError(f"{x.tolist()} lies on {kind}[{i}] (the {what}, {d:.3g} away); allowed: at least "
                                   f"{tol:.3g} = {CAMERA_CLEARANCE:g} x (1 + |position|) from every light and surface "

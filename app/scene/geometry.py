@@ -10,10 +10,17 @@ import numpy as np
 
 def unit(v) -> np.ndarray:
     """v / |v| for a non-zero 3-vector. Scaled by its largest component first: |v| of
-    [1e300, 1e300, 0] would overflow."""
+    [1e300, 1e300, 0] would overflow, and that of [1e-200, 0, 0] underflow to 0."""
     v = np.asarray(v, dtype=float)
     v = v / np.abs(v).max()
     return v / np.linalg.norm(v)
+
+
+def length(v) -> float:
+    """|v|, scaled like `unit`: accurate where the sum of squares would overflow or underflow."""
+    v = np.asarray(v, dtype=float)
+    m = float(np.abs(v).max())
+    return m * float(np.linalg.norm(v / m)) if m > 0 else 0.0
 
 
 def rect_vertices(center, size, normal, up) -> np.ndarray:

@@ -31,6 +31,9 @@ CAMERA_CLEARANCE = 1e-5  # relative distance a camera keeps from lights and surf
 F32_AREA_TOL = 1e-3  # relative change of a light's area under float32 rounding of its vertices
 
 
+F32_HALF_EXTENT_MIN = 2.0 ** -63  # smallest half-extent of a rectangle or box: its square is float32's smallest normal
+
+
 MODES = ("full", "airlight", "surface")
 
 

@@ -12,7 +12,8 @@ Decisions (issue 8):
   `nan`/`inf` literals), integers too large for a float, coordinates beyond +-COORD_MAX (float32
   keeps ~7 digits, and 1e38 overflows), light polygons that are non-planar, non-convex,
   self-intersecting (a star winds around twice while turning one way), degenerate, or that
-  float32 rounding of their vertices would distort (a tiny light far from the world origin).
+  float32 rounding of their vertices would distort (a tiny light far from the world origin);
+  rectangles and boxes whose half-extents underflow when the shader squares them in float32.
 - `|g| >= 1` is refused (HG is singular there). `g` beyond the LTSD table's g_max is accepted
   and clamped by the shader's table lookup, with a `GClampWarning` (see `check_g_range`,
   called by the renderer, which knows the loaded table).
@@ -40,7 +41,7 @@ from pydantic import ValidationError
 
 from ltsd.scene.limits import ACCURACY_DEFAULTS
 from ltsd.scene.schema import LightTable, MaterialTable, MediumTable, SceneFile
-from ltsd.scene.validate import SceneError, _show, scene_error
+from ltsd.scene.validate import SceneError, scene_error, show_value
 
 
 def scenes_dir() -> Path:
@@ -189,10 +190,10 @@ def set_dotted(raw: dict, key: str, value, source="<overrides>") -> None:
                 node[p] = [] if nxt.isdigit() else {}
             node = node[p]
         else:
-            raise SceneError(f"{source}: {'.'.join(parts[:i])}: is {_show(node)}, not a table, "
+            raise SceneError(f"{source}: {'.'.join(parts[:i])}: is {show_value(node)}, not a table, "
                              f"so {key!r} cannot be set")
         if not isinstance(node, (dict, list)):
-            raise SceneError(f"{source}: {'.'.join(parts[:i + 1])}: is {_show(node)}, not a table or array, "
+            raise SceneError(f"{source}: {'.'.join(parts[:i + 1])}: is {show_value(node)}, not a table or array, "
                              f"so {key!r} cannot be set")
     last = parts[-1]
     if isinstance(node, list):
@@ -225,12 +226,12 @@ def load_scene(path=None) -> Scene:
 def parse_scene(raw: dict, source: str = "<scene>") -> Scene:
     """Validate TOML data (a dict as tomllib returns it) into a Scene, or raise SceneError."""
     try:
-        validated = SceneFile.model_validate(raw)
-    except ValidationError as exc:
-        raise scene_error(exc, SceneFile, raw, source) from None
-    try:
+        try:
+            validated = SceneFile.model_validate(raw)
+        except ValidationError as exc:
+            raise scene_error(exc, SceneFile, raw, source) from None
         return _to_scene(validated, source, raw)
-    except RecursionError:  # only pathological nesting (deepcopy of the raw data) gets here
+    except RecursionError:  # pathological nesting, should anything still recurse into the raw data
         raise SceneError(f"{source}: data nested too deeply") from None
 
 

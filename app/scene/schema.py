@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from functools import cached_property
-from typing import Annotated, Literal, Union, get_args
+from typing import Annotated, Literal, Union
 
 import annotated_types as at
 import numpy as np
@@ -20,15 +20,14 @@ from pydantic import (
     AfterValidator, BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, WrapValidator, model_validator
 )
 from pydantic.json_schema import GenerateJsonSchema
-from pydantic_core import PydanticCustomError, core_schema
 
-from ltsd.scene.checks import check_camera_clearance, check_float32, check_polygon
+from ltsd.scene.checks import check_camera_clearance, check_float32, check_half_extents, check_ordered, check_polygon
 from ltsd.scene.geometry import euler_matrix, rect_vertices, unit
 from ltsd.scene.limits import (
     ACCURACY_DEFAULTS, AIRLIGHT_SCALES, COORD_MAX, FORMS, LIGHT_TRANSMITTANCE, MAX_IMAGE_DIM, MAX_LIGHT_VERTS,
     MAX_LIGHTS, MAX_OBJECTS, MODES, N_MAX, NODES, OBJECT_TYPES, PEAK_LOBES, SIZE_MAX, TONE_CURVES
 )
-from ltsd.scene.validate import DomainError, Expected, _show
+from ltsd.scene.validate import DomainError, Expected, choice_message, show_value
 
 # --------------------------------------------------------------------------- value types
 
@@ -47,31 +46,27 @@ def Integer(lo: int, hi: int):
     return Annotated[int, at.Ge(lo), at.Le(hi)]
 
 
-def Triple(lo=-math.inf, hi=math.inf):
+def Triple(lo=-math.inf, hi=math.inf, *, lo_open=False):
     """[x, y, z]."""
-    return Annotated[list[Number(lo, hi)], at.MinLen(3), at.MaxLen(3), Expected("a list of 3 numbers")]
+    return Annotated[list[Number(lo, hi, lo_open=lo_open)], at.MinLen(3), at.MaxLen(3), Expected("a list of 3 numbers")]
 
 
-class _OneNumberForAll:
-    """Annotation: one number stands for [x, x, x] (a grey colour, the same sigma in every
-    channel). A before-validator, not a union, so errors name the key (no union-member tags);
-    the JSON Schema offers both spellings."""
+def _one_for_all(x):
+    return [x, x, x] if isinstance(x, (int, float)) and not isinstance(x, bool) else x
 
-    def __get_pydantic_core_schema__(self, source, handler):
-        return core_schema.no_info_before_validator_function(self._expand, handler(source))
+
+class _OrOneNumber:
+    """JSON Schema of an [x, x, x] array that one number may stand for: both spellings."""
 
     def __get_pydantic_json_schema__(self, schema, handler):
         array = handler(schema)
         return {"anyOf": [array["items"], array]}
 
-    @staticmethod
-    def _expand(x):
-        return [x, x, x] if isinstance(x, (int, float)) and not isinstance(x, bool) else x
-
 
 def Rgb(lo, hi):
-    """[r, g, b] or one number for all three."""
-    return Annotated[list[Number(lo, hi)], at.MinLen(3), at.MaxLen(3), _OneNumberForAll(),
+    """[r, g, b] or one number for all three (a grey colour, the same sigma in every channel).
+    A before-validator, not a union, so errors name the key (no union-member tags)."""
+    return Annotated[list[Number(lo, hi)], at.MinLen(3), at.MaxLen(3), BeforeValidator(_one_for_all), _OrOneNumber(),
                      Expected("a list of 3 numbers or one number")]
 
 
@@ -79,7 +74,7 @@ def _unit_direction(x, validate) -> list:
     """Normalised; a wrap validator, so that the message shows the value as written."""
     v = validate(x)
     if not any(v):
-        raise DomainError(f"direction must be non-zero, got {_show(x)}")
+        raise DomainError(f"direction must be non-zero, got {show_value(x)}")
     return unit(v).tolist()
 
 
@@ -89,10 +84,9 @@ def Choice(options: tuple):
     if all(isinstance(o, str) for o in options):
         return Literal[options]
 
-    def exact(x):
-        if isinstance(x, bool) or not isinstance(x, int):
-            raise PydanticCustomError("literal_error", "Input should be one of {expected}",
-                                      {"expected": ", ".join(map(str, options))})
+    def exact(x):  # also before pydantic's own Literal check, which refuses 10**100 as unparsable
+        if isinstance(x, bool) or not isinstance(x, int) or x not in options:
+            raise DomainError(choice_message(x, options))
         return x
     return Annotated[Literal[options], BeforeValidator(exact)]
 
@@ -112,7 +106,7 @@ class Table(BaseModel):
 
 # --------------------------------------------------------------------------- tables
 
-class CameraTable(Table):
+class CameraTable(Table, title="[camera]"):
     """[camera]: a pinhole camera."""
 
     position: Point = Field(description="Eye position, scene units")
@@ -132,7 +126,7 @@ class CameraTable(Table):
         return self
 
 
-class BoxTable(Table):
+class BoxTable(Table, title="medium.box"):
     """The medium's axis-aligned box; without one the fog fills all space."""
 
     min: Point = Field(description="Lowest corner, scene units")
@@ -140,16 +134,15 @@ class BoxTable(Table):
 
     @model_validator(mode="after")
     def _ordered(self):
-        if np.any(np.array(self.max) <= np.array(self.min)):
-            raise DomainError(f"must exceed box.min in every component ({self.min} vs {self.max})", at=("max",))
+        check_ordered(self.min, self.max, "box.min")
         return self
 
 
 class MediumTable(Table):
     """[medium]: homogeneous fog with Henyey-Greenstein scattering. Give sigma_s, or color + density."""
 
-    model_config = ConfigDict(json_schema_extra={"not": {"anyOf": [{"required": ["sigma_s", "color"]},
-                                                                    {"required": ["sigma_s", "density"]}]}})
+    model_config = ConfigDict(title="[medium]", json_schema_extra={
+        "not": {"anyOf": [{"required": ["sigma_s", "color"]}, {"required": ["sigma_s", "density"]}]}})
 
     sigma_s: Rgb(0, 1e6) = Field(0.0, description="Scattering coefficient, 1/scene unit: [r, g, b] or one number")
     sigma_a: Rgb(0, 1e6) = Field(0.0, description="Absorption coefficient, 1/scene unit: [r, g, b] or one number")
@@ -177,7 +170,7 @@ class MediumTable(Table):
         return np.array(self.color) * self.density if self.uses_density else np.array(self.sigma_s)
 
 
-class RectTable(Table):
+class RectTable(Table, title="lights.rect"):
     """A rectangle: centre, size and the normal of its front (emitting) side."""
 
     center: Point = Field(description="Centre, scene units")
@@ -193,7 +186,8 @@ class RectTable(Table):
 class LightTable(Table):
     """[[lights]]: a convex polygonal area light. Give exactly one of vertices or rect."""
 
-    model_config = ConfigDict(json_schema_extra={"oneOf": [{"required": ["vertices"]}, {"required": ["rect"]}]})
+    model_config = ConfigDict(title="[[lights]]",
+                              json_schema_extra={"oneOf": [{"required": ["vertices"]}, {"required": ["rect"]}]})
 
     vertices: Polygon | None = Field(None, description=(
         f"3 to {MAX_LIGHT_VERTS} vertices of a planar convex polygon, counter-clockwise seen from the emitting side"))
@@ -216,7 +210,7 @@ class LightTable(Table):
         return self.rect.corners if self.rect is not None else np.array(self.vertices)
 
 
-class MaterialTable(Table):
+class MaterialTable(Table, title="[materials.NAME]"):
     """A surface material: Lambert diffuse plus a GGX specular lobe."""
 
     albedo: Rgb(0, 1) = Field(0.5, description="Diffuse reflectance: [r, g, b] or one number")
@@ -237,7 +231,7 @@ class _ObjectTable(Table):
     material: MaterialRef = Field(default_factory=MaterialTable)
 
 
-class PlaneObject(_ObjectTable):
+class PlaneObject(_ObjectTable, title='[[objects]] type = "plane"'):
     """An infinite plane."""
 
     type: Literal["plane"] = Field(description=_TYPE)
@@ -250,10 +244,15 @@ class PlaneObject(_ObjectTable):
         return {"normal": n, "offset": float(np.dot(n, self.point))}
 
 
-class RectangleObject(_ObjectTable, RectTable):
+class RectangleObject(_ObjectTable, RectTable, title='[[objects]] type = "rectangle"'):
     """A rectangle (one-sided surface facing its normal)."""
 
     type: Literal["rectangle"] = Field(description=_TYPE)
+
+    @model_validator(mode="after")
+    def _resolvable(self):
+        check_half_extents(0.5 * np.array(self.size), show_value(self.size), at=("size",))
+        return self
 
     @cached_property
     def params(self) -> dict:
@@ -264,11 +263,13 @@ class RectangleObject(_ObjectTable, RectTable):
 class BoxObject(_ObjectTable):
     """A box: min/max (axis-aligned), or center/size/rotation."""
 
-    model_config = ConfigDict(json_schema_extra={"dependentRequired": {"min": ["max"], "max": ["min"]}})
+    model_config = ConfigDict(title='[[objects]] type = "box"',
+                              json_schema_extra={"dependentRequired": {"min": ["max"], "max": ["min"]}})
 
     type: Literal["box"] = Field(description=_TYPE)
     center: Point = Field([0.0, 0.0, 0.0], description="Centre, scene units")
-    size: Triple(0, SIZE_MAX) = Field([1.0, 1.0, 1.0], description="Edge lengths along its axes, scene units")
+    size: Triple(0, SIZE_MAX, lo_open=True) = Field([1.0, 1.0, 1.0],
+                                                    description="Edge lengths along its axes, scene units")
     rotation: Triple(-3600, 3600) = Field([0.0, 0.0, 0.0], description="Rotation about x, then y, then z, degrees")
     min: Point | None = Field(None, description="Lowest corner of an axis-aligned box (with max)")
     max: Point | None = Field(None, description="Highest corner of an axis-aligned box (with min)")
@@ -282,10 +283,11 @@ class BoxObject(_ObjectTable):
             for key in ("min", "max"):
                 if key not in given:
                     raise DomainError("missing required key", at=(key,))
-            if np.any(np.array(self.max) <= np.array(self.min)):
-                raise DomainError("must exceed min in every component", at=("max",))
-        elif np.any(0.5 * np.array(self.size) <= 0):  # half extents, as the shader gets them
-            raise DomainError("every component must be > 0", at=("size",))
+            check_ordered(self.min, self.max, "min")
+            extent = (np.array(self.max) - np.array(self.min)).tolist()
+            check_half_extents(0.5 * np.array(extent), f"max - min = {show_value(extent)}", at=("max",))
+        else:
+            check_half_extents(0.5 * np.array(self.size), show_value(self.size), at=("size",))
         return self
 
     @cached_property
@@ -298,7 +300,7 @@ class BoxObject(_ObjectTable):
         return {"center": center, "axes": R.T * half[:, None]}  # rows: half-extent vectors
 
 
-class SphereObject(_ObjectTable):
+class SphereObject(_ObjectTable, title='[[objects]] type = "sphere"'):
     """A sphere."""
 
     type: Literal["sphere"] = Field(description=_TYPE)
@@ -310,12 +312,11 @@ class SphereObject(_ObjectTable):
         return {"center": np.array(self.center), "radius": self.radius}
 
 
-OBJECT_MODELS = (PlaneObject, RectangleObject, BoxObject, SphereObject)  # in OBJECT_TYPES order
+OBJECT_MODELS = (PlaneObject, RectangleObject, BoxObject, SphereObject)  # in OBJECT_TYPES order (a test checks)
 ObjectTable = Annotated[Union[OBJECT_MODELS], Field(discriminator="type")]
-assert tuple(get_args(m.model_fields["type"].annotation)[0] for m in OBJECT_MODELS) == OBJECT_TYPES
 
 
-class RenderTable(Table):
+class RenderTable(Table, title="[render]"):
     """[render]: image size, quadrature and the accuracy switches (docs/accuracy.md)."""
 
     width: Integer(1, MAX_IMAGE_DIM) = Field(640, description="Image width, pixels")
@@ -367,7 +368,17 @@ class SceneFile(Table):
 
 class _TomlJsonSchema(GenerateJsonSchema):
     """TOML has no null: a key that may be left out is optional, not nullable, so `X | None =
-    None` is written as X with no default."""
+    None` is written as X with no default. Titles (an editor's hover) are the TOML names: a
+    key's own name (sigma_s, not "Sigma S"), a table's as the file writes it (the models' titles:
+    [camera], [[lights]], ...). No OpenAPI `discriminator`: JSON Schema has no such keyword."""
+
+    def get_title_from_name(self, name: str) -> str:
+        return name
+
+    def tagged_union_schema(self, schema):
+        out = super().tagged_union_schema(schema)
+        out.pop("discriminator", None)
+        return out
 
     def nullable_schema(self, schema):
         return self.generate_inner(schema["schema"])

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import reprlib
 import types
 from dataclasses import dataclass
 from typing import Annotated, Union, get_args, get_origin
@@ -31,7 +32,8 @@ class GClampWarning(UserWarning):
 class DomainError(ValueError):
     """A failed domain check inside a schema validator (a ValueError, so pydantic reports it
     with the validated value's location). `at`: the key path below that location that the
-    message is about, e.g. (1,) for vertices[1] or ("max",) from a box's model validator."""
+    message is about, e.g. (1,) for vertices[1] or ("max",) from a box's model validator.
+    Any other exception raised in a validator is a bug: `scene_error` re-raises it."""
 
     def __init__(self, message: str, at=()):
         super().__init__(message)
@@ -49,8 +51,18 @@ class Expected:
     count_noun: str | None = None
 
 
-def _show(x) -> str:
-    s = repr(x)
+_REPR = reprlib.Repr()  # nested values elided: a value nested thousands deep is shown as [[[...]]]
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxtuple, _REPR.maxdict, _REPR.maxset = 3, 6, 6, 4, 6
+_REPR.maxstring, _REPR.maxlong, _REPR.maxother = 40, 40, 40
+
+
+def show_value(x) -> str:
+    """A value as a message shows it: its repr, at most 60 characters, and safe for any input
+    (nested arrays 5000 deep, an integer of 10 000 digits, whose repr Python refuses)."""
+    try:
+        s = _REPR.repr(x)
+    except (ValueError, RecursionError):
+        s = f"<an integer of {x.bit_length()} bits>" if isinstance(x, int) else f"<{type(x).__name__}>"
     return s if len(s) <= 60 else s[:57] + "..."
 
 
@@ -78,6 +90,8 @@ def _describe(e: dict, root, raw):
     if isinstance(error, DomainError):
         path += error.at
         message = str(error)
+    elif isinstance(error, BaseException):  # any other exception in a validator is a bug, not bad input
+        raise error
     else:
         message = _message(e, nodes[-1], nodes[-2] if len(nodes) > 1 else None)
         if e["type"].startswith("union_tag_"):  # the object's `type` key picks the member
@@ -123,6 +137,10 @@ def _walk(root, loc):
     nodes.append(node)
     for part in loc:
         tp = node[0] if node else None
+        if part == "[key]":  # a key of a table of named entries, itself not a string
+            node = (str, [])
+            nodes.append(node)
+            continue
         if tp is not None and _is_union(tp):  # part is the tag of the member that validated
             node = _member(tp, part)
             nodes[-1] = node
@@ -179,45 +197,78 @@ def _in_document(raw, path):
 
 # --------------------------------------------------------------------------- messages
 
+@dataclass(frozen=True)
+class _Fault:
+    """One pydantic error, with the field's type and constraints and its table's fields."""
+
+    kind: str
+    x: object  # the bad value
+    tp: object  # the field's bare type (None past an unknown key)
+    md: list  # its constraints and markers
+    fields: dict  # the keys of the table that holds it ({} if not a table)
+    key: object  # the last step of its location
+
+
 def _message(e: dict, node, parent) -> str:
-    kind, x = e["type"], e.get("input")
+    build = _BUILDERS.get(e["type"])
+    if build is None:  # a kind these models do not produce (tests/test_schema.py): still one clean line
+        return f"{e['msg']}, got {show_value(e.get('input'))}"
     tp, md = node if node else (None, [])
-    fields = parent[0].model_fields if parent and _is_model(parent[0]) else None
-    if kind == "missing" and fields is not None:
-        required = sorted(k for k, f in fields.items() if f.is_required())
-        return f"missing required key; required keys here: {', '.join(required)}"
-    if kind == "extra_forbidden" and fields is not None:
-        allowed = list(fields)
-        key = str(e["loc"][-1])
-        close = difflib.get_close_matches(key, allowed, n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        return f"unknown key{hint}; allowed keys: {', '.join(sorted(allowed))}"
-    if kind in ("float_type", "finite_number", "greater_than", "greater_than_equal", "less_than",
-                "less_than_equal"):
-        return _number_message(kind, x, tp, md)
-    simple = {"int_type": "an integer", "bool_type": "true or false", "string_type": "a string"}
-    if kind in simple:
-        return f"expected {simple[kind]}, got {_show(x)}"
-    if kind == "literal_error":
-        return _choice_message(x, get_args(tp))
-    if kind == "union_tag_invalid" and isinstance(x, dict):
-        return _choice_message(x.get("type"), [t for m in get_args(tp) for t in _tags_of(_unpack(m)[0])])
-    if kind == "union_tag_not_found":
-        return "missing required key"
-    if kind in ("model_type", "model_attributes_type", "dict_type", "list_type", "too_short", "too_long"):
-        return _shape_message(kind, x, md, "a table" if kind.startswith(("model", "dict")) else "a list")
-    return f"{e['msg']}, got {_show(x)}"  # a kind this schema does not produce today: still one clean line
+    fields = parent[0].model_fields if parent and _is_model(parent[0]) else {}
+    return build(_Fault(e["type"], e.get("input"), tp, md, fields, e["loc"][-1] if e["loc"] else None))
+
+
+def _missing(f: _Fault) -> str:
+    required = sorted(k for k, v in f.fields.items() if v.is_required())
+    return "missing required key" + (f"; required keys here: {', '.join(required)}" if required else "")
+
+
+def _unknown(f: _Fault) -> str:
+    close = difflib.get_close_matches(str(f.key), list(f.fields), n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return f"unknown key{hint}; allowed keys: {', '.join(sorted(f.fields))}"
+
+
+def _expected(what: str):
+    def build(f: _Fault) -> str:
+        rng = _range(f.md)
+        return f"expected {what}, got {show_value(f.x)}" + (f"; allowed {rng}" if rng != "[-inf, inf]" else "")
+    return build
+
+
+def _object_types(f: _Fault) -> list:
+    return [t for m in get_args(f.tp) for t in _tags_of(_unpack(m)[0])]
+
+
+def _shape(f: _Fault) -> str:
+    return _shape_message(f.kind, f.x, f.md, "a table" if f.kind.startswith(("model", "dict")) else "a list")
+
+
+_BUILDERS = {
+    "missing": _missing,
+    "extra_forbidden": _unknown,
+    **dict.fromkeys(("float_type", "finite_number", "greater_than", "greater_than_equal", "less_than",
+                     "less_than_equal"), lambda f: _number_message(f.kind, f.x, f.tp, f.md)),
+    "int_type": _expected("an integer"),
+    "bool_type": _expected("true or false"),
+    "string_type": _expected("a string"),
+    "literal_error": lambda f: choice_message(f.x, get_args(f.tp)),
+    "union_tag_invalid": lambda f: choice_message(f.x.get("type") if isinstance(f.x, dict) else f.x, _object_types(f)),
+    "union_tag_not_found": lambda f: f"missing required key; choose one of {', '.join(_object_types(f))}",
+    **dict.fromkeys(("model_type", "model_attributes_type", "dict_type", "list_type", "too_short", "too_long"), _shape),
+}
+MESSAGE_KINDS = frozenset(_BUILDERS)  # the pydantic error types worded here; a DomainError words itself
 
 
 def _number_message(kind, x, tp, md) -> str:
     rng = _range(md)
     if kind == "float_type":
         if isinstance(x, int) and not isinstance(x, bool):  # TOML integers have no size limit
-            return f"{_show(x)} is too large for a floating-point number; allowed {rng}"
-        return f"expected a number, got {_show(x)}; allowed {rng}"
+            return f"{show_value(x)} is too large for a floating-point number; allowed {rng}"
+        return f"expected a number, got {show_value(x)}; allowed {rng}"
     if kind == "finite_number":
         return f"must be a finite number, got {float(x)}; allowed {rng}"
-    return f"{x if tp is int else format(float(x), 'g')} is out of range; allowed {rng}"
+    return f"{show_value(x) if tp is int else format(float(x), 'g')} is out of range; allowed {rng}"
 
 
 def _range(md) -> str:
@@ -239,11 +290,13 @@ def _bound(b) -> str:
     return format(b, "g") if isinstance(b, float) else str(b)
 
 
-def _choice_message(x, options) -> str:
-    options = [str(o) for o in options]
-    close = difflib.get_close_matches(x, options, n=1) if isinstance(x, str) else []
+def choice_message(x, options) -> str:
+    """'x is not allowed; choose one of ...', with a "did you mean" only for a misspelt name (a
+    different string among string choices; '2' for the integer 2 is a wrong type, not a typo)."""
+    names = [o for o in options if isinstance(o, str) and o != x] if isinstance(x, str) else []
+    close = difflib.get_close_matches(x, names, n=1) if names else []
     hint = f" (did you mean {close[0]!r}?)" if close else ""
-    return f"{_show(x)} is not allowed{hint}; choose one of {', '.join(options)}"
+    return f"{show_value(x)} is not allowed{hint}; choose one of {', '.join(map(str, options))}"
 
 
 def _shape_message(kind, x, md, default_what) -> str:
@@ -253,5 +306,5 @@ def _shape_message(kind, x, md, default_what) -> str:
         hi = next((m.max_length for m in md if isinstance(m, at.MaxLen)), None)
         allows = f"at least {lo}" if hi is None else f"{lo} to {hi}" if lo else f"at most {hi}"
         return f"{len(x)} {expected.count_noun}; the shader allows {allows}"
-    return f"expected {expected.what}" + (f", got {_show(x)}" if expected.show_got else "")
+    return f"expected {expected.what}" + (f", got {show_value(x)}" if expected.show_got else "")
 
