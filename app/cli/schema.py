@@ -2,7 +2,8 @@
 
 A TOML editor that reads taplo's directive validates and completes a scene file against it:
 write it with `ltsd schema -o ltsd-scene.schema.json`, then start the scene file with
-`#:schema ./ltsd-scene.schema.json`."""
+`#:schema PATH`, PATH relative to the scene file (`#:schema ../ltsd-scene.schema.json` for a
+scene in scenes/ with the schema at the repository root)."""
 
 from __future__ import annotations
 
