@@ -8,16 +8,21 @@
 //   Fajardo 2012, made deterministic): density ~ 1 / distance^2, the in-scatter's falloff.
 // mis: N/2 uniform and N - N/2 equiangular midpoints, weighted by the balance heuristic
 //   1 / (N_u p_u(t) + N_e p_e(t)) (Veach 1997, made deterministic).
-// gauss: Gauss-Legendre in the equiangular angle theta, in pieces of the part of the ray the light
-//   shines on. In theta the 1/distance^2 falloff is gone and what remains (the phase toward the
-//   light, its cosine, the transmittance) is smooth, which Gauss-Legendre integrates to high order
-//   where the midpoint rule is second order: an HG lobe looking into a light (g = 0.9) is
-//   resolved by 8 nodes. Where the integrand is not smooth, the ray is cut: a one-sided light is
-//   dark behind its plane (the segment ends there: no node is spent in the dark), a ray passing
-//   close under a light (within its radius R of the plane) sees it switch on and off where its
-//   projection on the light's plane enters and leaves the polygon, and a two-sided light's cosine
-//   has a kink where the ray crosses the plane (within 2 R of the centre). The N nodes are shared among the pieces in proportion to their theta extent (at least
-//   one each); a piece of n <= 16 nodes gets one n-point rule, more get ceil(n / 16) equal panels
+// gauss: Gauss-Legendre on the part of the ray the light shines on (a one-sided light is dark
+//   behind its plane: the segment ends there, no node is spent in the dark, and the on/off jump
+//   is not inside a panel). In the equiangular angle theta the 1/distance^2 falloff is gone and
+//   what remains (the phase toward the light, its cosine, the transmittance) is smooth, so
+//   Gauss-Legendre in theta converges fast where the midpoint rule is second order: an HG lobe
+//   looking into a light (g = 0.9) is resolved by 8 nodes. Two kinks are cut out:
+//   - a ray passing within the light's radius R of its plane sees the light switch on and off
+//     over a length ~ its height h where its projection on the plane enters and leaves the
+//     polygon; there the segment is cut at those points (and halfway between them) and each
+//     piece gets Gauss-Legendre in a variable graded geometrically from h at the switch to the
+//     piece's length (the in-scatter falls off like 1 / distance from the switch), N / pieces
+//     nodes each;
+//   - else, a two-sided light's cosine has a kink where the ray crosses its plane (within 2 R of
+//     its centre): two theta pieces, the nodes in proportion to their theta extent.
+//   A piece of n <= 16 nodes gets one n-point rule, more get ceil(n / 16) equal panels
 //   (GAUSS_X/W hold the rules of orders 1..16, from numpy.polynomial.legendre.leggauss;
 //   tests/test_node_rules.py checks them).
 

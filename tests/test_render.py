@@ -1,7 +1,12 @@
-"""The LTSD renderer against independent evaluations (issue 5 acceptance), not golden images.
+"""The LTSD pass against its numpy twin, pixel by pixel (issue 5), not golden images.
 
-Pixels are compared with numpy evaluations of the same quadrature; the shader runs float32,
-so agreement is to ~1e-5 relative."""
+Pixels are compared with numpy evaluations of the same quadrature, node rule and T(A) rule
+(ltsd.maths.airlight): a twin test of the whole pass, not a correctness reference for those
+rules. Those are checked independently: the node rules and the fan-rule T(A) against scipy's
+adaptive quadrature and brute-force averages (tests/test_node_rules.py), the whole images against
+the deterministic references (tests/test_accuracy_pins.py). The shader runs float32, so agreement
+is to ~1e-5 relative; the g = 0 test replaces the LTSD closed form by the exact isotropic
+in-scatter S(A) / 4 pi."""
 
 import copy
 

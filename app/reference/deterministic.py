@@ -114,8 +114,9 @@ def ray_nodes(light, o, d, t0, t1, orders: Orders):
     size, so the panels are uniform in the equiangular angle theta = atan((t - t*) / D) about the
     ray's point t* closest to the polygon, with D = max(that distance, size / 2); panels are
     added graded geometrically toward t* down to the closest distance (a ray passing just beside an
-    edge sees the light change on that scale), and the ray is split where it crosses the light's
-    plane (a one-sided light switches on or off there)."""
+    edge sees the light change on that scale) and toward where a ray close under the light passes
+    its outline, and the ray is split where it crosses the light's plane (a one-sided light
+    switches on or off there)."""
     V = light.vertices
     size = float(np.max(np.linalg.norm(V - V.mean(0), axis=1)))
     ts = np.linspace(t0, t1, 129)
@@ -136,11 +137,40 @@ def ray_nodes(light, o, d, t0, t1, orders: Orders):
         tp = float(light.normal @ (V[0] - o)) / dn
         if t0 < tp < t1:
             br.append(np.arctan2(tp - t_star, D))
+    # a ray passing close under the light (within a quarter of its radius of the plane) sees it
+    # switch on and off where its projection on the plane crosses the outline: breaks there,
+    # graded geometrically from the height h at the crossing
+    for tb in outline_crossings(light, o, d):
+        hb = abs(float(light.normal @ (o + tb * d - V[0])))
+        if t0 < tb < t1 and hb < 0.25 * size:
+            br.append(np.arctan2(tb - t_star, D))
+            s = max(hb, 1e-6 * size)
+            while s < size:
+                br += [np.arctan2(tb + s - t_star, D), np.arctan2(tb - s - t_star, D)]
+                s *= 4.0
     edges = np.unique(np.clip(br, th0, th1))
     xg, wg = leggauss(orders.ray_order)
     h = np.diff(edges)
     th = (0.5 * (edges[1:] + edges[:-1]))[:, None] + 0.5 * h[:, None] * xg
     return (t_star + D * np.tan(th)).ravel(), (0.5 * h[:, None] * wg * D / np.cos(th) ** 2).ravel()
+
+
+def outline_crossings(light, o, d):
+    """The ray parameters where the ray's projection on the light's plane crosses its outline."""
+    V, n = light.vertices, light.normal
+    out = []
+    for i in range(len(V)):
+        a, b = V[i], V[(i + 1) % len(V)]
+        m = np.cross(n, b - a)  # the edge's in-plane normal: the crossing solves (o + t d - a).m = 0
+        dm = float(d @ m)
+        if dm == 0.0:
+            continue
+        t = float((a - o) @ m) / dm
+        y = o + t * d - n * float(n @ (o + t * d - a))  # its projection on the plane
+        u = float((y - a) @ (b - a)) / float((b - a) @ (b - a))
+        if 0.0 <= u <= 1.0:
+            out.append(t)
+    return out
 
 
 def reaches(light, X):
