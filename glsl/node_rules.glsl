@@ -113,6 +113,10 @@ const float GAUSS_W[136] = float[](
 
 // Node k of N of composite Gauss-Legendre on [0, 1] (ceil(N / 16) equal panels): (u, weight).
 vec2 gauss_unit(int k, int N) {
+    if (N <= 16) {  // one rule (the common case: no integer divisions)
+        int off = N * (N - 1) / 2;  // the order-N rule's place in GAUSS_X/W
+        return vec2(0.5 + 0.5 * GAUSS_X[off + k], 0.5 * GAUSS_W[off + k]);
+    }
     int P = (N + 15) / 16, base = N / P, extra = N - base * P;  // panels; the first `extra` get base + 1
     int j, i, q;
     if (k < extra * (base + 1)) {
@@ -121,7 +125,7 @@ vec2 gauss_unit(int k, int N) {
         int kk = k - extra * (base + 1);
         q = base; j = extra + kk / q; i = kk - (j - extra) * q;
     }
-    int off = q * (q - 1) / 2;  // the order-q rule's place in GAUSS_X/W
+    int off = q * (q - 1) / 2;
     return vec2((float(j) + 0.5 + 0.5 * GAUSS_X[off + i]) / float(P), 0.5 * GAUSS_W[off + i] / float(P));
 }
 
@@ -133,8 +137,9 @@ vec2 gauss_node(vec4 eq, int k, int N) {
     return vec2(eq.x + eq.y * tan(th), (eq.w - eq.z) * uw.y * eq.y / (ct * ct));
 }
 
-// The gauss rule's pieces of the lit segment: piece[j] = (A, B, h, mode), t from A to B; mode 0:
-// Gauss-Legendre in the equiangular angle theta about the light's centre (eq); mode 1 (2): in the
+// The gauss rule's pieces of the lit segment: piece[j] = (A, B, h, mode); mode 0: Gauss-Legendre
+// in the equiangular angle theta about the light's centre (eq), A and B the theta ends; mode 1 (2):
+// t from A to B, in the
 // variable s of t = A + (B - A) (e^(s ln(1 + l)) - 1) / l (mirrored: from B), l = (B - A) / h,
 // which grades the nodes geometrically from the scale h at A (B) to B - A: a light switching on
 // over a length ~ h there (its in-scatter falls off like 1 / distance from the switch, then faster).
@@ -197,19 +202,20 @@ GaussPieces gauss_setup(vec3 o, vec3 d, vec2 seg, vec3 c, float radius, vec3 V[P
     if (two_sided && dn != 0.0 && tp > seg.x && tp < seg.y && length(o + tp * d - c) < 2.0 * radius && N >= 2) {
         float thp = atan(tp - r.eq.x, r.eq.y);
         int n0 = clamp(int(float(N) * (thp - r.eq.z) / (r.eq.w - r.eq.z) + 0.5), 1, N - 1);
-        add_piece(r, seg.x, tp, 0.0, 0.0);
-        add_piece(r, tp, seg.y, 0.0, 0.0);
+        add_piece(r, r.eq.z, thp, 0.0, 0.0);
+        add_piece(r, thp, r.eq.w, 0.0, 0.0);
         r.count[0] = n0;
         r.count[1] = N - n0;
         return r;
     }
-    add_piece(r, seg.x, seg.y, 0.0, 0.0);
+    add_piece(r, r.eq.z, r.eq.w, 0.0, 0.0);
     r.count[0] = N;
     return r;
 }
 
 // Node k of the gauss rule with pieces r (gauss_setup): (t, weight).
 vec2 gauss_pieces_node(GaussPieces r, int k) {
+    if (r.pieces == 1) return gauss_node(vec4(r.eq.xy, r.piece[0].xy), k, r.count[0]);
     int j = 0, start = 0;
     for (int p = 0; p < 3; ++p) {
         if (p + 1 >= r.pieces || k < start + r.count[p]) break;
@@ -218,7 +224,7 @@ vec2 gauss_pieces_node(GaussPieces r, int k) {
     }
     vec4 pc = r.piece[j];
     if (pc.w == 0.0)  // theta: the equiangular substitution on [A, B]
-        return gauss_node(vec4(r.eq.xy, atan(pc.x - r.eq.x, r.eq.y), atan(pc.y - r.eq.x, r.eq.y)), k - start, r.count[j]);
+        return gauss_node(vec4(r.eq.xy, pc.xy), k - start, r.count[j]);
     vec2 sw = gauss_unit(k - start, r.count[j]);
     float len = pc.y - pc.x;
     float lam = len / max(pc.z, 1e-6 * len), L = log(1.0 + lam);

@@ -60,6 +60,9 @@ GAUSS_X, GAUSS_W = gauss_rules()
 
 def gauss_unit(k, N):
     """(u, weight) of node k of N of composite Gauss-Legendre on [0, 1], ceil(N / 16) equal panels."""
+    if N <= 16:
+        off = N * (N - 1) // 2
+        return 0.5 + 0.5 * GAUSS_X[off + k], 0.5 * GAUSS_W[off + k]
     P = (N + 15) // 16
     base, extra = N // P, N % P
     if k < extra * (base + 1):
@@ -83,7 +86,7 @@ def gauss_node(eq, k, N):
 
 def gauss_setup(o, d, seg, c, radius, V, plane, two_sided, N):
     """The gauss rule's pieces (GaussPieces in the GLSL): {'eq', 'piece': [(A, B, h, mode)],
-    'count'}. V: the light's vertices relative to o (world space, counter-clockwise about the
+    'count'}; mode 0: A, B are theta ends, else t ends. V: the light's vertices relative to o (world space, counter-clockwise about the
     plane's normal)."""
     eq = equiangular_setup(o, d, seg, c, radius)
     t_in, t_out = -1e30, 1e30
@@ -116,8 +119,8 @@ def gauss_setup(o, d, seg, c, radius, V, plane, two_sided, N):
     if two_sided and seg[0] < tp < seg[1] and np.linalg.norm(o + tp * d - c) < 2.0 * radius and N >= 2:
         thp = np.arctan2(tp - eq[0], eq[1])
         n0 = int(np.clip(int(N * (thp - eq[2]) / (eq[3] - eq[2]) + 0.5), 1, N - 1))
-        return {"eq": eq, "piece": [(seg[0], tp, 0.0, 0), (tp, seg[1], 0.0, 0)], "count": [n0, N - n0]}
-    return {"eq": eq, "piece": [(seg[0], seg[1], 0.0, 0)], "count": [N]}
+        return {"eq": eq, "piece": [(eq[2], thp, 0.0, 0), (thp, eq[3], 0.0, 0)], "count": [n0, N - n0]}
+    return {"eq": eq, "piece": [(eq[2], eq[3], 0.0, 0)], "count": [N]}
 
 
 def gauss_pieces_node(r, k):
@@ -129,8 +132,8 @@ def gauss_pieces_node(r, k):
         start += n
     A, B, h, mode = r["piece"][j]
     tc, D = r["eq"][:2]
-    if mode == 0:
-        return gauss_node((tc, D, np.arctan2(A - tc, D), np.arctan2(B - tc, D)), k - start, n)
+    if mode == 0:  # A, B: theta ends
+        return gauss_node((tc, D, A, B), k - start, n)
     s, w = gauss_unit(k - start, n)
     length = B - A
     lam = length / max(h, 1e-6 * length)
