@@ -137,13 +137,13 @@ REFS = Path(__file__).resolve().parent.parent / "docs" / "accuracy_refs" / "dete
 PAPER = {"nodes": "uniform", "light_T": "centroid", "peak": "one"}
 GAINS = [
     # (scene, N, the options that differ from the paper's, bound on paper / switch)
-    ("stress_big_light", 32, {"light_T": "fan-rule"}, 1.0),
-    ("stress_grazing", 32, {"light_T": "fan-rule"}, 1.0),
-    ("stress_dense", 32, {"nodes": "equiangular"}, 1.0),
-    ("halo", 32, {"peak": "two"}, 1.0),
-    ("halo", 8, {"nodes": "gauss"}, 1.0),
-    ("stress_halo_close", 32, dict(ACCURACY_DEFAULTS), 1.0),
-    ("stress_big_light", 32, dict(ACCURACY_DEFAULTS), 1.0),
+    ("stress_big_light", 32, {"light_T": "fan-rule"}, 4.9),     # 10.2% -> 1.65%, 6.17
+    ("stress_grazing", 32, {"light_T": "fan-rule"}, 5.3),       # 17.3% -> 2.58%, 6.68
+    ("stress_dense", 32, {"nodes": "equiangular"}, 3.4),        # 3.13% -> 0.74%, 4.24
+    ("halo", 32, {"peak": "two"}, 3.0),                         # 7.61% -> 1.99%, 3.82
+    ("halo", 8, {"nodes": "gauss"}, 1.7),                       # 12.0% -> 5.71%, 2.11
+    ("stress_halo_close", 32, dict(ACCURACY_DEFAULTS), 115.0),  # 6.19% -> 0.04%, 145
+    ("stress_big_light", 32, dict(ACCURACY_DEFAULTS), 59.0),    # 10.2% -> 0.14%, 74
 ]
 
 
