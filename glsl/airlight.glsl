@@ -42,19 +42,18 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
             // frame, its plane (unit normal, signed distance h(t) = h0 + t nL.z), the node rule's constants
             vec3 P0[POLY_MAX];
             light_polygon(l, o, P0);
-            for (int k = 0; k < POLY_MAX; ++k) P0[k] = to_local(P0[k], F);
-            vec3 nL = to_local(u_light_normal[l].xyz, F);
-            float h0 = u_light_normal[l].w - dot(u_light_normal[l].xyz, o);
             vec3 c = u_light_centroid[l].xyz;
     #if LTSD_NODES == 1
             vec4 eq = equiangular_setup(o, d, iv, c, u_light_info[l].x);
     #elif LTSD_NODES == 3
             vec2 seg = lit_segment(o, d, iv, u_light_normal[l], light_two_sided(l));
             if (seg.y <= seg.x) return vec3(0.0);  // the light shines on none of the ray
-            vec3 V[POLY_MAX];
-            light_polygon(l, o, V);
-            GaussPieces gp = gauss_setup(o, d, seg, c, u_light_info[l].x, V, n, u_light_normal[l], light_two_sided(l), N);
+            // (the polygon relative to o in world space, before it goes into the frame)
+            GaussPieces gp = gauss_setup(o, d, seg, c, u_light_info[l].x, P0, n, u_light_normal[l], light_two_sided(l), N);
     #endif
+            for (int k = 0; k < POLY_MAX; ++k) P0[k] = to_local(P0[k], F);
+            vec3 nL = to_local(u_light_normal[l].xyz, F);
+            float h0 = u_light_normal[l].w - dot(u_light_normal[l].xyz, o);
             vec3 sum = vec3(0.0);
             int count = LTSD_NODES == 0 ? N + 1 : N;
             for (int s = 0; s <= N; ++s) {

@@ -16,9 +16,8 @@ from pathlib import Path
 import pytest
 
 from ltsd.gpu.renderer import default_renderer
-from ltsd.reference.deterministic import load_reference
 from ltsd.studies.accuracy import shipped_scenes
-from ltsd.studies.ground_truth import reference_path, reference_scene, rel_rmse
+from ltsd.studies.ground_truth import errors_at
 
 ROOT = Path(__file__).resolve().parent.parent
 REFS = ROOT / "docs" / "accuracy_refs" / "deterministic"
@@ -33,11 +32,7 @@ def renderer():
 
 
 def figures(renderer, name, N):
-    scene = reference_scene(name, N=N)
-    ref = load_reference(reference_path(REFS, name), scene)
-    air = renderer.render(scene.with_overrides(mode="airlight"))
-    full = renderer.render(scene)
-    return {"air": rel_rmse(air, ref["air"]), "total": rel_rmse(full, ref["air"] + ref["surface"])}
+    return errors_at(renderer, name, REFS, (N,))[str(N)]
 
 
 @pytest.mark.parametrize("N", sorted(BOUND))

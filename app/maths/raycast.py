@@ -113,11 +113,14 @@ def ray_cast(scene: Scene, o, d, t_min=0.0, t_max=1e30) -> Hit:
     return h
 
 
-def light_reaches(light, x) -> bool:
-    """One-sided lights emit toward their normal; points within rounding of the plane don't count."""
+def light_reaches(light, x):
+    """One-sided lights emit toward their normal; points within rounding of the plane don't count.
+    x: a point (a bool comes back) or points (..., 3) (a bool array)."""
     n = light.normal
     w = np.dot(n, light.vertices.mean(0))
-    return bool(light.two_sided or np.dot(n, x) - w > 1e-5 * (1.0 + abs(w)))
+    x = np.asarray(x, np.float64)
+    r = np.logical_or(light.two_sided, x @ n - w > 1e-5 * (1.0 + abs(w)))
+    return bool(r) if r.ndim == 0 else np.broadcast_to(r, x.shape[:-1])
 
 
 def medium_interval(scene: Scene, o, d, t_end):

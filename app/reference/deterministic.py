@@ -41,6 +41,7 @@ from ltsd.maths.brdf import brdf_cos, ggx_alpha
 from ltsd.maths.phase import hg
 from ltsd.maths.polygon import local_frame
 from ltsd.reference.polar_rule import polar_grade, polar_rule
+from ltsd.reference.quadrature import distance_to_polygon, medium_lengths
 from ltsd.scene import Scene
 from ltsd.scene.pack import camera_ray
 
@@ -62,34 +63,6 @@ class Orders:
 
 
 # --------------------------------------------------------------------------- geometry helpers
-
-def chord_in_medium(scene: Scene, x, w, r):
-    """Length inside the medium of the segments x + [0, r] w (x (..., 3), w unit (..., 3), r (...))."""
-    m = scene.medium
-    if not m.bounded:
-        return r
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / w
-        ta, tb = (m.box_min - x) * inv, (m.box_max - x) * inv
-    ta = np.where(w == 0.0, np.where((x >= m.box_min) & (x <= m.box_max), -np.inf, np.inf), ta)
-    tb = np.where(w == 0.0, np.where((x >= m.box_min) & (x <= m.box_max), np.inf, -np.inf), tb)
-    t0 = np.maximum(np.max(np.minimum(ta, tb), -1), 0.0)
-    t1 = np.minimum(np.min(np.maximum(ta, tb), -1), r)
-    return np.maximum(t1 - t0, 0.0)
-
-
-def distance_to_polygon(X, V):
-    """Distance from points X (K, 3) to the filled convex planar polygon V (n, 3)."""
-    E = np.roll(V, -1, 0) - V
-    nrm = np.sum(np.cross(V[1:-1] - V[0], V[2:] - V[0]), 0)
-    nrm = nrm / np.linalg.norm(nrm)
-    h = (X - V[0]) @ nrm
-    foot = X - h[:, None] * nrm
-    inside = np.all(np.cross(E[None], foot[:, None] - V[None]) @ nrm >= 0.0, 1)
-    u = np.clip(np.einsum("kij,ij->ki", X[:, None] - V[None], E) / np.sum(E * E, 1), 0.0, 1.0)
-    edge = np.linalg.norm(V[None] + u[..., None] * E[None] - X[:, None], axis=-1).min(1)
-    return np.where(inside, np.abs(h), edge)
-
 
 def clip_to_halfspace(P, x, n):
     """Sutherland-Hodgman clip of the convex polygon P (k, 3) to {y: (y - x).n >= 0}."""
@@ -173,20 +146,13 @@ def outline_crossings(light, o, d):
     return out
 
 
-def reaches(light, X):
-    """Vectorised ltsd.maths.raycast.light_reaches: which points X (K, 3) the light emits toward."""
-    n = light.normal
-    w = float(n @ light.vertices.mean(0))
-    return np.full(len(X), True) if light.two_sided else X @ n - w > 1e-5 * (1.0 + abs(w))
-
-
 def inscatter(scene: Scene, light, X, d, orders: Orders):
     """integral_A p(mu) T(x, y) d omega at the points X (K, 3) for the ray direction d: RGB (2, K, 3),
     [0] with the exact transmittance of every direction, [1] with Algorithm 1's T(x, centroid)."""
     g = scene.medium.g
     axis = d if g >= 0.0 else -d  # the HG peak: mu = wi.d
     F = local_frame(axis)
-    ok = reaches(light, X)
+    ok = rc.light_reaches(light, X)
     out = np.zeros((2, len(X), 3))
     if not ok.any():
         return out
@@ -207,16 +173,14 @@ def transmittance_toward_light(scene: Scene, light, X, omega, valid):
     sd = (light.vertices[0] - X) @ light.normal  # signed distance to the light's plane
     with np.errstate(divide="ignore", invalid="ignore"):
         r = np.where(valid, sd[:, None] / (omega @ light.normal), 0.0)
-    length = chord_in_medium(scene, np.broadcast_to(X[:, None], omega.shape), omega, np.abs(r))
+    length = medium_lengths(scene, X[:, None], X[:, None] + np.abs(r)[..., None] * omega)
     sig = scene.medium.sigma_t
     return np.exp(-length[..., None] * (sig[:1] if np.all(sig == sig[0]) else sig))
 
 
 def centroid_transmittance(scene: Scene, light, X):
     """Algorithm 1's T(A) = T(x, centroid) at the points X (K, 3): (K, 3)."""
-    D = light.centroid - X
-    r = np.linalg.norm(D, axis=1)
-    return np.exp(-np.outer(chord_in_medium(scene, X, D / r[:, None], r), scene.medium.sigma_t))
+    return np.exp(-np.outer(medium_lengths(scene, X, light.centroid[None]), scene.medium.sigma_t))
 
 
 def airlight(scene: Scene, o, d, iv, orders: Orders):

@@ -178,23 +178,17 @@ def _gauss_panels(a, b, panels, order):
     return (mid[:, None] + 0.5 * h[:, None] * x).ravel(), (0.5 * h[:, None] * w).ravel()
 
 
-def distance_to_polygon(x, V) -> float:
-    """Distance from the point x to the convex planar polygon V (n, 3)."""
-    E = V[1:] - V[0]
-    nrm = np.sum(np.cross(E[:-1], E[1:]), axis=0)
+def distance_to_polygon(X, V):
+    """Distance from points X (K, 3) to the filled convex planar polygon V (n, 3)."""
+    E = np.roll(V, -1, 0) - V
+    nrm = np.sum(np.cross(V[1:-1] - V[0], V[2:] - V[0]), 0)
     nrm = nrm / np.linalg.norm(nrm)
-    h = float(np.dot(x - V[0], nrm))
-    p = x - h * nrm
-    k = len(V)
-    inside = all(np.dot(np.cross(V[(i + 1) % k] - V[i], p - V[i]), nrm) >= 0 for i in range(k))
-    if inside:
-        return abs(h)
-    best = np.inf
-    for i in range(k):
-        a, b = V[i], V[(i + 1) % k]
-        u = np.clip(np.dot(x - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
-        best = min(best, float(np.linalg.norm(x - (a + u * (b - a)))))
-    return best
+    h = (X - V[0]) @ nrm
+    foot = X - h[:, None] * nrm
+    inside = np.all(np.cross(E[None], foot[:, None] - V[None]) @ nrm >= 0.0, 1)
+    u = np.clip(np.einsum("kij,ij->ki", X[:, None] - V[None], E) / np.sum(E * E, 1), 0.0, 1.0)
+    edge = np.linalg.norm(V[None] + u[..., None] * E[None] - X[:, None], axis=-1).min(1)
+    return np.where(inside, np.abs(h), edge)
 
 
 def rule_resolution(light, x, n_light: int, quality: float, n_max: int = 256) -> int:
@@ -203,7 +197,7 @@ def rule_resolution(light, x, n_light: int, quality: float, n_max: int = 256) ->
     integrand ~ 1/r^2 varies on that scale). Rounded up to n_light * 2^k, so rules are shared."""
     V = light.vertices
     size = float(np.max(np.linalg.norm(V - V.mean(0), axis=1))) * 2.0
-    r = max(distance_to_polygon(x, V), 1e-9)
+    r = max(float(distance_to_polygon(x[None], V)[0]), 1e-9)
     n = n_light
     while n < n_max and size / n > r / quality:
         n *= 2

@@ -98,6 +98,11 @@ def refinement_error(name: str, ref_dir, count: int = 64, workers=None) -> dict:
             "total": rel_rmse(base["air"] + base["surface"], fine["air"] + fine["surface"])}
 
 
+def air_and_full(renderer, scene, N: int, **switches):
+    """LTSD's air-light alone and whole image of `scene` at N nodes."""
+    return tuple(renderer.render(scene.with_overrides(N=N, mode=m, **switches)) for m in ("airlight", "full"))
+
+
 def measure(renderer, name: str, ref_dir, Ns=NS, **switches) -> dict:
     """LTSD on `name` at each N against the committed reference, with the error split (see the
     module's docstring); switches: render.nodes / .light_T / .peak overrides (default: the scene's)."""
@@ -107,11 +112,8 @@ def measure(renderer, name: str, ref_dir, Ns=NS, **switches) -> dict:
     ref = load_reference(reference_path(ref_dir, name), scene)
     ref_total, ref_total_c = ref["air"] + ref["surface"], ref["air_centroid"] + ref["surface_centroid"]
 
-    def render(N, mode, **kw):
-        return renderer.render(scene.with_overrides(N=N, mode=mode, **kw))
-
-    conv = {m: render(N_CONVERGED, m) for m in ("airlight", "full")}
-    conv_c = {m: render(N_CONVERGED, m, light_T="centroid") for m in ("airlight", "full")}
+    conv = dict(zip(("airlight", "full"), air_and_full(renderer, scene, N_CONVERGED)))
+    conv_c = dict(zip(("airlight", "full"), air_and_full(renderer, scene, N_CONVERGED, light_T="centroid")))
     fit_air = conv_c["airlight"] - ref["air_centroid"]
     fit_surf = (conv_c["full"] - conv_c["airlight"]) - ref["surface_centroid"]
     out = {"nodes": scene.nodes, "light_T": scene.light_T, "peak": scene.peak, "g": scene.g,
@@ -123,7 +125,7 @@ def measure(renderer, name: str, ref_dir, Ns=NS, **switches) -> dict:
            "light_T_total": share(conv["full"] - ref_total - fit_air - fit_surf, ref_total),
            "centroid_T_vs_exact": share(ref_total_c - ref_total, ref_total), "N": {}}
     for N in Ns:
-        air, full = render(N, "airlight"), render(N, "full")
+        air, full = air_and_full(renderer, scene, N)
         out["N"][str(N)] = {"air": share(air - ref["air"], ref["air"]), "total": share(full - ref_total, ref_total),
                             "quadrature_air": share(air - conv["airlight"], ref["air"]),
                             "quadrature_total": share(full - conv["full"], ref_total)}
@@ -142,8 +144,7 @@ def errors_at(renderer, name: str, ref_dir, Ns, **switches) -> dict:
     ref = load_reference(reference_path(ref_dir, name), scene)
     out = {}
     for N in Ns:
-        air = renderer.render(scene.with_overrides(N=N, mode="airlight"))
-        full = renderer.render(scene.with_overrides(N=N))
+        air, full = air_and_full(renderer, scene, N)
         out[str(N)] = {"air": rel_rmse(air, ref["air"]), "total": rel_rmse(full, ref["air"] + ref["surface"])}
     return out
 
