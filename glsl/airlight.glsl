@@ -27,11 +27,41 @@
 #include "node_rules.glsl"
 
 #ifndef LTSD_NODES
-#define LTSD_NODES 1    // 0 uniform trapezoid (paper), 1 equiangular, 2 uniform + equiangular (MIS), 3 gauss
+#define LTSD_NODES 3    // 0 uniform trapezoid (paper), 1 equiangular, 2 uniform + equiangular (MIS), 3 gauss
 #endif
 #ifndef LTSD_PEAK
 #define LTSD_PEAK 1     // 0 the shipped one-lobe table, 1 the two-lobe peak table (ltsd_peak.glsl)
 #endif
+
+// The in-scatter of light l at x(t) = o + t d, T(0,t) T(A) integral_A p (T(A) = 1 unless with_TA):
+// P0 = the light relative to o in the frame F, nL its normal there, h0 its plane's signed distance
+// from o.
+vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POLY_MAX], vec3 nL, float h0, mat3 F,
+                     vec3 upper, vec3 lower, vec3 upper2, vec3 lower2, float gc, bool with_TA) {
+    vec3 x = o + t * d;
+    if (!light_reaches(l, x)) return vec3(0.0);
+    // the light relative to x(t): shifted by +t along local z (wo = -d)
+    vec3 P[POLY_MAX];
+    float lP[POLY_MAX];
+    for (int k = 0; k < POLY_MAX; ++k) { P[k] = P0[k] + vec3(0.0, 0.0, t); lP[k] = length(P[k]); }
+    float h = h0 - t * dot(u_light_normal[l].xyz, d);
+    vec3 m = polygon_closest_point(P, n, nL, h);
+    float lm = length(m);
+    vec2 S, E, E2;
+    float Om[POLY_MAX];
+    split_measures(P, lP, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x), S, E, E2, Om);
+    float f = ltsd_combine(S, E, E2, upper, lower, upper2, lower2);
+    vec3 TA = vec3(1.0);
+    if (with_TA) {
+#if LTSD_LIGHT_T == 2
+        // the fan rule shares the fan triangles of the solid angle (same apex m)
+        TA = fan_rule_T(l, x, P, lP, n, m, lm, Om, F, vec3(0.0, 0.0, -1.0), gc, WEIGHT_PHASE, true);
+#else
+        TA = light_transmittance_T(l, x, P, n, F, d, gc, WEIGHT_PHASE);
+#endif
+    }
+    return f * transmittance_ray(iv, t) * TA;
+}
 
 // Light l's share of the air-light, Le sum_nodes w T(0,t) T(A) integral_A p; n = its vertex count
 // (a compile-time constant at each call of airlight: AIRLIGHT_LIGHTS).
@@ -54,6 +84,21 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
             for (int k = 0; k < POLY_MAX; ++k) P0[k] = to_local(P0[k], F);
             vec3 nL = to_local(u_light_normal[l].xyz, F);
             float h0 = u_light_normal[l].w - dot(u_light_normal[l].xyz, o);
+    #if LTSD_NODES == 3
+            if (gp.pieces > 1) {
+                // each piece's share of the nodes: its integral by its own one-node rule (the
+                // in-scatter without T(A) at the piece's midpoint in its variable)
+                float wt[4];
+                for (int j = 0; j < 4; ++j) {
+                    wt[j] = 0.0;
+                    if (j >= gp.pieces) continue;
+                    vec2 tw = gauss_piece_map(gp, j, vec2(0.5, 1.0));
+                    vec3 fm = in_scatter_node(l, n, o, d, iv, tw.x, P0, nL, h0, F, upper, lower, upper2, lower2, gc, false);
+                    wt[j] = pow(max(tw.y * (fm.r + fm.g + fm.b), 0.0), GAUSS_SHARE_POW);
+                }
+                gauss_share(gp, wt, N);
+            }
+    #endif
             vec3 sum = vec3(0.0);
             int count = LTSD_NODES == 0 ? N + 1 : N;
             for (int s = 0; s <= N; ++s) {
@@ -72,26 +117,7 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
                 vec2 tw = gauss_pieces_node(gp, s);
                 t = tw.x; w = tw.y;
     #endif
-                vec3 x = o + t * d;
-                if (!light_reaches(l, x)) continue;
-                // the light relative to x(t): shifted by +t along local z (wo = -d)
-                vec3 P[POLY_MAX];
-                float lP[POLY_MAX];
-                for (int k = 0; k < POLY_MAX; ++k) { P[k] = P0[k] + vec3(0.0, 0.0, t); lP[k] = length(P[k]); }
-                float h = h0 - t * dot(u_light_normal[l].xyz, d);
-                vec3 m = polygon_closest_point(P, n, nL, h);
-                float lm = length(m);
-                vec2 S, E, E2;
-                float Om[POLY_MAX];
-                split_measures(P, lP, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x), S, E, E2, Om);
-                float f = ltsd_combine(S, E, E2, upper, lower, upper2, lower2);
-    #if LTSD_LIGHT_T == 2
-                // the fan rule shares the fan triangles of the solid angle (same apex m)
-                vec3 TA = fan_rule_T(l, x, P, lP, n, m, lm, Om, F, vec3(0.0, 0.0, -1.0), gc, WEIGHT_PHASE, true);
-    #else
-                vec3 TA = light_transmittance_T(l, x, P, n, F, d, gc, WEIGHT_PHASE);
-    #endif
-                sum += w * f * transmittance_ray(iv, t) * TA;
+                sum += w * in_scatter_node(l, n, o, d, iv, t, P0, nL, h0, F, upper, lower, upper2, lower2, gc, true);
             }
     return u_light_radiance[l].rgb * sum;
 }

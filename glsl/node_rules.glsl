@@ -3,6 +3,7 @@
 // o + t d with d unit; a rule returns (t, weight) with sum_k weight_k f(t_k) ~ the integral of f
 // over the ray segment iv. The light is given by its centre c, radius R (largest centre-vertex
 // distance), plane (xyz unit normal toward the emitting side, w = dot(normal, vertex)) and sidedness.
+// numpy twin: ltsd.maths.node_rules (same names and argument order).
 //
 // equiangular: midpoints in the angle theta subtended at c, t = tc + D tan(theta) (Kulla &
 //   Fajardo 2012, made deterministic): density ~ 1 / distance^2, the in-scatter's falloff.
@@ -13,20 +14,24 @@
 //   is not inside a panel). In the equiangular angle theta the 1/distance^2 falloff is gone and
 //   what remains (the phase toward the light, its cosine, the transmittance) is smooth, so
 //   Gauss-Legendre in theta converges fast where the midpoint rule is second order: an HG lobe
-//   looking into a light (g = 0.9) is resolved by 8 nodes. Two kinks are cut out:
-//   - a ray passing within the light's radius R of its plane sees the light switch on and off
-//     over a length ~ its height h where its projection on the plane enters and leaves the
-//     polygon; there the segment is cut at those points (and halfway between them) and each
-//     piece gets Gauss-Legendre in a variable graded geometrically from h at the switch to the
-//     piece's length (the in-scatter falls off like 1 / distance from the switch), N / pieces
-//     nodes each;
-//   - else, a two-sided light's cosine has a kink where the ray crosses its plane (within 2 R of
-//     its centre): two theta pieces, the nodes in proportion to their theta extent.
+//   looking into a light (g = 0.9) is resolved by 8 nodes. A ray passing within the light's
+//   radius R of its plane sees the light switch on and off over a length ~ its height h where its
+//   projection on the plane enters and leaves the polygon: the segment is cut there (and halfway
+//   between), each piece gets Gauss-Legendre in a variable graded geometrically from h at its cut
+//   (in t over the polygon, where the in-scatter is near its plateau; in theta off it, where it
+//   falls off like 1 / distance^2), and the pieces share the nodes in proportion to the square
+//   root of their one-node integrals (airlight.glsl estimates them), at least one each: the
+//   piece that holds most of the light gets most of the nodes. Without a cut, a two-sided
+//   light's plane crossing (its cosine has a kink there) splits the segment in two theta pieces.
 //   A piece of n <= 16 nodes gets one n-point rule, more get ceil(n / 16) equal panels
 //   (GAUSS_X/W hold the rules of orders 1..16, from numpy.polynomial.legendre.leggauss;
 //   tests/test_node_rules.py checks them).
 
 #include "polygon.glsl"
+
+#ifndef GAUSS_SHARE_POW
+#define GAUSS_SHARE_POW 0.5   // the pieces share the nodes in proportion to (one-node integral)^GAUSS_SHARE_POW
+#endif
 
 // The equiangular rule's constants on the ray segment iv for the light centred at c: (tc, D, a, b)
 // = the ray parameter closest to c, the distance there (widened by a quarter of R^2, so that a ray
@@ -137,33 +142,104 @@ vec2 gauss_node(vec4 eq, int k, int N) {
     return vec2(eq.x + eq.y * tan(th), (eq.w - eq.z) * uw.y * eq.y / (ct * ct));
 }
 
-// The gauss rule's pieces of the lit segment: piece[j] = (A, B, h, mode); mode 0: Gauss-Legendre
-// in the equiangular angle theta about the light's centre (eq), A and B the theta ends; mode 1 (2):
-// t from A to B, in the
-// variable s of t = A + (B - A) (e^(s ln(1 + l)) - 1) / l (mirrored: from B), l = (B - A) / h,
-// which grades the nodes geometrically from the scale h at A (B) to B - A: a light switching on
-// over a length ~ h there (its in-scatter falls off like 1 / distance from the switch, then faster).
+// The gauss rule's pieces of the lit segment, in the equiangular angle theta about the light's
+// centre (eq): piece[j] = (A, B, lam, L), theta from A to B. L = 0: Gauss-Legendre in theta; else
+// in s with theta = A + (B - A) (e^(s L) - 1) / |lam| (lam > 0; lam < 0: from B), L = ln(1 + |lam|),
+// |lam| = (B - A) / h_theta, which grades the nodes geometrically from the scale h_theta at that end:
+// a light switching on over a length ~ h there (in theta: h dtheta/dt).
 struct GaussPieces {
     vec4 eq;         // equiangular_setup on the lit segment
     vec4 piece[4];
+    bool in_t[4];    // the piece's ends and variable are t, not theta
     int count[4];
     int pieces;
 };
 
-// A piece of the lit segment's footprint split (see gauss_setup).
-void add_piece(inout GaussPieces r, float A, float B, float h, float mode) {
-    r.piece[r.pieces] = vec4(A, B, h, mode);
+// Append the piece [tA, tB] of the lit segment, graded (mode 1: from tA, 2: from tB, 0: not) from
+// the scale h (in t) at that end.
+void add_piece(inout GaussPieces r, float tA, float tB, float h, int mode, bool in_t) {
+    float A = in_t ? tA : atan(tA - r.eq.x, r.eq.y), B = in_t ? tB : atan(tB - r.eq.x, r.eq.y);
+    float lam = 0.0, L = 0.0;
+    r.in_t[r.pieces] = in_t;
+    if (mode != 0) {
+        float u = (mode == 1 ? tA : tB) - r.eq.x;
+        float ht = in_t ? h : h * r.eq.y / (r.eq.y * r.eq.y + u * u);  // h in theta
+        lam = (B - A) / max(ht, 1e-3 * (B - A));  // at most 3 decades
+        if (lam > 0.1) L = log(1.0 + lam);
+        else lam = 0.0;
+        if (mode == 2) lam = -lam;
+    }
+    r.piece[r.pieces] = vec4(A, B, lam, L);
     r.pieces += 1;
 }
 
+// (t, weight) of piece j of r at sw = (s, weight) of a rule on [0, 1] in the piece's variable.
+vec2 gauss_piece_map(GaussPieces r, int j, vec2 sw) {
+    vec4 pc = r.piece[j];
+    float span = pc.y - pc.x, th, dth;
+    if (pc.w == 0.0) {
+        th = pc.x + span * sw.x;
+        dth = span * sw.y;
+    } else {
+        float lam = abs(pc.z), e = exp(sw.x * pc.w);
+        float u = span * (e - 1.0) / lam;
+        th = pc.z > 0.0 ? pc.x + u : pc.y - u;
+        dth = span * pc.w * e / lam * sw.y;
+    }
+    if (r.in_t[j]) return vec2(th, dth);
+    float ct = cos(th);
+    return vec2(r.eq.x + r.eq.y * tan(th), dth * r.eq.y / (ct * ct));
+}
+
+// Share N nodes among the pieces: one each, the rest in proportion to wt[j] (cumulative rounding).
+void gauss_share(inout GaussPieces r, float wt[4], int N) {
+    float total = 0.0;
+    for (int j = 0; j < 4; ++j) if (j < r.pieces) total += wt[j];
+    int extra = N - r.pieces, prev = 0;
+    float cum = 0.0;
+    for (int j = 0; j < 4; ++j) {
+        if (j >= r.pieces) break;
+        cum += wt[j];
+        int upto = j == r.pieces - 1 ? extra : min(int(float(extra) * cum / max(total, 1e-30) + 0.5), extra);
+        r.count[j] = 1 + upto - prev;
+        prev = upto;
+    }
+}
+
+// The pieces of [A, B] between two points of the cut list: split halfway when a cut is at both
+// ends, each half graded toward its cut (hA, hB: the scales; 0 = no cut there).
+void add_span(inout GaussPieces r, float A, float hA, float B, float hB, vec2 fp) {
+    if (B <= A) return;
+    if (hA > 0.0 && hB > 0.0) {
+        float m = 0.5 * (A + B);
+        add_piece(r, A, m, hA, 1, 0.5 * (A + m) > fp.x && 0.5 * (A + m) < fp.y);
+        add_piece(r, m, B, hB, 2, 0.5 * (m + B) > fp.x && 0.5 * (m + B) < fp.y);
+    } else {
+        float mid = 0.5 * (A + B);
+        add_piece(r, A, B, hA > 0.0 ? hA : hB, hA > 0.0 ? 1 : (hB > 0.0 ? 2 : 0), mid > fp.x && mid < fp.y);
+    }
+}
+
+// How many pieces add_span makes of the cut list (seg.x, cuts, seg.y); cuts = (t0, h0, t1, h1),
+// h = 1e30: no cut.
+int span_count(vec2 seg, vec4 cuts) {
+    bool h0 = cuts.y < 1e29, h1 = cuts.w < 1e29;
+    if (!h0) return 1;
+    float lo = h1 ? min(cuts.x, cuts.z) : cuts.x, hi = h1 ? max(cuts.x, cuts.z) : cuts.x;
+    return (lo > seg.x ? 1 : 0) + (h1 ? 2 : 0) + (hi < seg.y ? 1 : 0);
+}
+
 // Cut the lit segment seg of the light with vertices V[0..n-1] (relative to o, world space,
-// counter-clockwise about the plane's normal) and share N nodes among the pieces.
+// counter-clockwise about the plane's normal) where the ray's projection on the light's plane
+// enters and leaves the polygon at a height h < R (the light switches on or off over ~ h there),
+// and share N nodes equally among the pieces (airlight.glsl re-shares them by estimate). With
+// fewer nodes than pieces the less sharp cut (larger h) goes first.
 GaussPieces gauss_setup(vec3 o, vec3 d, vec2 seg, vec3 c, float radius, vec3 V[POLY_MAX], int n, vec4 plane,
                         bool two_sided, int N) {
     GaussPieces r;
     r.eq = equiangular_setup(o, d, seg, c, radius);
     r.pieces = 0;
-    for (int j = 0; j < 4; ++j) { r.piece[j] = vec4(0.0); r.count[j] = 0; }
+    for (int j = 0; j < 4; ++j) { r.piece[j] = vec4(0.0); r.in_t[j] = false; r.count[j] = 0; }
     // the footprint: where (t d - V_i) . m_i >= 0 for every edge's inward normal m_i (Cyrus-Beck)
     float t_in = -1e30, t_out = 1e30;
     for (int i = 0; i < POLY_MAX; ++i) {
@@ -174,61 +250,47 @@ GaussPieces gauss_setup(vec3 o, vec3 d, vec2 seg, vec3 c, float radius, vec3 V[P
         else if (dm < 0.0) t_out = min(t_out, qm / dm);
         else if (qm > 0.0) t_out = -1e30;  // parallel to this edge, outside it
     }
-    // a footprint cut only where the switch is sharp: the ray within the light's radius of its plane
     float dn = dot(plane.xyz, d), h0 = dot(plane.xyz, o) - plane.w;
-    float h_in = abs(h0 + t_in * dn), h_out = abs(h0 + t_out * dn);
-    bool cut_in = t_in > seg.x && t_in < seg.y && h_in < radius;
-    bool cut_out = t_out > seg.x && t_out < seg.y && h_out < radius && t_out > t_in;
-    int need = (cut_in ? 2 : 0) + (cut_out ? 2 : 0);
-    if (need > 0 && N >= need) {
-        // graded pieces on both sides of each cut: before | entry .. middle | middle .. exit | after
-        float A = seg.x;
-        if (cut_in) {
-            add_piece(r, A, t_in, h_in, 2.0);
-            float B = cut_out ? 0.5 * (t_in + t_out) : seg.y;
-            add_piece(r, t_in, B, h_in, 1.0);
-            A = B;
-        }
-        if (cut_out) {
-            add_piece(r, A, t_out, h_out, 2.0);
-            add_piece(r, t_out, seg.y, h_out, 1.0);
-        }
-        for (int j = 0; j < 4; ++j) if (j < r.pieces) r.count[j] = N / r.pieces + (j < N - (N / r.pieces) * r.pieces ? 1 : 0);
-        return r;
+    vec4 cuts = vec4(0.0, 1e30, 0.0, 1e30);
+    vec2 fp = vec2(1e30, -1e30);  // pieces ruled in t: from an entry cut to the exit (over the polygon)
+    if (t_in < t_out) {
+        float h_in = abs(h0 + t_in * dn), h_out = abs(h0 + t_out * dn);
+        if (t_in > seg.x && t_in < seg.y && h_in < radius) { cuts.xy = vec2(t_in, h_in); fp = vec2(t_in, t_out); }
+        if (t_out > seg.x && t_out < seg.y && h_out < radius) cuts.zw = vec2(t_out, h_out);
+        if (cuts.w < cuts.y) cuts = cuts.zwxy;  // the sharper first
     }
-    // else theta pieces: one, or two at a two-sided light's plane crossing (within 2 R of its
-    // centre: its cosine has a kink there), the nodes in proportion to their theta extent
     float tp = -h0 / dn;
-    if (two_sided && dn != 0.0 && tp > seg.x && tp < seg.y && length(o + tp * d - c) < 2.0 * radius && N >= 2) {
-        float thp = atan(tp - r.eq.x, r.eq.y);
-        int n0 = clamp(int(float(N) * (thp - r.eq.z) / (r.eq.w - r.eq.z) + 0.5), 1, N - 1);
-        add_piece(r, r.eq.z, thp, 0.0, 0.0);
-        add_piece(r, thp, r.eq.w, 0.0, 0.0);
-        r.count[0] = n0;
-        r.count[1] = N - n0;
-        return r;
+    if (span_count(seg, cuts) > N) cuts.zw = vec2(0.0, 1e30);  // too few nodes: the sharper cut only
+    if (span_count(seg, cuts) > N) cuts.xy = vec2(0.0, 1e30);
+    if (cuts.w < 1e29 && cuts.z < cuts.x) cuts = cuts.zwxy;  // in order along the ray
+    if (cuts.y < 1e29) {
+        if (cuts.w < 1e29) {
+            add_span(r, seg.x, 0.0, cuts.x, cuts.y, fp);
+            add_span(r, cuts.x, cuts.y, cuts.z, cuts.w, fp);
+            add_span(r, cuts.z, cuts.w, seg.y, 0.0, fp);
+        } else {
+            add_span(r, seg.x, 0.0, cuts.x, cuts.y, fp);
+            add_span(r, cuts.x, cuts.y, seg.y, 0.0, fp);
+        }
+    } else if (two_sided && dn != 0.0 && tp > seg.x && tp < seg.y && length(o + tp * d - c) < 2.0 * radius && N >= 2) {
+        // a two-sided light's cosine has a kink where the ray crosses its plane (within 2 R of its centre)
+        add_piece(r, seg.x, tp, 0.0, 0, false);
+        add_piece(r, tp, seg.y, 0.0, 0, false);
+    } else {
+        add_piece(r, seg.x, seg.y, 0.0, 0, false);
     }
-    add_piece(r, r.eq.z, r.eq.w, 0.0, 0.0);
-    r.count[0] = N;
+    float wt[4] = float[](1.0, 1.0, 1.0, 1.0);
+    gauss_share(r, wt, N);
     return r;
 }
 
 // Node k of the gauss rule with pieces r (gauss_setup): (t, weight).
 vec2 gauss_pieces_node(GaussPieces r, int k) {
-    if (r.pieces == 1) return gauss_node(vec4(r.eq.xy, r.piece[0].xy), k, r.count[0]);
     int j = 0, start = 0;
     for (int p = 0; p < 3; ++p) {
         if (p + 1 >= r.pieces || k < start + r.count[p]) break;
         start += r.count[p];
         j = p + 1;
     }
-    vec4 pc = r.piece[j];
-    if (pc.w == 0.0)  // theta: the equiangular substitution on [A, B]
-        return gauss_node(vec4(r.eq.xy, pc.xy), k - start, r.count[j]);
-    vec2 sw = gauss_unit(k - start, r.count[j]);
-    float len = pc.y - pc.x;
-    float lam = len / max(pc.z, 1e-6 * len), L = log(1.0 + lam);
-    float e = exp(sw.x * L);
-    float u = len * (e - 1.0) / lam;
-    return vec2(pc.w == 1.0 ? pc.x + u : pc.y - u, len * L * e / lam * sw.y);
+    return gauss_piece_map(r, j, gauss_unit(k - start, r.count[j]));
 }

@@ -127,34 +127,102 @@ def test_gauss_rule_resolves_a_light_switching_on_under_a_grazing_ray():
     assert all(g < e for g, e in zip(errs["gauss"], errs["equiangular"]))
 
 
-def well_conditioned(o, d, seg, radius, V, plane, margin=1e-3):
-    """The gauss rule's decisions are not within float32 rounding of flipping: where the ray's
-    projection enters and leaves the light, its height there against the radius, and those points
-    against the segment's ends (a flip changes the pieces, so nodes move by far more than rounding);
-    and a segment not tiny against the equiangular scale |tc| + D (t = tc + D tan(theta) cancels)."""
+def rim_case_scene(g):
+    """Two coplanar one-sided 1 x 1 lights facing down at y = 2 with a 0.1 gap between them."""
+    raw = {"camera": {"position": [0.0, 0.0, 3.0], "look_at": [0.0, 1.0, 0.0]},
+           "medium": {"sigma_s": 0.3, "sigma_a": 0.02, "g": g},
+           "lights": [{"rect": {"center": [s * 0.55, 2.0, 0.0], "size": [1.0, 1.0], "normal": [0.0, -1.0, 0.0]}}
+                      for s in (-1, 1)]}
+    return parse_scene(raw, "<gap>")
+
+
+RIM_CASES = [(kind, g, delta) for kind in ("gap", "under") for g in (0.0, 0.6) for delta in (1e-3, 1e-2, 1e-1)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind, g, delta", RIM_CASES)
+def test_gauss_rule_resolves_rays_past_a_light_rim(kind, g, delta):
+    """Rays past a light's rim, both lights' air-light against scipy's adaptive quadrature of the
+    exact in-scatter (ltsd.reference.deterministic.inscatter): "gap", a ray from below up through
+    the gap, crossing the lights' plane delta from the left light's inner edge (the lit segment
+    ends there, next to that light's edge); "under", a ray parallel to the plane, delta below it,
+    passing under both lights and the gap (the in-scatter switches on and off over ~ delta under
+    each of the four edges). delta: 1e-3 .. 1e-1 of the lights' size. Measured over these cases,
+    gauss N = 8 / 16 / 32 at most 2.3e-2 / 9.3e-4 / 1.4e-4 (equiangular 2.7e-1 / 9.3e-2 /
+    2.3e-2); the bounds leave some margin, and gauss must beat equiangular at N = 16 and 32."""
+    from ltsd.reference.deterministic import Orders, inscatter
+
+    scene = rim_case_scene(g)
+    sig = scene.medium.sigma_t[0]
+    if kind == "gap":
+        o, p = np.array([0.3, 0.6, 1.8]), np.array([-0.05 + delta, 2.0, -0.2])
+        d = (p - o) / np.linalg.norm(p - o)
+        iv, breaks = (0.0, np.linalg.norm(p - o) + 3.0), [np.linalg.norm(p - o)]
+    else:
+        o, d = np.array([-2.5, 2.0 - delta, 0.1]), np.array([1.0, 0.0, 0.0])
+        iv, breaks = (0.0, 5.0), [1.45, 2.45, 2.55, 3.55]  # where it passes under the four edges
+    got, ref = {}, 0.0
+    for light in scene.lights:
+        def f(t, light=light):
+            return float(inscatter(scene, light, (o + t * d)[None], d, Orders())[0][0, 0]) * np.exp(-sig * t)
+        ref += quad(f, *iv, epsabs=0, epsrel=1e-9, limit=500, points=breaks)[0]
+        for rule in ("equiangular", "gauss"):
+            for N in (8, 16, 32):
+                got[rule, N] = got.get((rule, N), 0.0) + sum(w * f(t) for t, w in quadrature_nodes(o, d, iv, light, N, rule, f))
+    err = {k: abs(v / ref - 1) for k, v in got.items()}
+    print(f"\n{kind} g={g} delta={delta}: " + "  ".join(
+        f"{rule} " + " / ".join(f"{err[rule, N]:.1e}" for N in (8, 16, 32)) for rule in ("equiangular", "gauss")))
+    assert err["gauss", 8] < 3e-2 and err["gauss", 16] < 2.5e-3 and err["gauss", 32] < 2e-4
+    assert err["gauss", 16] < err["equiangular", 16] and err["gauss", 32] < err["equiangular", 32]
+
+
+def piece_structure(o, d, seg, c, radius, V, plane, two, N):
+    """The gauss rule's decisions on these inputs: the pieces' count, variables, gradings and node
+    counts, and their ends (rounded to 1e-3 of the segment)."""
+    r = nr.gauss_setup(o, d, seg, c, radius, V - o, plane, two, N)
     L = seg[1] - seg[0]
-    tc, D = nr.equiangular_setup(o, d, seg, V.mean(0), radius)[:2]
+    return (tuple(r["count"]), tuple(r["in_t"]), tuple((np.sign(p[2]), p[3] == 0.0) for p in r["piece"]),
+            tuple(np.round(np.array([p[:2] for p in r["piece"]]).ravel() / (L if r["in_t"][0] else 1.0), 3)))
+
+
+def well_conditioned(o, d, seg, c, radius, V, plane, two, N, rng, trials=4, eps=3e-5):
+    """The gauss rule's decisions are not within float32 rounding of flipping (a flip changes the
+    pieces, so nodes move by far more than rounding): the same decisions when the inputs move by
+    eps relative; and a segment not tiny against the equiangular scale |tc| + D (t = tc + D
+    tan(theta) cancels)."""
+    L = seg[1] - seg[0]
+    tc, D = nr.equiangular_setup(o, d, seg, c, radius)[:2]
     if L < 1e-2 * (abs(tc) + D):
         return False
-    for i in range(len(V)):
-        m = np.cross(plane[:3], V[(i + 1) % len(V)] - V[i])
-        dm = d @ m
-        if abs(dm) < margin * np.linalg.norm(m):
-            return False
-        t = ((V[i] - o) @ m) / dm
-        h = abs(plane[:3] @ (o + t * d) - plane[3])
-        if abs(h - radius) < margin * radius or min(abs(t - seg[0]), abs(t - seg[1])) < margin * L:
+    base = piece_structure(o, d, seg, c, radius, V, plane, two, N)
+    scale = 1.0 + np.abs(o).max() + np.abs(V).max()
+    for _ in range(trials):
+        jig = lambda x: x + eps * scale * rng.uniform(-1, 1, np.shape(x))  # noqa: E731
+        dd = jig(d)
+        if piece_structure(jig(o), dd / np.linalg.norm(dd), seg, c, radius, jig(V), plane, two, N)[:3] != base[:3]:
             return False
     return True
 
 
+def random_polygon(rng, c, nl, k):
+    """A convex polygon of k vertices about c in the plane of unit normal nl, counter-clockwise
+    about nl: a regular k-gon stretched by (a, b)."""
+    u = np.cross(nl, rng.normal(size=3))
+    u /= np.linalg.norm(u)
+    v = np.cross(nl, u)
+    a, b = rng.uniform(0.2, 2, 2)
+    ang = rng.uniform(0, 2 * np.pi) + 2 * np.pi * np.arange(k) / k
+    return np.array([c + a * np.cos(t) * u + b * np.sin(t) * v for t in ang])
+
+
 def test_gauss_rule_glsl_matches_its_twin(ctx):
     """gauss_setup / gauss_pieces_node (node_rules.glsl) against ltsd.maths.node_rules on random
-    rays and rectangles: one-sided and two-sided, rays near and far from the light's plane."""
+    rays and convex lights of 3 to 8 vertices: one-sided and two-sided, rays far from the light,
+    grazing its plane, and passing close to a vertex."""
     from ltsd.gpu.compute import run_kernel
 
     rng = np.random.default_rng(3)
-    rows, ref = [], []
+    rows, ref, kinds = [], [], set()
     while len(ref) < 4000:
         o = rng.normal(size=3) * 3
         d = rng.normal(size=3)
@@ -162,48 +230,82 @@ def test_gauss_rule_glsl_matches_its_twin(ctx):
         c = rng.normal(size=3) * 2
         nl = rng.normal(size=3)
         nl /= np.linalg.norm(nl)
-        if rng.random() < 0.5:  # a ray grazing the light's plane
+        kind = rng.integers(3)
+        if kind == 1:  # a ray grazing the light's plane
             o = o - ((o - c) @ nl) * nl + rng.uniform(-0.3, 0.3) * nl
             d = d - (d @ nl) * nl * rng.uniform(0.8, 1.0)
             d /= np.linalg.norm(d)
-        u = np.cross(nl, rng.normal(size=3))
-        u /= np.linalg.norm(u)
-        v = np.cross(nl, u)
-        a, b = rng.uniform(0.2, 2, 2)
-        V = np.array([c - a * u - b * v, c + a * u - b * v, c + a * u + b * v, c - a * u + b * v])
+        nv = int(rng.integers(3, 9))
+        V = random_polygon(rng, c, nl, nv)
+        if kind == 2:  # a ray passing a vertex at a distance of 1e-3 .. 1e-1 of the light's size
+            off = np.cross(d, rng.normal(size=3))
+            o = V[0] - 4.0 * d + 10 ** rng.uniform(-3, -1) * np.linalg.norm(V - c, axis=1).max() * off / np.linalg.norm(off)
         plane = np.r_[nl, nl @ V[0]]
         two = bool(rng.integers(2))
         radius = np.linalg.norm(V - c, axis=1).max()
         N = int(rng.choice([1, 3, 4, 8, 16, 32, 40]))
         seg = nr.lit_segment(o, d, np.array([0.0, rng.uniform(1, 20)]), plane, two)
-        if seg[1] <= seg[0]:
+        if seg[1] <= seg[0] or not well_conditioned(o, d, seg, c, radius, V, plane, two, N, rng):
             continue
         r = nr.gauss_setup(o, d, seg, c, radius, V - o, plane, two, N)
-        if not well_conditioned(o, d, seg, radius, V, plane):
-            continue
+        kinds.add((len(r["piece"]), any(p[3] != 0.0 for p in r["piece"])))
+        Vp = np.vstack([V, np.repeat(V[-1:], 8 - nv, 0)])  # padded as the pass pads (degenerate edges)
         for k in range(N):
-            rows.append(np.r_[o, d, seg, c, radius, (V - o).ravel(), plane, float(two), N, k])
+            rows.append(np.r_[o, d, seg, c, radius, (Vp - o).ravel(), plane, float(two), N, k, nv])
             ref.append(nr.gauss_pieces_node(r, k))
     body = """
     void kernel(uint i) {
         vec3 o = vec3(IN(x, i, 0), IN(x, i, 1), IN(x, i, 2)), d = vec3(IN(x, i, 3), IN(x, i, 4), IN(x, i, 5));
         vec3 V[POLY_MAX];
-        for (int k = 0; k < POLY_MAX; ++k) V[k] = k < 4 ? vec3(IN(x, i, 12 + 3 * k), IN(x, i, 13 + 3 * k), IN(x, i, 14 + 3 * k)) : vec3(0.0);
+        for (int k = 0; k < POLY_MAX; ++k) V[k] = k < 8 ? vec3(IN(x, i, 12 + 3 * k), IN(x, i, 13 + 3 * k), IN(x, i, 14 + 3 * k)) : vec3(0.0);
         GaussPieces r = gauss_setup(o, d, vec2(IN(x, i, 6), IN(x, i, 7)), vec3(IN(x, i, 8), IN(x, i, 9), IN(x, i, 10)),
-                                    IN(x, i, 11), V, 4, vec4(IN(x, i, 24), IN(x, i, 25), IN(x, i, 26), IN(x, i, 27)),
-                                    IN(x, i, 28) > 0.5, int(IN(x, i, 29)));
-        vec2 tw = gauss_pieces_node(r, int(IN(x, i, 30)));
+                                    IN(x, i, 11), V, int(IN(x, i, 43)), vec4(IN(x, i, 36), IN(x, i, 37), IN(x, i, 38), IN(x, i, 39)),
+                                    IN(x, i, 40) > 0.5, int(IN(x, i, 41)));
+        vec2 tw = gauss_pieces_node(r, int(IN(x, i, 42)));
         OUT(y, i, 0) = tw.x;
         OUT(y, i, 1) = tw.y;
     }"""
     X = np.array(rows, np.float32)
-    got = run_kernel(ctx, body, {"x": X}, {"y": 2}, includes=["node_rules.glsl"], defines={"POLY_MAX": 5})["y"]
+    got = run_kernel(ctx, body, {"x": X}, {"y": 2}, includes=["node_rules.glsl"], defines={"POLY_MAX": 9})["y"]
     ref = np.array(ref)
     # float32: t and weights to 1e-4 of the segment's length (rounding of o, d and the vertices)
     scale = X[:, 7:8] - X[:, 6:7]
     bad = np.abs(got - ref) > 1e-4 * scale + 1e-4 * np.abs(ref)
-    print(f"\n{len(ref)} nodes; max |difference| / segment length {np.max(np.abs(got - ref) / scale):.2e}")
+    print(f"\n{len(ref)} nodes; piece layouts (pieces, graded) {sorted(kinds)}; "
+          f"max |difference| / segment length {np.max(np.abs(got - ref) / scale):.2e}")
+    assert {1, 2, 4} <= {k for k, _ in kinds} and any(g for _, g in kinds)  # every layout was exercised
     assert not bad.any(), X[bad.any(1)][:3]
+
+
+def test_gauss_share_glsl_matches_its_twin(ctx):
+    """gauss_share (node_rules.glsl): one node per piece and the rest by the weights, as its twin."""
+    from ltsd.gpu.compute import run_kernel
+
+    rng = np.random.default_rng(5)
+    rows, ref = [], []
+    for _ in range(2000):
+        P, N = int(rng.integers(1, 5)), int(rng.integers(4, 41))
+        w = (rng.uniform(0, 1, 4) ** 3 * (rng.random(4) < 0.9)).astype(np.float32).astype(np.float64)
+        q = (N - P) * np.cumsum(w[:P]) / max(w[:P].sum(), 1e-30) + 0.5
+        if np.any(np.abs(q - np.round(q)) < 1e-4):  # a float32 rounding away from another count
+            continue
+        r = {"piece": [None] * P}
+        nr.gauss_share(r, list(w), N)
+        assert sum(r["count"]) == N and min(r["count"]) >= 1
+        rows.append(np.r_[P, N, w])
+        ref.append(r["count"] + [0] * (4 - P))
+    body = """
+    void kernel(uint i) {
+        GaussPieces r;
+        r.pieces = int(IN(x, i, 0));
+        float wt[4] = float[](IN(x, i, 2), IN(x, i, 3), IN(x, i, 4), IN(x, i, 5));
+        for (int j = 0; j < 4; ++j) r.count[j] = 0;
+        gauss_share(r, wt, int(IN(x, i, 1)));
+        for (int j = 0; j < 4; ++j) OUT(y, i, j) = float(r.count[j]);
+    }"""
+    got = run_kernel(ctx, body, {"x": np.array(rows, np.float32)}, {"y": 4}, includes=["node_rules.glsl"],
+                     defines={"POLY_MAX": 5})["y"]
+    assert np.array_equal(got, np.array(ref, np.float32))
 
 
 def test_mis_weights_integrate_a_constant():
@@ -264,3 +366,23 @@ def test_fan_rule_matches_brute_force_average(case):
     tol = {"grazing": 0.02}.get(case, 0.005)
     assert abs(fan / ref - 1) < tol
     assert abs(fan - ref) <= abs(centroid - ref) + 1e-4  # and no worse than the paper's rule
+
+
+def glsl_default(name: str, macro: str) -> float:
+    """The value of `#define MACRO value` under `#ifndef MACRO` in glsl/NAME."""
+    import re
+
+    from ltsd.gpu.shaders import read_glsl
+
+    m = re.search(rf"#ifndef {macro}\s*\n#define {macro}\s+([-+.\w]+)", read_glsl(name))
+    assert m, f"{name} has no #ifndef default for {macro}"
+    return float(m.group(1))
+
+
+def test_glsl_defaults_equal_pythons():
+    """The shader's #ifndef defaults are the Python defaults (a shader built without the
+    renderer's defines, as export-tables or an engine would, computes what `ltsd render` does)."""
+    from ltsd.scene.limits import ACCURACY_DEFAULTS, NODES
+
+    assert glsl_default("airlight.glsl", "LTSD_NODES") == NODES.index(ACCURACY_DEFAULTS["nodes"])
+    assert glsl_default("node_rules.glsl", "GAUSS_SHARE_POW") == nr.GAUSS_SHARE_POW

@@ -9,29 +9,16 @@ import numpy as np
 from ltsd.maths import node_rules as nr
 from ltsd.maths import raycast as rc
 from ltsd.maths.ltsd import ltsd_integral
-from ltsd.maths.polygon import local_frame, vector_form_factor
+from ltsd.maths.polygon import local_frame, polygon_closest_point, vector_form_factor
 from ltsd.maths.tables import load_ltsd
 from ltsd.scene import Scene, accuracy_options, uses_peak_table
 from ltsd.scene.pack import camera_ray
 
 
 def light_closest_point(light, x) -> np.ndarray:
-    """The point of the light's polygon closest to x (light_transmittance.glsl's twin)."""
+    """The point of the light's polygon closest to x, in world space (light_transmittance.glsl)."""
     V, nl = light.vertices, light.normal
-    foot = x + (np.dot(nl, V[0]) - np.dot(nl, x)) * nl
-    inside, best, q = True, np.inf, foot
-    k = len(V)
-    for i in range(k):
-        a, b = V[i], V[(i + 1) % k]
-        e = b - a
-        if np.dot(np.cross(e, foot - a), nl) < 0.0:
-            inside = False
-        u = np.clip(np.dot(foot - a, e) / max(np.dot(e, e), 1e-30), 0.0, 1.0)
-        p = a + u * e
-        dist = np.dot(p - foot, p - foot)
-        if dist < best:
-            best, q = dist, p
-    return foot if inside else q
+    return x + polygon_closest_point(V - x, len(V), nl, float(np.dot(nl, V[0] - x)))
 
 
 def triangle_solid_angle(a, b, c, la, lb, lc) -> float:
@@ -162,10 +149,11 @@ def light_transmittance_T(scene: Scene, light, x, direction=None, g: float = 0.0
     return rc.transmittance(scene, x, light.centroid)
 
 
-def quadrature_nodes(o, d, iv, light, N: int, nodes: str) -> list[tuple[float, float]]:
+def quadrature_nodes(o, d, iv, light, N: int, nodes: str, in_scatter=None) -> list[tuple[float, float]]:
     """[(t, weight)] of the air-light quadrature for `light` on the ray segment iv, as
     airlight.glsl: the paper's N-interval trapezoid (N + 1 nodes, shared by all lights), or N
-    nodes of one of node_rules.glsl's rules for this light."""
+    nodes of one of node_rules.glsl's rules for this light. in_scatter(t): the light's in-scatter
+    without T(A), by which the gauss rule shares its nodes among its pieces."""
     if nodes == "uniform":
         dt = (iv[1] - iv[0]) / N
         return [(iv[0] + s * dt, (0.5 if s in (0, N) else 1.0) * dt) for s in range(N + 1)]
@@ -181,6 +169,12 @@ def quadrature_nodes(o, d, iv, light, N: int, nodes: str) -> list[tuple[float, f
     if seg[1] <= seg[0]:
         return []
     r = nr.gauss_setup(o, d, seg, c, radius, light.vertices - o, plane, light.two_sided, N)
+    if len(r["piece"]) > 1 and in_scatter is not None:
+        wt = []
+        for j in range(len(r["piece"])):
+            t, w = nr.gauss_piece_map(r, j, 0.5, 1.0)
+            wt.append(max(w * in_scatter(t), 0.0) ** nr.GAUSS_SHARE_POW)
+        nr.gauss_share(r, wt, N)
     return [nr.gauss_pieces_node(r, k) for k in range(N)]
 
 
@@ -208,12 +202,15 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=Non
     total = np.zeros(3)
     for light in scene.lights:
         s_sum = np.zeros(3)
-        for t, w in quadrature_nodes(o, d, iv, light, N, nodes):
+        def in_scatter(t, light=light):  # T(0,t) integral_A p, without T(A)
+            x = o + t * d
+            return integral((light.vertices - x) @ F.T) * rc.transmittance_ray(scene, iv, t) if rc.light_reaches(light, x) else np.zeros(3)
+
+        for t, w in quadrature_nodes(o, d, iv, light, N, nodes, lambda t: float(np.sum(in_scatter(t)))):
             x = o + t * d
             if not rc.light_reaches(light, x):
                 continue
-            f = integral((light.vertices - x) @ F.T)
-            s_sum += w * f * rc.transmittance_ray(scene, iv, t) * light_transmittance_T(scene, light, x, d, gc, rule=light_T)
+            s_sum += w * in_scatter(t) * light_transmittance_T(scene, light, x, d, gc, rule=light_T)
         total += light.radiance * s_sum
     return scene.medium.sigma_s * total
 

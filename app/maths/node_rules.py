@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+
 PHASE_G_MIN = 0.3
 
 
@@ -84,11 +85,69 @@ def gauss_node(eq, k, N):
     return tc + D * np.tan(th), (b - a) * w * D / np.cos(th) ** 2
 
 
+# the gauss rule's constants (node_rules.glsl's #ifndef defaults, checked equal by a test)
+GAUSS_SHARE_POW = 0.5   # pieces share the nodes in proportion to (estimated integral)^GAUSS_SHARE_POW
+
+
+def add_piece(r, tA, tB, h, mode, in_t):
+    """Append the piece [tA, tB] (in t if in_t, else in theta), graded from the scale h (in t) at
+    tA (mode 1) or tB (mode 2), or not (0): (A, B, lam, L) as in node_rules.glsl."""
+    tc, D = r["eq"][0], r["eq"][1]
+    A, B = (tA, tB) if in_t else (np.arctan2(tA - tc, D), np.arctan2(tB - tc, D))
+    lam = L = 0.0
+    if mode:
+        u = (tA if mode == 1 else tB) - tc
+        ht = h if in_t else h * D / (D * D + u * u)
+        lam = (B - A) / max(ht, 1e-3 * (B - A))  # at most 3 decades
+        if lam > 0.1:
+            L = np.log(1.0 + lam)
+        else:
+            lam = 0.0
+        if mode == 2:
+            lam = -lam
+    r["piece"].append((A, B, lam, L))
+    r["in_t"].append(bool(in_t))
+
+
+def gauss_share(r, wt, N):
+    """One node per piece, the other N - pieces in proportion to wt (cumulative rounding)."""
+    P = len(r["piece"])
+    extra, total, cum, prev, counts = N - P, float(sum(wt[:P])), 0.0, 0, []
+    for j in range(P):
+        cum += wt[j]
+        upto = extra if j == P - 1 else min(int(extra * cum / max(total, 1e-30) + 0.5), extra)
+        counts.append(1 + upto - prev)
+        prev = upto
+    r["count"] = counts
+
+
+def add_span(r, A, hA, B, hB, fp):
+    """add_span of node_rules.glsl: the pieces of [A, B] between two points of the cut list."""
+    if B <= A:
+        return
+    inside = lambda t: fp[0] < t < fp[1]  # noqa: E731
+    if hA > 0.0 and hB > 0.0:
+        m = 0.5 * (A + B)
+        add_piece(r, A, m, hA, 1, inside(0.5 * (A + m)))
+        add_piece(r, m, B, hB, 2, inside(0.5 * (m + B)))
+    else:
+        add_piece(r, A, B, hA if hA > 0.0 else hB, 1 if hA > 0.0 else (2 if hB > 0.0 else 0), inside(0.5 * (A + B)))
+
+
+def span_count(seg, cuts):
+    """How many pieces add_span makes of the cut list."""
+    h0, h1 = cuts[1] < 1e29, cuts[3] < 1e29
+    if not h0:
+        return 1
+    lo, hi = (min(cuts[0], cuts[2]), max(cuts[0], cuts[2])) if h1 else (cuts[0], cuts[0])
+    return (lo > seg[0]) + 2 * h1 + (hi < seg[1])
+
+
 def gauss_setup(o, d, seg, c, radius, V, plane, two_sided, N):
-    """The gauss rule's pieces (GaussPieces in the GLSL): {'eq', 'piece': [(A, B, h, mode)],
-    'count'}; mode 0: A, B are theta ends, else t ends. V: the light's vertices relative to o (world space, counter-clockwise about the
-    plane's normal)."""
-    eq = equiangular_setup(o, d, seg, c, radius)
+    """The gauss rule's pieces (GaussPieces in the GLSL): {'eq', 'piece': [(A, B, lam, L)], 'in_t',
+    'count'}; see node_rules.glsl for the cuts. V: the light's vertices relative to o (world
+    space, counter-clockwise about the plane's normal)."""
+    r = {"eq": equiangular_setup(o, d, seg, c, radius), "piece": [], "in_t": [], "count": []}
     t_in, t_out = -1e30, 1e30
     n = len(V)
     for i in range(n):
@@ -101,26 +160,53 @@ def gauss_setup(o, d, seg, c, radius, V, plane, two_sided, N):
         elif qm > 0.0:
             t_out = -1e30
     dn, h0 = float(np.dot(plane[:3], d)), float(np.dot(plane[:3], o)) - plane[3]
-    h_in, h_out = abs(h0 + t_in * dn), abs(h0 + t_out * dn)
-    cut_in = seg[0] < t_in < seg[1] and h_in < radius
-    cut_out = seg[0] < t_out < seg[1] and h_out < radius and t_out > t_in
-    need = 2 * cut_in + 2 * cut_out
-    if need and N >= need:  # graded pieces on both sides of each cut
-        pieces, A = [], seg[0]
-        if cut_in:
-            B = 0.5 * (t_in + t_out) if cut_out else seg[1]
-            pieces += [(A, t_in, h_in, 2), (t_in, B, h_in, 1)]
-            A = B
-        if cut_out:
-            pieces += [(A, t_out, h_out, 2), (t_out, seg[1], h_out, 1)]
-        k = len(pieces)
-        return {"eq": eq, "piece": pieces, "count": [N // k + (j < N % k) for j in range(k)]}
+    cuts, fp = [0.0, 1e30, 0.0, 1e30], (1e30, -1e30)
+    if t_in < t_out:
+        h_in, h_out = abs(h0 + t_in * dn), abs(h0 + t_out * dn)
+        if seg[0] < t_in < seg[1] and h_in < radius:
+            cuts[0:2], fp = [t_in, h_in], (t_in, t_out)
+        if seg[0] < t_out < seg[1] and h_out < radius:
+            cuts[2:4] = [t_out, h_out]
+        if cuts[3] < cuts[1]:
+            cuts[:] = cuts[2:4] + cuts[0:2]
     tp = -h0 / dn if dn != 0.0 else np.inf
-    if two_sided and seg[0] < tp < seg[1] and np.linalg.norm(o + tp * d - c) < 2.0 * radius and N >= 2:
-        thp = np.arctan2(tp - eq[0], eq[1])
-        n0 = int(np.clip(int(N * (thp - eq[2]) / (eq[3] - eq[2]) + 0.5), 1, N - 1))
-        return {"eq": eq, "piece": [(eq[2], thp, 0.0, 0), (thp, eq[3], 0.0, 0)], "count": [n0, N - n0]}
-    return {"eq": eq, "piece": [(eq[2], eq[3], 0.0, 0)], "count": [N]}
+    if span_count(seg, cuts) > N:
+        cuts[2:4] = [0.0, 1e30]
+    if span_count(seg, cuts) > N:
+        cuts[0:2] = [0.0, 1e30]
+    if cuts[3] < 1e29 and cuts[2] < cuts[0]:
+        cuts[:] = cuts[2:4] + cuts[0:2]
+    if cuts[1] < 1e29:
+        if cuts[3] < 1e29:
+            add_span(r, seg[0], 0.0, cuts[0], cuts[1], fp)
+            add_span(r, cuts[0], cuts[1], cuts[2], cuts[3], fp)
+            add_span(r, cuts[2], cuts[3], seg[1], 0.0, fp)
+        else:
+            add_span(r, seg[0], 0.0, cuts[0], cuts[1], fp)
+            add_span(r, cuts[0], cuts[1], seg[1], 0.0, fp)
+    elif two_sided and seg[0] < tp < seg[1] and np.linalg.norm(o + tp * d - c) < 2.0 * radius and N >= 2:
+        add_piece(r, seg[0], tp, 0.0, 0, False)
+        add_piece(r, tp, seg[1], 0.0, 0, False)
+    else:
+        add_piece(r, seg[0], seg[1], 0.0, 0, False)
+    gauss_share(r, [1.0] * 4, N)
+    return r
+
+
+def gauss_piece_map(r, j, s, w):
+    """(t, weight) of piece j of r at (s, w), a node of a rule on [0, 1] in the piece's variable."""
+    A, B, lam, L = r["piece"][j]
+    span = B - A
+    if L == 0.0:
+        th, dth = A + span * s, span * w
+    else:
+        e = np.exp(s * L)
+        u = span * (e - 1.0) / abs(lam)
+        th, dth = (A + u if lam > 0 else B - u), span * L * e / abs(lam) * w
+    if r["in_t"][j]:
+        return th, dth
+    tc, D = r["eq"][:2]
+    return tc + D * np.tan(th), dth * D / np.cos(th) ** 2
 
 
 def gauss_pieces_node(r, k):
@@ -130,14 +216,4 @@ def gauss_pieces_node(r, k):
         if k < start + n or j == len(r["count"]) - 1:
             break
         start += n
-    A, B, h, mode = r["piece"][j]
-    tc, D = r["eq"][:2]
-    if mode == 0:  # A, B: theta ends
-        return gauss_node((tc, D, A, B), k - start, n)
-    s, w = gauss_unit(k - start, n)
-    length = B - A
-    lam = length / max(h, 1e-6 * length)
-    L = np.log1p(lam)
-    e = np.exp(s * L)
-    u = length * (e - 1.0) / lam
-    return (A + u if mode == 1 else B - u), length * L * e / lam * w
+    return gauss_piece_map(r, j, *gauss_unit(k - start, n))

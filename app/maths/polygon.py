@@ -65,6 +65,24 @@ def clip_to_upper(P) -> np.ndarray:
     return Q if len(Q) >= 3 else np.zeros((0, 3))
 
 
+def polygon_closest_point(P, n, nhat, h) -> np.ndarray:
+    """The point of the convex polygon P[:n] closest to the origin: the foot h nhat of the
+    perpendicular if it falls inside, else the closest point of the closest edge (nhat: unit
+    normal by the right-hand rule, h = dot(nhat, P[0]))."""
+    foot = h * np.asarray(nhat, np.float64)
+    inside, best, q = True, np.inf, foot
+    for i in range(n):
+        a = P[i]
+        e = P[(i + 1) % n] - a
+        if np.dot(np.cross(e, foot - a), nhat) < 0.0:
+            inside = False
+        p = a + np.clip(np.dot(foot - a, e) / max(np.dot(e, e), 1e-30), 0.0, 1.0) * e
+        dist = np.dot(p - foot, p - foot)
+        if dist < best:
+            best, q = dist, p
+    return foot if inside else q
+
+
 def mirror_z(P) -> np.ndarray:
     """Mirror through the horizon plane (z -> -z) and reverse the winding to keep orientation."""
     P = _as_poly(P) * np.array([1.0, 1.0, -1.0])
