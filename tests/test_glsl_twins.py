@@ -207,3 +207,34 @@ def test_local_frame(ctx):
     d = np.abs(r["y"] - ref).max()
     print(f"\nto_local: max abs diff {d:.1e} (|v| ~ 1)")
     assert d < 1e-4 and np.all(np.isfinite(r["y"]))
+
+
+def test_polygon_closest_point(ctx, polys):
+    """polygon_closest_point (polygon.glsl) against its twin on the polygon family (non-degenerate
+    ones: the normal and plane distance come from the float64 polygon, as the pass passes them).
+    Where the foot is within rounding of an edge, float32 may take the other side of the inside
+    test (a jump of that rounding's size): 99.9 % within 1e-5 of the vertex distance (measured
+    max 2.4e-4)."""
+    packed, P, well = polys
+    rows, ref, keep = [], [], []
+    for i, p in enumerate(P):
+        N = pg.polygon_normal(p)
+        nn = np.linalg.norm(N)
+        if nn == 0 or not well[i]:
+            continue
+        nh = N / nn
+        keep.append(i)
+        rows.append(np.r_[nh, np.dot(nh, p[0])])
+        ref.append(pg.polygon_closest_point(p, len(p), nh, float(np.dot(nh, p[0]))))
+    body = GLSL_READ_POLY + """
+    void kernel(uint i) {
+        vec3 P[POLY_MAX]; int n = read_poly(i, P);
+        vec3 q = polygon_closest_point(P, n, vec3(IN(nh, i, 0), IN(nh, i, 1), IN(nh, i, 2)), IN(nh, i, 3));
+        OUT(q, i, 0) = q.x; OUT(q, i, 1) = q.y; OUT(q, i, 2) = q.z;
+    }"""
+    r = run_kernel(ctx, body, {"poly": packed[keep], "nh": np.array(rows, np.float32)}, {"q": 3}, includes=["polygon.glsl"])
+    ref = np.array(ref)
+    scale = np.array([np.linalg.norm(P[i], axis=1).max() for i in keep])
+    d = np.linalg.norm(r["q"] - ref, axis=1) / scale
+    print(f"\npolygon_closest_point: {len(keep)} polygons, max |difference| / vertex distance {d.max():.1e}")
+    assert np.percentile(d, 99.9) < 1e-5 and d.max() < 1e-3

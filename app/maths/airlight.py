@@ -204,7 +204,9 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=Non
         s_sum = np.zeros(3)
         def in_scatter(t, light=light):  # T(0,t) integral_A p, without T(A)
             x = o + t * d
-            return integral((light.vertices - x) @ F.T) * rc.transmittance_ray(scene, iv, t) if rc.light_reaches(light, x) else np.zeros(3)
+            if not rc.light_reaches(light, x):
+                return np.zeros(3)
+            return integral((light.vertices - x) @ F.T) * rc.transmittance_ray(scene, iv, t)
 
         for t, w in quadrature_nodes(o, d, iv, light, N, nodes, lambda t: float(np.sum(in_scatter(t)))):
             x = o + t * d
