@@ -134,14 +134,6 @@ vec2 gauss_unit(int k, int N) {
     return vec2((float(j) + 0.5 + 0.5 * GAUSS_X[off + i]) / float(P), 0.5 * GAUSS_W[off + i] / float(P));
 }
 
-// Node k of N of Gauss-Legendre in theta with equiangular constants eq: (t, weight).
-vec2 gauss_node(vec4 eq, int k, int N) {
-    vec2 uw = gauss_unit(k, N);
-    float th = eq.z + (eq.w - eq.z) * uw.x;
-    float ct = cos(th);
-    return vec2(eq.x + eq.y * tan(th), (eq.w - eq.z) * uw.y * eq.y / (ct * ct));
-}
-
 // The gauss rule's pieces of the lit segment, in the equiangular angle theta about the light's
 // centre (eq): piece[j] = (A, B, lam, L), theta from A to B. L = 0: Gauss-Legendre in theta; else
 // in s with theta = A + (B - A) (e^(s L) - 1) / |lam| (lam > 0; lam < 0: from B), L = ln(1 + |lam|),

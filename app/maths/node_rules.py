@@ -7,9 +7,6 @@ from __future__ import annotations
 import numpy as np
 
 
-PHASE_G_MIN = 0.3
-
-
 def equiangular_setup(o, d, iv, c, radius):
     """(tc, D, a, b): the ray parameter closest to c, the distance there (widened by R^2 / 4) and
     the angles subtended at c by the segment's ends."""
@@ -75,14 +72,6 @@ def gauss_unit(k, N):
         j += extra
     off = q * (q - 1) // 2
     return (j + 0.5 + 0.5 * GAUSS_X[off + i]) / P, 0.5 * GAUSS_W[off + i] / P
-
-
-def gauss_node(eq, k, N):
-    """(t, weight) of node k of N of Gauss-Legendre in theta with equiangular constants eq."""
-    tc, D, a, b = eq
-    u, w = gauss_unit(k, N)
-    th = a + (b - a) * u
-    return tc + D * np.tan(th), (b - a) * w * D / np.cos(th) ** 2
 
 
 # the gauss rule's constants (node_rules.glsl's #ifndef defaults, checked equal by a test)
