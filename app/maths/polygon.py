@@ -65,6 +65,19 @@ def clip_to_upper(P) -> np.ndarray:
     return Q if len(Q) >= 3 else np.zeros((0, 3))
 
 
+def horizon_point(a, b) -> np.ndarray:
+    """Where the edge (a, b) meets the horizon z = 0, for a and b on different sides (z >= 0
+    counts as upper, as in clip_to_upper): a or b itself when it lies on the horizon."""
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    if a[2] == 0.0:
+        return a.copy()
+    if b[2] == 0.0:
+        return b.copy()
+    q = a + (a[2] / (a[2] - b[2])) * (b - a)
+    q[2] = 0.0
+    return q
+
+
 def polygon_closest_point(P, n, nhat, h) -> np.ndarray:
     """The point of the convex polygon P[:n] closest to the origin: the foot h nhat of the
     perpendicular if it falls inside, else the closest point of the closest edge (nhat: unit

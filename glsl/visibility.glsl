@@ -1,0 +1,361 @@
+// visibility.glsl — the part of a light that a point sees (SPEC §10), and the pass's closed forms
+// over it; numpy twin: app/maths/visibility.py (same names).
+//
+// Direction space, relative to the shading point x: an occluder is the convex cone of directions
+// from x that hit it, bounded by planes through x, one per silhouette edge (edges a[k] -> b[k],
+// oriented inward: dot(cross(a, b), v) >= 0 inside; a zero edge is unused). The visible part of a
+// light P is P minus the union of the cones; its boundary is a set of directed pieces: the parts
+// of P's edges outside every cone, and the parts of each occluder's edges inside P's cone and
+// outside the other cones, reversed (holes). Solid angle and form factors are sums over edges, so
+// they take the pieces as they are, any number of overlapping occluders included, and nothing is
+// clipped into a polygon: every loop has a compile-time trip count and compile-time indices
+// (SPEC §9). Pieces are split at the horizon z = 0; the horizon chords of the parts are one spoke
+// per crossing to a point R of the light's outline on the horizon (the chords lie on one great
+// circle, so chord(X, Y) = spoke(X, R) + spoke(R, Y)): no sorting of crossings.
+//
+// Boxes and spheres are not clipped at the shadowed light's plane: the scene check refuses one
+// that crosses a light's plane, and one wholly beyond it is dropped (scene_occluder). Polygons
+// (rectangles, other lights) are clipped to x's side of it; a plane object is a half-space.
+
+// ltsd.glsl: polygon.glsl, edge_term_z, LTSD_LOBE2
+#include "ltsd.glsl"
+
+#ifndef OCCLUDER_EDGES
+#define OCCLUDER_EDGES 12    // edges of one occluder's cone: a box has 12 candidate silhouette edges
+#endif
+#ifndef SPHERE_SIDES
+#define SPHERE_SIDES 12      // a sphere's tangent cone as a polygon of this many sides, of equal area
+#endif
+#ifndef SHADOW_CANDIDATES
+#define SHADOW_CANDIDATES 8  // occluders per light and pixel, at most (objects and other lights)
+#endif
+const float VIS_EMPTY = 2.0;  // an empty coverage interval, past the end of every edge (u <= 1)
+
+struct Occluder {
+    vec3 a[OCCLUDER_EDGES];
+    vec3 b[OCCLUDER_EDGES];
+    bool any;   // has a cone at all; one with no used edge is every direction (a plane hiding the light)
+};
+
+Occluder no_occluder() {
+    Occluder o;
+    for (int k = 0; k < OCCLUDER_EDGES; ++k) { o.a[k] = vec3(0.0); o.b[k] = vec3(0.0); }
+    o.any = false;
+    return o;
+}
+
+// (a, b), or (b, a), whichever has `inside` in its half-space cross(a, b) . inside >= 0.
+void inward_edge(vec3 a, vec3 b, vec3 inside, out vec3 ea, out vec3 eb) {
+    bool keep = dot(cross(a, b), inside) >= 0.0;
+    ea = keep ? a : b;
+    eb = keep ? b : a;
+}
+
+// The silhouette cone of the box (centre c, half-extent vectors a0, a1, a2) seen from x: its edges
+// whose two faces are turned one toward x and one away. None from inside the box.
+Occluder box_occluder(vec3 x, vec3 c, vec3 a0, vec3 a1, vec3 a2) {
+    Occluder o = no_occluder();
+    vec3 ax[3] = vec3[3](a0, a1, a2);
+    vec3 q = vec3(dot(x - c, a0) / dot(a0, a0), dot(x - c, a1) / dot(a1, a1), dot(x - c, a2) / dot(a2, a2));
+    vec3 rel = c - x;
+    int e = 0;
+    for (int i = 0; i < 3; ++i) {
+        int j = i == 2 ? 0 : i + 1, k = i == 0 ? 2 : i - 1;
+        for (int s = 0; s < 4; ++s) {
+            float sj = (s & 1) != 0 ? 1.0 : -1.0, sk = (s & 2) != 0 ? 1.0 : -1.0;
+            bool fj = sj * q[j] > 1.0, fk = sk * q[k] > 1.0;  // faces (j, sj), (k, sk) turned toward x
+            vec3 mid = rel + sj * ax[j] + sk * ax[k];
+            vec3 ea, eb;
+            inward_edge(mid - ax[i], mid + ax[i], rel, ea, eb);
+            o.a[e] = fj != fk ? ea : vec3(0.0);
+            o.b[e] = fj != fk ? eb : vec3(0.0);
+            o.any = o.any || fj != fk;
+            e++;
+        }
+    }
+    return o;
+}
+
+// The tangent cone of the sphere (c, r) seen from x, as a SPHERE_SIDES-gon of the same area in the
+// plane of the tangent circle. None from inside the sphere.
+Occluder sphere_occluder(vec3 x, vec3 c, float r) {
+    Occluder o = no_occluder();
+    vec3 rel = c - x;
+    float d = length(rel);
+    if (d <= r) return o;
+    vec3 w = rel / d;
+    vec3 u = normalize(cross(w, abs(w.x) < 0.6 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+    vec3 v = cross(w, u);
+    const float n = float(SPHERE_SIDES);
+    float rho = r * sqrt(1.0 - (r / d) * (r / d)) * sqrt(2.0 * PI / (n * sin(2.0 * PI / n)));
+    vec3 centre = w * (d - r * r / d);
+    for (int k = 0; k < SPHERE_SIDES; ++k) {
+        float t0 = 2.0 * PI * float(k) / n, t1 = 2.0 * PI * float(k + 1) / n;
+        inward_edge(centre + rho * (cos(t0) * u + sin(t0) * v), centre + rho * (cos(t1) * u + sin(t1) * v),
+                    rel, o.a[k], o.b[k]);
+    }
+    o.any = true;
+    return o;
+}
+
+// The cone of the convex polygon V[0..n) (world, counter-clockwise about its normal: a rectangle or
+// another light) seen from x, clipped to x's side of the shadowed light's plane dot(nl, y) = wl:
+// only its part between x and that plane can cast a shadow. None if it is seen edge-on or lies on
+// the plane (a coplanar light). Edge k is edge k's part on x's side; edge n the clipped chord.
+Occluder polygon_occluder(vec3 x, vec3 V[POLY_MAX], int n, vec3 nl, float wl) {
+    Occluder o = no_occluder();
+    float side = dot(nl, x) - wl > 0.0 ? 1.0 : -1.0;
+    float hmax = -1e30;
+    for (int k = 0; k < POLY_MAX; ++k) if (k < n) hmax = max(hmax, side * (dot(nl, V[k]) - wl));
+    float facing = dot(polygon_normal(V, n), x - V[0]);
+    if (hmax <= 1e-5 * (1.0 + abs(wl)) || facing == 0.0) return o;
+    vec3 X = vec3(0.0), Y = vec3(0.0);
+    bool cut = false;
+    for (int i = 0; i < POLY_MAX; ++i) {
+        if (i >= n) break;
+        int j = (i + 1 == n) ? 0 : i + 1;
+        vec3 a = V[i] - x, b = V[j] - x;
+        float ha = side * (dot(nl, V[i]) - wl), hb = side * (dot(nl, V[j]) - wl);
+        vec3 q = a + (ha / (ha - hb)) * (b - a);  // used only where the edge crosses the plane
+        vec3 ea = ha >= 0.0 ? a : q, eb = hb >= 0.0 ? b : q;
+        bool keep = ha >= 0.0 || hb >= 0.0;
+        if (ha >= 0.0 && hb < 0.0) { X = q; cut = true; }
+        if (ha < 0.0 && hb >= 0.0) Y = q;
+        o.a[i] = keep ? (facing > 0.0 ? eb : ea) : vec3(0.0);  // counter-clockwise seen from x: reversed
+        o.b[i] = keep ? (facing > 0.0 ? ea : eb) : vec3(0.0);
+    }
+    o.a[POLY_MAX - 1] = cut ? (facing > 0.0 ? Y : X) : vec3(0.0);
+    o.b[POLY_MAX - 1] = cut ? (facing > 0.0 ? X : Y) : vec3(0.0);
+    o.any = true;
+    return o;
+}
+
+// The half-space of directions from x that cross the plane dot(pn, y) = off before they reach the
+// light PL[0..n) (world): its boundary is the plane's line across the light's plane, extended past
+// the light. Every direction when the plane hides the whole light.
+Occluder plane_occluder(vec3 x, vec3 pn, float off, vec3 PL[POLY_MAX], int n) {
+    Occluder o = no_occluder();
+    float side = dot(pn, x) - off;
+    vec3 e0 = vec3(0.0), e1 = vec3(0.0), farv = vec3(0.0);
+    bool first = true, any_far = false, all_far = true;
+    for (int i = 0; i < POLY_MAX; ++i) {
+        if (i >= n) break;
+        int j = (i + 1 == n) ? 0 : i + 1;
+        float si = dot(pn, PL[i]) - off, sj = dot(pn, PL[j]) - off;
+        bool fi = si * side < 0.0, fj = sj * side < 0.0;
+        any_far = any_far || fi;
+        all_far = all_far && fi;
+        if (fi) farv = PL[i];
+        vec3 q = PL[i] + (si / (si - sj)) * (PL[j] - PL[i]);
+        if (fi != fj) { if (first) e0 = q; else e1 = q; first = false; }
+    }
+    if (side == 0.0 || !any_far) return o;
+    o.any = true;
+    if (!all_far) inward_edge(2.0 * e0 - e1 - x, 2.0 * e1 - e0 - x, farv - x, o.a[0], o.b[0]);
+    return o;
+}
+
+// The same cone in the frame F (to_local: a rotation, orientation kept).
+Occluder rotated(Occluder o, mat3 F) {
+    for (int k = 0; k < OCCLUDER_EDGES; ++k) { o.a[k] = to_local(o.a[k], F); o.b[k] = to_local(o.b[k], F); }
+    return o;
+}
+
+// The part [lo, hi] of the segment a + u (b - a), u in [0, 1], inside the occluder's cone
+// (Cyrus-Beck against the planes through x of its edges); (VIS_EMPTY, VIS_EMPTY) if none.
+vec2 cone_interval(Occluder o, vec3 a, vec3 b) {
+    if (!o.any) return vec2(VIS_EMPTY);
+    float lo = 0.0, hi = 1.0;
+    bool empty = false;
+    for (int k = 0; k < OCCLUDER_EDGES; ++k) {
+        vec3 nk = cross(o.a[k], o.b[k]);
+        float f0 = dot(nk, a), df = dot(nk, b - a);
+        if (dot(nk, nk) == 0.0) continue;  // an unused edge (the full cone has none)
+        if (df == 0.0) { empty = empty || f0 < 0.0; continue; }
+        if (df > 0.0) lo = max(lo, -f0 / df); else hi = min(hi, -f0 / df);
+    }
+    return (empty || lo >= hi) ? vec2(VIS_EMPTY) : vec2(lo, hi);
+}
+
+// The part [lo, hi] of the segment a + u (b - a) inside the light P[0..n)'s cone (sgn = the sign of
+// its plane's distance); lo >= hi if none.
+vec2 light_interval(vec3 P[POLY_MAX], int n, float sgn, vec3 a, vec3 b) {
+    float lo = 0.0, hi = 1.0;
+    for (int i = 0; i < POLY_MAX; ++i) {
+        if (i >= n) break;
+        vec3 nk = sgn * cross(P[i], P[(i + 1 == n) ? 0 : i + 1]);
+        float f0 = dot(nk, a), df = dot(nk, b - a);
+        if (df == 0.0) { if (f0 < 0.0) hi = -1.0; continue; }
+        if (df > 0.0) lo = max(lo, -f0 / df); else hi = min(hi, -f0 / df);
+    }
+    return vec2(lo, hi);
+}
+
+// A point of the light's outline on the horizon z = 0 (where it leaves z >= 0), or 0.
+vec3 horizon_reference(vec3 P[POLY_MAX], int n) {
+    vec3 R = vec3(0.0);
+    for (int i = 0; i < POLY_MAX; ++i) {
+        if (i >= n) break;
+        vec3 a = P[i], b = P[(i + 1 == n) ? 0 : i + 1];
+        if (a.z >= 0.0 && b.z < 0.0) R = horizon_point(a, b);
+    }
+    return R;
+}
+
+// What a piece of the visible boundary adds to (kind 0) the split measures of ltsd.glsl, sums
+// (Sp, Su, Fu, Fl, Gu, Gl) as in split_measures; or (kind 1) the LTC terms, (diffuse, M^-1 lobe).
+const int PIECES_SPLIT = 0;
+const int PIECES_LTC = 1;
+struct PieceRule {
+    int kind;
+    vec3 m; float lm; float sgn;   // split: the fan apex, its length, the plane's side
+    vec3 su, sl, tu, tl;           // split: the lobes' scalings (upper, lower mirrored)
+    vec3 R;                        // the horizon reference (z = 0)
+    vec3 R2;                       // LTC: the second clip's reference (z' = 0 after M^-1)
+    mat3 Mi;                       // LTC: M^-1
+};
+struct PieceSums { float Sp, Su, Fu, Fl, Gu, Gl; };
+
+float vis_tri(vec3 m, float lm, vec3 a, vec3 b) { return triangle_solid_angle(m, a, b, lm, length(a), length(b)); }
+
+// The z-edge terms of the piece (p, q) clipped to z >= 0, with its horizon spoke to R.
+float upper_terms(vec3 p, vec3 q, vec3 R) {
+    bool up = p.z >= 0.0, uq = q.z >= 0.0;
+    vec3 h = horizon_point(p, q);
+    float both = edge_term_z(p, q);
+    float leave = edge_term_z(p, h) + edge_term_z(h, R), enter = edge_term_z(R, h) + edge_term_z(h, q);
+    return up && uq ? both : (up ? leave : (uq ? enter : 0.0));
+}
+
+// upper_terms after M^-1 (unit vertices: the same arcs, no float32 overflow for a large M^-1).
+float transformed_terms(mat3 Mi, vec3 p, vec3 q, vec3 R2) {
+    vec3 tp = Mi * p, tq = Mi * q;
+    float lp = length(tp), lq = length(tq);
+    return upper_terms(lp > 0.0 ? tp / lp : tp, lq > 0.0 ? tq / lq : tq, R2);
+}
+
+void add_visible_piece(PieceRule r, vec3 p, vec3 q, bool is_light, inout PieceSums acc) {
+    bool up = p.z >= 0.0, uq = q.z >= 0.0;
+    vec3 h = horizon_point(p, q);  // used only where up != uq
+    if (r.kind == PIECES_SPLIT) {
+        float om = r.sgn * vis_tri(r.m, r.lm, p, q);
+        om = is_light ? max(om, 0.0) : om;
+        acc.Sp += om;
+        vec3 a = up ? p : h, b = up ? (uq ? q : h) : q;   // the upper part (when there is one)
+        vec3 c = up ? h : p, d = uq ? h : q;              // the lower part
+        if (up && uq) {
+            acc.Su += om;
+            acc.Fu += edge_term_z(p * r.su, q * r.su);
+#if (LTSD_LOBE2 & 1) != 0
+            acc.Gu += edge_term_z(p * r.tu, q * r.tu);
+#endif
+        } else if (!up && !uq) {
+            acc.Fl += edge_term_z(p * r.sl, q * r.sl);
+#if (LTSD_LOBE2 & 2) != 0
+            acc.Gl += edge_term_z(p * r.tl, q * r.tl);
+#endif
+        } else {
+            // the horizon chord as a spoke: leaving the upper part (h, R), entering it (R, h)
+            vec3 x0 = up ? h : r.R, x1 = up ? r.R : h;
+            acc.Su += r.sgn * (vis_tri(r.m, r.lm, a, b) + vis_tri(r.m, r.lm, x0, x1));
+            acc.Fu += edge_term_z(a * r.su, b * r.su) + edge_term_z(x0 * r.su, x1 * r.su);
+            acc.Fl += edge_term_z(c * r.sl, d * r.sl) + edge_term_z(x1 * r.sl, x0 * r.sl);
+#if (LTSD_LOBE2 & 1) != 0
+            acc.Gu += edge_term_z(a * r.tu, b * r.tu) + edge_term_z(x0 * r.tu, x1 * r.tu);
+#endif
+#if (LTSD_LOBE2 & 2) != 0
+            acc.Gl += edge_term_z(c * r.tl, d * r.tl) + edge_term_z(x1 * r.tl, x0 * r.tl);
+#endif
+        }
+    } else {
+        acc.Fu += upper_terms(p, q, r.R);
+        // M^-1 of the piece's upper part (with its first spoke), clipped again at z' = 0
+        float both = transformed_terms(r.Mi, p, q, r.R2);
+        float leave = transformed_terms(r.Mi, p, h, r.R2) + transformed_terms(r.Mi, h, r.R, r.R2);
+        float enter = transformed_terms(r.Mi, r.R, h, r.R2) + transformed_terms(r.Mi, h, q, r.R2);
+        acc.Fl += up && uq ? both : (up ? leave : (uq ? enter : 0.0));
+    }
+}
+
+// The visible boundary's pieces of the segment a -> b (its part [lo, hi]) outside every cone but
+// the one numbered `skip`, added by the rule r: the parts of [lo, hi] outside every coverage
+// interval [s0, s1), found without sorting. A piece starts at lo or at an interval's end that no
+// interval covers (each start once) and ends at the next interval's start, or at hi.
+void add_uncovered(PieceRule r, vec3 a, vec3 b, float lo, float hi, Occluder occ[SHADOW_CANDIDATES], int count,
+                   int skip, bool is_light, inout PieceSums acc) {
+    float s0[SHADOW_CANDIDATES], s1[SHADOW_CANDIDATES];
+    for (int s = 0; s < SHADOW_CANDIDATES; ++s) {
+        vec2 iv = (s < count && s != skip) ? cone_interval(occ[s], a, b) : vec2(VIS_EMPTY);
+        s0[s] = iv.x; s1[s] = iv.y;
+    }
+    for (int i = 0; i <= SHADOW_CANDIDATES; ++i) {
+        if (i > count) break;
+        float u = i == 0 ? lo : s1[i - 1];
+        bool ok = u >= lo && u < hi;
+        float e = hi;
+        for (int k = 0; k < SHADOW_CANDIDATES; ++k) {
+            if (k >= count) break;
+            ok = ok && !(s0[k] <= u && u < s1[k]);
+            ok = ok && !(k < i && (k == 0 ? lo : s1[k - 1]) == u);  // a start taken already
+            e = s0[k] > u ? min(e, s0[k]) : e;
+        }
+        // a (1 - u) + b u: exactly a and b at the ends, so pieces sharing a vertex agree on its side
+        if (ok) add_visible_piece(r, a * (1.0 - u) + b * u, a * (1.0 - e) + b * e, is_light, acc);
+    }
+}
+
+// The sums of the rule r over the boundary of the visible part of the light P[0..n) (relative to
+// x, in r's frame; sgn = the sign of its plane's distance), behind the occluders occ[0..count)
+// (same frame), oriented as P (SPEC §10).
+PieceSums visible_boundary(PieceRule r, vec3 P[POLY_MAX], int n, float sgn, Occluder occ[SHADOW_CANDIDATES], int count) {
+    PieceSums acc = PieceSums(0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for (int i = 0; i < POLY_MAX; ++i) {
+        if (i >= n) break;
+        add_uncovered(r, P[i], P[(i + 1 == n) ? 0 : i + 1], 0.0, 1.0, occ, count, -1, true, acc);
+    }
+    for (int j = 0; j < SHADOW_CANDIDATES; ++j) {
+        if (j >= count) break;
+        for (int k = 0; k < OCCLUDER_EDGES; ++k) {
+            vec3 a = sgn > 0.0 ? occ[j].b[k] : occ[j].a[k], b = sgn > 0.0 ? occ[j].a[k] : occ[j].b[k];  // a hole: reversed
+            if (a == b) continue;
+            vec2 lh = light_interval(P, n, sgn, a, b);
+            if (lh.x < lh.y) add_uncovered(r, a, b, lh.x, lh.y, occ, count, j, false, acc);
+        }
+    }
+    return acc;
+}
+
+// split_measures (ltsd.glsl) of the visible part of P: P and the occluders relative to the medium
+// point in the frame z = wo; m = P's closest point (the fan apex, polygon_closest_point).
+void visible_split_measures(vec3 P[POLY_MAX], int n, vec3 m, float lm, float sgn, vec2 alpha, vec2 beta,
+                            Occluder occ[SHADOW_CANDIDATES], int count, out vec2 S, out vec2 E, out vec2 E2) {
+    PieceRule r;
+    r.kind = PIECES_SPLIT;
+    r.m = m; r.lm = lm; r.sgn = sgn;
+    r.su = vec3(1.0 / alpha.x, 1.0 / alpha.x, 1.0); r.sl = vec3(1.0 / alpha.y, 1.0 / alpha.y, -1.0);
+    r.tu = vec3(1.0 / beta.x, 1.0 / beta.x, 1.0); r.tl = vec3(1.0 / beta.y, 1.0 / beta.y, -1.0);
+    r.R = horizon_reference(P, n);
+    r.R2 = vec3(0.0);
+    r.Mi = mat3(1.0);
+    PieceSums acc = visible_boundary(r, P, n, sgn, occ, count);
+    float Sp = lm == 0.0 ? 2.0 * PI : clamp(acc.Sp, 0.0, 2.0 * PI);
+    S = vec2(clamp(acc.Su, 0.0, Sp), Sp);
+    E = min(abs(vec2(acc.Fu, acc.Fl)) * INV_2PI, vec2(1.0));
+    E2 = min(abs(vec2(acc.Gu, acc.Gl)) * INV_2PI, vec2(1.0));
+}
+
+// (E(clip_H(A_vis)), E(M^-1 clip_H(A_vis)) clipped again to z >= 0): ltc_diffuse and ltc_evaluate
+// of the visible part. P and the occluders relative to the surface point in its tangent frame.
+vec2 visible_form_factors(vec3 P[POLY_MAX], int n, float sgn, mat3 Mi, Occluder occ[SHADOW_CANDIDATES], int count) {
+    PieceRule r;
+    r.kind = PIECES_LTC;
+    r.m = vec3(0.0); r.lm = 0.0; r.sgn = sgn;
+    r.su = vec3(1.0); r.sl = vec3(1.0); r.tu = vec3(1.0); r.tl = vec3(1.0);
+    r.R = horizon_reference(P, n);
+    // the second clip's reference: the middle of the horizon z' = 0 inside M^-1's image of z >= 0
+    float det = determinant(Mi);
+    r.R2 = vec3(-Mi[0][2] * det >= 0.0 ? 1.0 : -1.0, 0.0, 0.0);
+    r.Mi = Mi;
+    PieceSums acc = visible_boundary(r, P, n, sgn, occ, count);
+    return vec2(min(abs(acc.Fu) * INV_2PI, 1.0), abs(acc.Fl) * INV_2PI);
+}
