@@ -12,7 +12,7 @@ from pathlib import Path
 from ltsd.reference.mc import MCSettings
 from ltsd.reference.shadows import RatioEstimator
 from ltsd.studies.accuracy import COMPARE_SIZE, _table_meta, compare_scene, shipped_scenes
-from ltsd.studies.ground_truth import DEFAULT_MC_DIR, DEFAULT_REF_DIR
+from ltsd.studies.ground_truth import DEFAULT_MC_DIR, DEFAULT_REF_DIR, DEFAULT_SHADOWED_MC_DIR, DEFAULT_SHADOWED_REF_DIR
 from ltsd.studies.equal_time import equal_time_study, plot_equal_time
 from ltsd.studies.metrics import relative_error_map, save_comparison_png
 
@@ -115,39 +115,51 @@ def cmd_compare(args) -> int:
 
 def cmd_ground_truth(args) -> int:
     """`ltsd ground-truth`: render the deterministic references (or, --check, measure their error
-    against a run with every order doubled, at the brightest and at random pixels)."""
+    against a run with every order doubled, at the brightest and at random pixels); --shadows:
+    the shadowed ones (of SHADOWED_SCENES by default, in their own folders)."""
     from tqdm import tqdm
 
     from ltsd.image import atomic_write
-    from ltsd.studies.ground_truth import SIZE, refinement_error, write_reference
+    from ltsd.studies.ground_truth import SHADOWED_SCENES, SIZE, refinement_error, write_reference
 
-    names = args.scenes or shipped_scenes()
+    shadows = bool(args.shadows)
+    refs = args.refs or str(DEFAULT_SHADOWED_REF_DIR if shadows else DEFAULT_REF_DIR)
+    mc_dir = args.mc_dir or str(DEFAULT_SHADOWED_MC_DIR if shadows else DEFAULT_MC_DIR)
+    names = args.scenes or (list(SHADOWED_SCENES) if shadows else shipped_scenes())
+    label = " (shadowed)" if shadows else ""
     if args.mc:
         from ltsd.gpu.renderer import default_renderer
         from ltsd.studies.ground_truth import MC, write_mc_reference
 
         for name in names:
             t = time.perf_counter()
-            write_mc_reference(default_renderer(), name, args.mc_dir)
-            print(f"{name:18s} MC {MC['spp']} spp in {MC['batches']} batches: {time.perf_counter() - t:.0f} s", flush=True)
+            write_mc_reference(default_renderer(), name, mc_dir, shadows=shadows)
+            print(f"{name:18s} MC{label} {MC['spp']} spp in {MC['batches']} batches: {time.perf_counter() - t:.0f} s "
+                  f"-> {Path(mc_dir) / (name + '.npz')}", flush=True)
         return 0
     if args.check:
-        doc = {"generated_by": "ltsd ground-truth --check", "pixels_per_scene": args.pixels, "scenes": {}}
+        doc = {"generated_by": "ltsd ground-truth --check" + (" --shadows" if shadows else ""),
+               "pixels_per_scene": args.pixels, "scenes": {}}
+        if args.write and Path(args.write).is_file():  # scene by scene: keep the other scenes' figures
+            doc["scenes"] = json.loads(Path(args.write).read_text()).get("scenes", {})
         for name in names:
             t = time.perf_counter()
-            e = refinement_error(name, args.refs, args.pixels)
+            e = refinement_error(name, refs, args.pixels, args.workers, shadows=shadows)
             doc["scenes"][name] = e
-            print(f"{name:18s} refined vs committed at {e['pixels']} pixels: air {e['air']:.5%}, whole image "
-                  f"{e['total']:.5%} ({time.perf_counter() - t:.0f} s)", flush=True)
+            surf = f", surfaces {e['surface']:.5%}" if "surface" in e else ""
+            print(f"{name:18s} refined vs committed{label} at {e['pixels']} pixels: air {e['air']:.5%}{surf}, whole "
+                  f"image {e['total']:.5%} ({time.perf_counter() - t:.0f} s)", flush=True)
+            if args.write:
+                doc["scenes"] = dict(sorted(doc["scenes"].items()))
+                atomic_write(args.write, lambda p: Path(p).write_text(json.dumps(doc, indent=1) + "\n"))
         if args.write:
-            atomic_write(args.write, lambda p: Path(p).write_text(json.dumps(doc, indent=1) + "\n"))
             print(f"wrote {args.write}")
         return 0
     for name in names:
         bar = tqdm(total=SIZE[0] * SIZE[1], desc=name, unit="px", leave=False)
-        seconds = write_reference(name, args.refs, progress=bar.update)
+        seconds = write_reference(name, refs, workers=args.workers, progress=bar.update, shadows=shadows)
         bar.close()
-        print(f"{name:18s} {seconds:.0f} s -> {Path(args.refs) / (name + '.npz')}", flush=True)
+        print(f"{name:18s}{label} {seconds:.0f} s -> {Path(refs) / (name + '.npz')}", flush=True)
     return 0
 
 
@@ -228,15 +240,20 @@ def register(sub):
 
     gt = sub.add_parser("ground-truth", help="render the deterministic whole-image references (96x54) of the shipped "
                                              "scenes, or --check their accuracy")
-    gt.add_argument("scenes", nargs="*", help="scene names (default: every shipped scene)")
-    gt.add_argument("--refs", default=refs, help=f"folder of the references (default {refs})")
+    gt.add_argument("scenes", nargs="*", help="scene names (default: every shipped scene; with --shadows the scenes "
+                                              "with a shadowed reference, ltsd.studies.ground_truth.SHADOWED_SCENES)")
+    gt.add_argument("--shadows", action="store_true", help="the shadowed references (every light direction weighted by "
+                                                          f"its visibility; in {DEFAULT_SHADOWED_REF_DIR}, their MC "
+                                                          f"images in {DEFAULT_SHADOWED_MC_DIR})")
+    gt.add_argument("--refs", help=f"folder of the references (default {refs}, with --shadows {DEFAULT_SHADOWED_REF_DIR})")
+    gt.add_argument("--workers", type=int, help="processes rendering pixels (default: one per core)")
     gt.add_argument("--check", action="store_true", help="measure the committed references against a run with every "
                                                         "quadrature order doubled, at --pixels pixels per scene")
     gt.add_argument("--pixels", type=int, default=64, help="--check: pixels per scene (default 64)")
     gt.add_argument("--write", help="--check: write the figures as JSON here")
     gt.add_argument("--mc", action="store_true", help="instead: render the converged MC images the references are "
                                                      "z-tested against (tests/test_deterministic_reference.py)")
-    gt.add_argument("--mc-dir", default=str(DEFAULT_MC_DIR), help=f"--mc: their folder (default {DEFAULT_MC_DIR})")
+    gt.add_argument("--mc-dir", help=f"--mc: their folder (default {DEFAULT_MC_DIR}, with --shadows {DEFAULT_SHADOWED_MC_DIR})")
     gt.set_defaults(func=cmd_ground_truth)
 
     b = sub.choices.get("bench")  # `ltsd bench --equal-time` (defined in ltsd.cli.render) takes one more option

@@ -15,6 +15,11 @@ Error split at each N, as differences of images (each reported as its rel. RMSE)
 - T(A): the rest, (LTSD(1024) - reference) - (LTSD(1024, centroid) - reference(centroid)): the
   scene's T(A) rule against the exact transmittance (for the centroid rule, reference(centroid)
   - reference).
+
+Shadowed references (`shadows=True`, `ltsd ground-truth --shadows`; SPEC §10's ground truth):
+the same images with every light direction weighted by its visibility, at
+deterministic.SHADOW_ORDERS, in docs/accuracy_refs/deterministic_shadowed/ for SHADOWED_SCENES,
+z-tested against converged shadowed MC images in docs/accuracy_refs/mc_shadowed/.
 """
 
 from __future__ import annotations
@@ -30,6 +35,12 @@ N_CONVERGED = 1024            # "N -> infinity" of the quadrature split
 DEFAULT_REF_DIR = Path("docs") / "accuracy_refs" / "deterministic"
 DEFAULT_MC_DIR = Path("docs") / "accuracy_refs" / "mc"
 MC = dict(spp=256, batches=8)  # the converged MC images the references are z-tested against
+DEFAULT_SHADOWED_REF_DIR = Path("docs") / "accuracy_refs" / "deterministic_shadowed"
+DEFAULT_SHADOWED_MC_DIR = Path("docs") / "accuracy_refs" / "mc_shadowed"
+# the scenes with a shadowed reference: shadows in fog (shafts), the shipped scenes whose objects
+# cast shadows, and the three shadow scenes
+SHADOWED_SCENES = ("shafts", "default", "glossy_floor", "coloured_lights", "shadow_float", "shadow_overlap",
+                   "shadow_plate")
 
 
 def rel_rmse(img, ref) -> float:
@@ -54,48 +65,78 @@ def reference_scene(name: str, **overrides):
     return load_scene(name).with_overrides(width=SIZE[0], height=SIZE[1], mode="full", **overrides)
 
 
-def write_reference(name: str, ref_dir, orders=None, workers=None, progress=None) -> float:
-    """Render and save the deterministic reference of `name`; returns the seconds it took."""
-    from ltsd.reference.deterministic import Orders, reference_image, save_reference
+def default_orders(shadows: bool = False):
+    from ltsd.reference.deterministic import SHADOW_ORDERS, Orders
 
-    orders = Orders() if orders is None else orders
+    return SHADOW_ORDERS if shadows else Orders()
+
+
+def write_reference(name: str, ref_dir, orders=None, workers=None, progress=None, shadows: bool = False) -> float:
+    """Render and save the deterministic reference of `name` (shadowed with `shadows`, at
+    SHADOW_ORDERS unless orders are given); returns the seconds it took."""
+    from ltsd.reference.deterministic import reference_image, save_reference
+
+    orders = default_orders(shadows) if orders is None else orders
     scene = reference_scene(name)
     t = time.perf_counter()
-    images = reference_image(scene, orders, workers, progress)
+    images = reference_image(scene, orders, workers, progress, shadows=shadows)
     seconds = time.perf_counter() - t
-    save_reference(reference_path(ref_dir, name), scene, images, orders, seconds)
+    save_reference(reference_path(ref_dir, name), scene, images, orders, seconds, shadows=shadows, workers=workers)
     return seconds
 
 
-def check_pixels(scene, images, count: int, rng_seed: int = 0):
-    """The pixels a refinement check re-renders: the `count` // 2 brightest of the air-light and
-    of the surfaces (where a g = 0.9 lobe looks into a light, or a glossy surface mirrors one), and
-    the rest spread uniformly at random."""
+def shadow_edges(images) -> np.ndarray:
+    """(H, W) the image's (air-light + surfaces) luminance step to its 4-neighbours, largest of
+    them: high at shadow edges (penumbrae on surfaces, shaft boundaries in the fog)."""
+    from ltsd.reference.converged import LUMA
+
+    Y = (images["air"] + images["surface"]) @ LUMA
+    P = np.pad(Y, 1, mode="edge")
+    H, W = Y.shape
+    return np.max([np.abs(P[1 + dy:1 + dy + H, 1 + dx:1 + dx + W] - Y) for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0))], 0)
+
+
+def check_pixels(scene, images, count: int, rng_seed: int = 0, edges: bool = False):
+    """The pixels a refinement check re-renders: the `count` // 4 brightest of the air-light and
+    of the surfaces each (where a g = 0.9 lobe looks into a light, or a glossy surface mirrors one),
+    with `edges` (shadowed references) also the `count` // 4 on the strongest shadow edges
+    (shadow_edges: where the light is partly hidden, the integrand's step inside it), and the
+    rest spread uniformly at random."""
     H, W = scene.height, scene.width
     picks = []
     for key in ("air", "surface"):
         Y = images[key].sum(-1).ravel()
         picks += list(np.argsort(-Y)[: count // 4])
+    if edges:
+        taken = set(picks)
+        picks += [i for i in np.argsort(-shadow_edges(images).ravel()) if i not in taken][: count // 4]
     rng = np.random.default_rng(rng_seed)
     rest = [i for i in rng.permutation(H * W) if i not in set(picks)]
     picks += rest[: count - len(picks)]
     return [(int(i % W), int(i // W)) for i in picks]
 
 
-def refinement_error(name: str, ref_dir, count: int = 64, workers=None) -> dict:
+def refinement_error(name: str, ref_dir, count: int = 64, workers=None, shadows: bool = False) -> dict:
     """The committed reference against a run with every order doubled, at check_pixels: rel. RMSE
-    over those pixels of the air-light and of the whole image (exact transmittance)."""
+    over those pixels of the air-light and of the whole image (exact transmittance); for a
+    shadowed reference (with shadow-edge pixels) also of the surface term alone, and the seconds
+    the refined run took."""
     from ltsd.reference.deterministic import Orders, load_reference, reference_pixels
 
     scene = reference_scene(name)
-    images = load_reference(reference_path(ref_dir, name), scene)
+    images = load_reference(reference_path(ref_dir, name), scene, shadows)
     orders = Orders(**images["meta"]["orders"]).refined()
-    pix = check_pixels(scene, images, count)
-    fine = reference_pixels(scene, pix, orders, workers)
+    pix = check_pixels(scene, images, count, edges=shadows)
+    t = time.perf_counter()
+    fine = reference_pixels(scene, pix, orders, workers, shadows=shadows)
+    seconds = time.perf_counter() - t
     base = {k: np.array([images[k][py, px] for px, py in pix]) for k in ("air", "surface")}
-    return {"pixels": len(pix), "orders": orders.__dict__,
-            "air": rel_rmse(base["air"], fine["air"]),
-            "total": rel_rmse(base["air"] + base["surface"], fine["air"] + fine["surface"])}
+    out = {"pixels": len(pix), "orders": orders.__dict__,
+           "air": rel_rmse(base["air"], fine["air"]),
+           "total": rel_rmse(base["air"] + base["surface"], fine["air"] + fine["surface"])}
+    if shadows:
+        out |= {"surface": rel_rmse(base["surface"], fine["surface"]), "seconds": seconds, "workers": workers}
+    return out
 
 
 def air_and_full(renderer, scene, N: int, **switches):
@@ -201,23 +242,23 @@ def accuracy_markdown(doc) -> str:
     return "\n".join(lines)
 
 
-def write_mc_reference(renderer, name: str, mc_dir, spp=MC["spp"], batches=MC["batches"]) -> None:
-    """The converged MC image of the references' quantity (unshadowed, exact transmittance) with
-    its per-pixel luminance standard error, for mc_block_z."""
+def write_mc_reference(renderer, name: str, mc_dir, spp=MC["spp"], batches=MC["batches"], shadows: bool = False) -> None:
+    """The converged MC image of the references' quantity (exact transmittance; shadow rays with
+    `shadows`) with its per-pixel luminance standard error, for mc_block_z."""
     from ltsd.image import atomic_write
     from ltsd.reference.converged import converged_reference
     from ltsd.reference.deterministic import reference_hash
     from ltsd.reference.mc import MCSettings
 
     scene = reference_scene(name)
-    mean, se_y, _ = converged_reference(renderer, scene, MCSettings(), spp, batches, use_cache=False)
+    mean, se_y, _ = converged_reference(renderer, scene, MCSettings(shadows=shadows), spp, batches, use_cache=False)
     path = Path(mc_dir) / f"{name}.npz"
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(path, lambda p: np.savez_compressed(open(p, "wb"), mean=mean, se_y=se_y, spp=spp, batches=batches,
-                                                     scene_hash=reference_hash(scene)))
+                                                     scene_hash=reference_hash(scene, shadows)))
 
 
-def mc_block_z(name: str, ref_dir, mc_dir, block=(6, 8)) -> np.ndarray:
+def mc_block_z(name: str, ref_dir, mc_dir, block=(6, 8), shadows: bool = False) -> np.ndarray:
     """z-scores of the deterministic reference against the converged MC image (write_mc_reference)
     per block of pixels: (mean difference) / (its standard error), luminance."""
     from ltsd.errors import UserError
@@ -225,12 +266,18 @@ def mc_block_z(name: str, ref_dir, mc_dir, block=(6, 8)) -> np.ndarray:
     from ltsd.reference.deterministic import load_reference, reference_hash
 
     scene = reference_scene(name)
-    ref = load_reference(reference_path(ref_dir, name), scene)
+    ref = load_reference(reference_path(ref_dir, name), scene, shadows)
     with np.load(Path(mc_dir) / f"{name}.npz") as z:
-        if str(z["scene_hash"]) != reference_hash(scene):
-            raise UserError(f"{mc_dir}/{name}.npz: rendered for another version of the scene; `ltsd ground-truth --mc`")
+        if str(z["scene_hash"]) != reference_hash(scene, shadows):
+            raise UserError(f"{mc_dir}/{name}.npz: rendered for another version of the scene; "
+                            f"`ltsd ground-truth --mc{' --shadows' if shadows else ''}`")
         mc, se = z["mean"].astype(np.float64) @ LUMA, z["se_y"].astype(np.float64)
-    det = (ref["air"] + ref["surface"]) @ LUMA
+    return block_z((ref["air"] + ref["surface"]) @ LUMA, mc, se, block)
+
+
+def block_z(det, mc, se, block=(6, 8)) -> np.ndarray:
+    """z-scores of a deterministic luminance image det (H, W) against an MC one with its per-pixel
+    standard error se, per block of pixels: (mean difference) / (its standard error)."""
     bh, bw = block
     H, W = det.shape[0] // bh * bh, det.shape[1] // bw * bw
 
