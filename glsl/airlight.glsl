@@ -25,6 +25,7 @@
 #include "medium.glsl"
 #include "light_transmittance.glsl"
 #include "node_rules.glsl"
+#include "shadows.glsl"
 
 #ifndef LTSD_NODES
 #define LTSD_NODES 3    // 0 uniform trapezoid (paper), 1 equiangular, 2 uniform + equiangular (MIS), 3 gauss
@@ -35,9 +36,11 @@
 
 // The in-scatter of light l at x(t) = o + t d, T(0,t) T(A) integral_A p (T(A) = 1 unless with_TA):
 // P0 = the light relative to o in the frame F, nL its normal there, h0 its plane's signed distance
-// from o.
+// from o. With SHADOWS, the integral is over the part of the light that x sees behind the
+// candidates cand[0..count) (shadows.glsl); T(A) stays the whole light's.
 vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POLY_MAX], vec3 nL, float h0, mat3 F,
-                     vec3 upper, vec3 lower, vec3 upper2, vec3 lower2, float gc, bool with_TA) {
+                     vec3 upper, vec3 lower, vec3 upper2, vec3 lower2, float gc, bool with_TA,
+                     int cand[SHADOW_CANDIDATES], int n_occ) {
     vec3 x = o + t * d;
     if (!light_reaches(l, x)) return vec3(0.0);
     // the light relative to x(t): shifted by +t along local z (wo = -d)
@@ -50,6 +53,14 @@ vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POL
     vec2 S, E, E2;
     float Om[POLY_MAX];
     split_measures(P, lP, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x), S, E, E2, Om);
+#if SHADOWS
+    if (n_occ > 0) {
+        Occluder occ[SHADOW_CANDIDATES];
+        int k = scene_occluders(l, x, F, cand, n_occ, occ);
+        if (k > 0) visible_split_measures(P, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x),
+                                          occ, k, S, E, E2);
+    }
+#endif
     float f = ltsd_combine(S, E, E2, upper, lower, upper2, lower2);
     vec3 TA = vec3(1.0);
     if (with_TA) {
@@ -84,16 +95,26 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
             for (int k = 0; k < POLY_MAX; ++k) P0[k] = to_local(P0[k], F);
             vec3 nL = to_local(u_light_normal[l].xyz, F);
             float h0 = u_light_normal[l].w - dot(u_light_normal[l].xyz, o);
+            int cand[SHADOW_CANDIDATES];
+            int n_occ = 0;
+    #if SHADOWS
+            // the occluders that can shadow some node: those meeting the hull of the light and the
+            // part of the ray it lights (SPEC §10)
+            vec2 lit = lit_segment(o, d, iv, u_light_normal[l], light_two_sided(l));
+            n_occ = lit.y > lit.x ? shadow_candidates(l, o + lit.x * d, o + lit.y * d, -1, cand) : 0;
+    #else
+            for (int s = 0; s < SHADOW_CANDIDATES; ++s) cand[s] = -1;
+    #endif
     #if LTSD_NODES == 3
             if (gp.pieces > 1) {
                 // each piece's share of the nodes: its integral by its own one-node rule (the
-                // in-scatter without T(A) at the piece's midpoint in its variable)
+                // in-scatter without T(A) and without shadows at the piece's midpoint in its variable)
                 float wt[4];
                 for (int j = 0; j < 4; ++j) {
                     wt[j] = 0.0;
                     if (j >= gp.pieces) continue;
                     vec2 tw = gauss_piece_map(gp, j, vec2(0.5, 1.0));
-                    vec3 fm = in_scatter_node(l, n, o, d, iv, tw.x, P0, nL, h0, F, upper, lower, upper2, lower2, gc, false);
+                    vec3 fm = in_scatter_node(l, n, o, d, iv, tw.x, P0, nL, h0, F, upper, lower, upper2, lower2, gc, false, cand, 0);
                     wt[j] = pow(max(tw.y * (fm.r + fm.g + fm.b), 0.0), GAUSS_SHARE_POW);
                 }
                 gauss_share(gp, wt, N);
@@ -117,7 +138,7 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
                 vec2 tw = gauss_pieces_node(gp, s);
                 t = tw.x; w = tw.y;
     #endif
-                sum += w * in_scatter_node(l, n, o, d, iv, t, P0, nL, h0, F, upper, lower, upper2, lower2, gc, true);
+                sum += w * in_scatter_node(l, n, o, d, iv, t, P0, nL, h0, F, upper, lower, upper2, lower2, gc, true, cand, n_occ);
             }
     return u_light_radiance[l].rgb * sum;
 }

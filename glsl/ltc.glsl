@@ -32,6 +32,7 @@
 // (decided from the unclipped plane, as faces_origin does).
 
 #include "polygon.glsl"
+#include "visibility.glsl"
 
 uniform sampler2D u_ltc_minv;
 uniform sampler2D u_ltc_amp;
@@ -146,4 +147,23 @@ vec3 ltc_shade(vec3 P_world[POLY_MAX], int n, vec3 N, vec3 V, vec3 albedo, float
     float E_d = ltc_diffuse(P, n, two_sided);
     float E_s = ltc_evaluate(P, n, minv, two_sided) / ltc_horizon_share(minv);
     return albedo * E_d + (F0 * amp.x + (1.0 - F0) * amp.y) * E_s;
+}
+
+// ltc_shade over the part of the light that the point sees behind the occluders occ[0..count)
+// (relative to the point, world orientation; visibility.glsl): the same terms, with E(clip_H(P))
+// and E(M^-1 clip_H(P)) taken over the visible region's boundary.
+vec3 ltc_shade_visible(vec3 P_world[POLY_MAX], int n, vec3 N, vec3 V, vec3 albedo, float roughness, vec3 F0, bool two_sided,
+                       Occluder occ[SHADOW_CANDIDATES], int count) {
+    mat3 F = ltc_shading_frame(N, V);
+    vec3 P[POLY_MAX];
+    for (int i = 0; i < POLY_MAX; ++i) P[i] = to_local(P_world[i], F);
+    if (n < 3 || (!two_sided && !faces_origin(P, n))) return vec3(0.0);
+    for (int s = 0; s < count; ++s) occ[s] = rotated(occ[s], F);
+    float cv = clamp(dot(N, V), 0.0, 1.0);
+    vec4 minv;
+    vec2 amp;
+    ltc_fetch(cv, roughness, minv, amp);
+    float sgn = dot(polygon_normal(P, n), P[0]) > 0.0 ? 1.0 : -1.0;
+    vec2 E = visible_form_factors(P, n, sgn, ltc_minv_matrix(minv), occ, count);
+    return albedo * E.x + (F0 * amp.x + (1.0 - F0) * amp.y) * (E.y / ltc_horizon_share(minv));
 }

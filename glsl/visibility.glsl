@@ -8,8 +8,10 @@
 // of P's edges outside every cone, and the parts of each occluder's edges inside P's cone and
 // outside the other cones, reversed (holes). Solid angle and form factors are sums over edges, so
 // they take the pieces as they are, any number of overlapping occluders included, and nothing is
-// clipped into a polygon: every loop has a compile-time trip count and compile-time indices
-// (SPEC §9). Pieces are split at the horizon z = 0; the horizon chords of the parts are one spoke
+// clipped into a polygon. Loop shape (SPEC §9): the loops over occluders, their edges and an edge's
+// pieces run to runtime counts (the occluders that meet this point's hull, compacted; the edges
+// each uses; the pieces found), so a point pays for the occluders it has, not for the scene's most;
+// the price is runtime-indexed arrays in this path. Pieces are split at the horizon z = 0; the horizon chords of the parts are one spoke
 // per crossing to a point R of the light's outline on the horizon (the chords lie on one great
 // circle, so chord(X, Y) = spoke(X, R) + spoke(R, Y)): no sorting of crossings.
 //
@@ -21,7 +23,7 @@
 #include "ltsd.glsl"
 
 #ifndef OCCLUDER_EDGES
-#define OCCLUDER_EDGES 12    // edges of one occluder's cone: a box has 12 candidate silhouette edges
+#define OCCLUDER_EDGES 12    // edges of one occluder's cone, at most: box 6, sphere SPHERE_SIDES, polygon n + 1
 #endif
 #ifndef SPHERE_SIDES
 #define SPHERE_SIDES 12      // a sphere's tangent cone as a polygon of this many sides, of equal area
@@ -29,17 +31,21 @@
 #ifndef SHADOW_CANDIDATES
 #define SHADOW_CANDIDATES 8  // occluders per light and pixel, at most (objects and other lights)
 #endif
+#define OCC_VERTS 8            // vertices of a polygon occluder (a rectangle, a light), at most
 const float VIS_EMPTY = 2.0;  // an empty coverage interval, past the end of every edge (u <= 1)
 
 struct Occluder {
     vec3 a[OCCLUDER_EDGES];
     vec3 b[OCCLUDER_EDGES];
-    bool any;   // has a cone at all; one with no used edge is every direction (a plane hiding the light)
+    vec3 nrm[OCCLUDER_EDGES];  // cross(a, b): the edge's plane through x (set by cone_normals)
+    int ne;     // edges in use: a[0..ne), some of them zero (unused)
+    bool any;   // has a cone at all; one with only zero edges is every direction (a plane hiding the light)
 };
 
 Occluder no_occluder() {
     Occluder o;
-    for (int k = 0; k < OCCLUDER_EDGES; ++k) { o.a[k] = vec3(0.0); o.b[k] = vec3(0.0); }
+    for (int k = 0; k < OCCLUDER_EDGES; ++k) { o.a[k] = vec3(0.0); o.b[k] = vec3(0.0); o.nrm[k] = vec3(0.0); }
+    o.ne = 0;
     o.any = false;
     return o;
 }
@@ -52,27 +58,32 @@ void inward_edge(vec3 a, vec3 b, vec3 inside, out vec3 ea, out vec3 eb) {
 }
 
 // The silhouette cone of the box (centre c, half-extent vectors a0, a1, a2) seen from x: its edges
-// whose two faces are turned one toward x and one away. None from inside the box.
+// whose two faces are turned one toward x and one away, two (or none) along each axis i: with the
+// faces (j, sj) and (k, sk) of the other axes turned toward x, the edges (sj, +-) if only j has
+// one, (+-, sk) if only k has, (sj, -sk) and (-sj, sk) if both. None from inside the box.
 Occluder box_occluder(vec3 x, vec3 c, vec3 a0, vec3 a1, vec3 a2) {
     Occluder o = no_occluder();
     vec3 ax[3] = vec3[3](a0, a1, a2);
     vec3 q = vec3(dot(x - c, a0) / dot(a0, a0), dot(x - c, a1) / dot(a1, a1), dot(x - c, a2) / dot(a2, a2));
     vec3 rel = c - x;
-    int e = 0;
     for (int i = 0; i < 3; ++i) {
         int j = i == 2 ? 0 : i + 1, k = i == 0 ? 2 : i - 1;
-        for (int s = 0; s < 4; ++s) {
-            float sj = (s & 1) != 0 ? 1.0 : -1.0, sk = (s & 2) != 0 ? 1.0 : -1.0;
-            bool fj = sj * q[j] > 1.0, fk = sk * q[k] > 1.0;  // faces (j, sj), (k, sk) turned toward x
-            vec3 mid = rel + sj * ax[j] + sk * ax[k];
+        bool fj = abs(q[j]) > 1.0, fk = abs(q[k]) > 1.0;  // a face of axis j (k) is turned toward x
+        float sj = q[j] > 0.0 ? 1.0 : -1.0, sk = q[k] > 0.0 ? 1.0 : -1.0;
+        vec2 e0 = fj && fk ? vec2(sj, -sk) : (fj ? vec2(sj, 1.0) : vec2(1.0, sk));
+        vec2 e1 = fj && fk ? vec2(-sj, sk) : (fj ? vec2(sj, -1.0) : vec2(-1.0, sk));
+        bool on = fj || fk;
+        for (int h = 0; h < 2; ++h) {
+            vec2 e = h == 0 ? e0 : e1;
+            vec3 mid = rel + e.x * ax[j] + e.y * ax[k];
             vec3 ea, eb;
             inward_edge(mid - ax[i], mid + ax[i], rel, ea, eb);
-            o.a[e] = fj != fk ? ea : vec3(0.0);
-            o.b[e] = fj != fk ? eb : vec3(0.0);
-            o.any = o.any || fj != fk;
-            e++;
+            o.a[2 * i + h] = on ? ea : vec3(0.0);
+            o.b[2 * i + h] = on ? eb : vec3(0.0);
         }
+        o.any = o.any || on;
     }
+    o.ne = 6;
     return o;
 }
 
@@ -94,6 +105,7 @@ Occluder sphere_occluder(vec3 x, vec3 c, float r) {
         inward_edge(centre + rho * (cos(t0) * u + sin(t0) * v), centre + rho * (cos(t1) * u + sin(t1) * v),
                     rel, o.a[k], o.b[k]);
     }
+    o.ne = SPHERE_SIDES;
     o.any = true;
     return o;
 }
@@ -101,17 +113,22 @@ Occluder sphere_occluder(vec3 x, vec3 c, float r) {
 // The cone of the convex polygon V[0..n) (world, counter-clockwise about its normal: a rectangle or
 // another light) seen from x, clipped to x's side of the shadowed light's plane dot(nl, y) = wl:
 // only its part between x and that plane can cast a shadow. None if it is seen edge-on or lies on
-// the plane (a coplanar light). Edge k is edge k's part on x's side; edge n the clipped chord.
-Occluder polygon_occluder(vec3 x, vec3 V[POLY_MAX], int n, vec3 nl, float wl) {
+// the plane (a coplanar light). Edge k is edge k's part on x's side; edge OCC_VERTS the chord.
+Occluder polygon_occluder(vec3 x, vec3 V[OCC_VERTS], int n, vec3 nl, float wl) {
     Occluder o = no_occluder();
     float side = dot(nl, x) - wl > 0.0 ? 1.0 : -1.0;
     float hmax = -1e30;
-    for (int k = 0; k < POLY_MAX; ++k) if (k < n) hmax = max(hmax, side * (dot(nl, V[k]) - wl));
-    float facing = dot(polygon_normal(V, n), x - V[0]);
+    vec3 N = vec3(0.0);  // the area vector, as polygon_normal
+    for (int k = 0; k < OCC_VERTS; ++k) {
+        if (k >= n) break;
+        hmax = max(hmax, side * (dot(nl, V[k]) - wl));
+        if (k >= 1 && k + 1 < n) N += 0.5 * cross(V[k] - V[0], V[k + 1] - V[0]);
+    }
+    float facing = dot(N, x - V[0]);
     if (hmax <= 1e-5 * (1.0 + abs(wl)) || facing == 0.0) return o;
     vec3 X = vec3(0.0), Y = vec3(0.0);
     bool cut = false;
-    for (int i = 0; i < POLY_MAX; ++i) {
+    for (int i = 0; i < OCC_VERTS; ++i) {
         if (i >= n) break;
         int j = (i + 1 == n) ? 0 : i + 1;
         vec3 a = V[i] - x, b = V[j] - x;
@@ -124,8 +141,9 @@ Occluder polygon_occluder(vec3 x, vec3 V[POLY_MAX], int n, vec3 nl, float wl) {
         o.a[i] = keep ? (facing > 0.0 ? eb : ea) : vec3(0.0);  // counter-clockwise seen from x: reversed
         o.b[i] = keep ? (facing > 0.0 ? ea : eb) : vec3(0.0);
     }
-    o.a[POLY_MAX - 1] = cut ? (facing > 0.0 ? Y : X) : vec3(0.0);
-    o.b[POLY_MAX - 1] = cut ? (facing > 0.0 ? X : Y) : vec3(0.0);
+    o.a[OCC_VERTS] = cut ? (facing > 0.0 ? Y : X) : vec3(0.0);
+    o.b[OCC_VERTS] = cut ? (facing > 0.0 ? X : Y) : vec3(0.0);
+    o.ne = OCC_VERTS + 1;
     o.any = true;
     return o;
 }
@@ -150,14 +168,55 @@ Occluder plane_occluder(vec3 x, vec3 pn, float off, vec3 PL[POLY_MAX], int n) {
         if (fi != fj) { if (first) e0 = q; else e1 = q; first = false; }
     }
     if (side == 0.0 || !any_far) return o;
+    o.ne = 1;
     o.any = true;
     if (!all_far) inward_edge(2.0 * e0 - e1 - x, 2.0 * e1 - e0 - x, farv - x, o.a[0], o.b[0]);
     return o;
 }
 
-// The same cone in the frame F (to_local: a rotation, orientation kept).
+// Culling (SPEC §10): can the sphere (c, r) bound an occluder of some point of the segment p0 p1
+// (p0 = p1: one surface point) from the light V[0..n) (world; plane dot(nl, y) = wl, centroid cl)?
+// Only if it meets the convex hull of the light and the segment: false when a supporting plane
+// of that hull has the sphere wholly outside: the light's plane (the segment on one side of it),
+// or for each light edge the plane through it and p0 or p1 that has the other point inside.
+bool may_shadow(vec3 c, float r, vec3 V[POLY_MAX], int n, vec3 nl, float wl, vec3 cl, vec3 p0, vec3 p1) {
+    float h0 = dot(nl, p0) - wl, h1 = dot(nl, p1) - wl, hc = dot(nl, c) - wl;
+    bool ok = !(h0 > 0.0 && h1 > 0.0 && hc < -r) && !(h0 < 0.0 && h1 < 0.0 && hc > r);
+    for (int i = 0; i < POLY_MAX; ++i) {
+        if (i >= n) break;
+        vec3 a = V[i], e = V[(i + 1 == n) ? 0 : i + 1] - a;
+        vec3 n0 = cross(e, p0 - a), n1 = cross(e, p1 - a);
+        n0 = dot(n0, cl - a) < 0.0 ? -n0 : n0;  // the light's inside (its centroid) on the inside
+        n1 = dot(n1, cl - a) < 0.0 ? -n1 : n1;
+        bool s0 = dot(n0, cl - a) != 0.0 && dot(n0, p1 - a) >= 0.0;  // a supporting plane
+        bool s1 = dot(n1, cl - a) != 0.0 && dot(n1, p0 - a) >= 0.0;
+        ok = ok && !(s0 && dot(n0, c - a) < -r * length(n0)) && !(s1 && dot(n1, c - a) < -r * length(n1));
+    }
+    return ok;
+}
+
+// Can the plane dot(pn, y) = off hide part of the light V[0..n) from a point of the segment p0 p1?
+// Only if it separates some of those points.
+bool plane_may_shadow(vec3 pn, float off, vec3 V[POLY_MAX], int n, vec3 p0, vec3 p1) {
+    float s0 = dot(pn, p0) - off, s1 = dot(pn, p1) - off;
+    bool pos = s0 > 0.0 || s1 > 0.0, neg = s0 < 0.0 || s1 < 0.0;
+    for (int i = 0; i < POLY_MAX; ++i) {
+        if (i >= n) break;
+        float s = dot(pn, V[i]) - off;
+        pos = pos || s > 0.0;
+        neg = neg || s < 0.0;
+    }
+    return pos && neg;
+}
+
+// The same cone in the frame F (to_local: a rotation, orientation kept), with its edges' plane
+// normals computed once for every segment tested against it.
 Occluder rotated(Occluder o, mat3 F) {
-    for (int k = 0; k < OCCLUDER_EDGES; ++k) { o.a[k] = to_local(o.a[k], F); o.b[k] = to_local(o.b[k], F); }
+    for (int k = 0; k < OCCLUDER_EDGES; ++k) {
+        if (k >= o.ne) break;
+        o.a[k] = to_local(o.a[k], F); o.b[k] = to_local(o.b[k], F);
+        o.nrm[k] = cross(o.a[k], o.b[k]);
+    }
     return o;
 }
 
@@ -167,12 +226,13 @@ vec2 cone_interval(Occluder o, vec3 a, vec3 b) {
     if (!o.any) return vec2(VIS_EMPTY);
     float lo = 0.0, hi = 1.0;
     bool empty = false;
-    for (int k = 0; k < OCCLUDER_EDGES; ++k) {
-        vec3 nk = cross(o.a[k], o.b[k]);
+    for (int k = 0; k < o.ne; ++k) {
+        vec3 nk = o.nrm[k];
         float f0 = dot(nk, a), df = dot(nk, b - a);
         if (dot(nk, nk) == 0.0) continue;  // an unused edge (the full cone has none)
         if (df == 0.0) { empty = empty || f0 < 0.0; continue; }
         if (df > 0.0) lo = max(lo, -f0 / df); else hi = min(hi, -f0 / df);
+        if (empty || lo >= hi) break;  // outside already
     }
     return (empty || lo >= hi) ? vec2(VIS_EMPTY) : vec2(lo, hi);
 }
@@ -280,47 +340,60 @@ void add_visible_piece(PieceRule r, vec3 p, vec3 q, bool is_light, inout PieceSu
 // The visible boundary's pieces of the segment a -> b (its part [lo, hi]) outside every cone but
 // the one numbered `skip`, added by the rule r: the parts of [lo, hi] outside every coverage
 // interval [s0, s1), found without sorting. A piece starts at lo or at an interval's end that no
-// interval covers (each start once) and ends at the next interval's start, or at hi.
+// interval covers (each start once) and ends at the next interval's start, or at hi. The pieces
+// are found first, then added: a point pays for the pieces it has.
 void add_uncovered(PieceRule r, vec3 a, vec3 b, float lo, float hi, Occluder occ[SHADOW_CANDIDATES], int count,
                    int skip, bool is_light, inout PieceSums acc) {
     float s0[SHADOW_CANDIDATES], s1[SHADOW_CANDIDATES];
-    for (int s = 0; s < SHADOW_CANDIDATES; ++s) {
-        vec2 iv = (s < count && s != skip) ? cone_interval(occ[s], a, b) : vec2(VIS_EMPTY);
+    for (int s = 0; s < count; ++s) {
+        vec2 iv = s != skip ? cone_interval(occ[s], a, b) : vec2(VIS_EMPTY);
         s0[s] = iv.x; s1[s] = iv.y;
     }
-    for (int i = 0; i <= SHADOW_CANDIDATES; ++i) {
-        if (i > count) break;
+    vec2 piece[SHADOW_CANDIDATES + 1];
+    int np = 0;
+    for (int i = 0; i <= count; ++i) {
         float u = i == 0 ? lo : s1[i - 1];
         bool ok = u >= lo && u < hi;
         float e = hi;
-        for (int k = 0; k < SHADOW_CANDIDATES; ++k) {
-            if (k >= count) break;
+        for (int k = 0; k < count; ++k) {
             ok = ok && !(s0[k] <= u && u < s1[k]);
             ok = ok && !(k < i && (k == 0 ? lo : s1[k - 1]) == u);  // a start taken already
             e = s0[k] > u ? min(e, s0[k]) : e;
         }
+        if (ok) { piece[np] = vec2(u, e); np++; }
+    }
+    for (int i = 0; i < np; ++i) {
         // a (1 - u) + b u: exactly a and b at the ends, so pieces sharing a vertex agree on its side
-        if (ok) add_visible_piece(r, a * (1.0 - u) + b * u, a * (1.0 - e) + b * e, is_light, acc);
+        vec2 ue = piece[i];
+        add_visible_piece(r, a * (1.0 - ue.x) + b * ue.x, a * (1.0 - ue.y) + b * ue.y, is_light, acc);
     }
 }
 
 // The sums of the rule r over the boundary of the visible part of the light P[0..n) (relative to
 // x, in r's frame; sgn = the sign of its plane's distance), behind the occluders occ[0..count)
-// (same frame), oriented as P (SPEC §10).
+// (same frame, each with a cone), oriented as P (SPEC §10).
 PieceSums visible_boundary(PieceRule r, vec3 P[POLY_MAX], int n, float sgn, Occluder occ[SHADOW_CANDIDATES], int count) {
     PieceSums acc = PieceSums(0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for (int i = 0; i < POLY_MAX; ++i) {
-        if (i >= n) break;
-        add_uncovered(r, P[i], P[(i + 1 == n) ? 0 : i + 1], 0.0, 1.0, occ, count, -1, true, acc);
-    }
-    for (int j = 0; j < SHADOW_CANDIDATES; ++j) {
-        if (j >= count) break;
-        for (int k = 0; k < OCCLUDER_EDGES; ++k) {
-            vec3 a = sgn > 0.0 ? occ[j].b[k] : occ[j].a[k], b = sgn > 0.0 ? occ[j].a[k] : occ[j].b[k];  // a hole: reversed
-            if (a == b) continue;
-            vec2 lh = light_interval(P, n, sgn, a, b);
-            if (lh.x < lh.y) add_uncovered(r, a, b, lh.x, lh.y, occ, count, j, false, acc);
+    // one loop over every edge, the light's then each occluder's (one copy of its body: code size)
+    int total = n;
+    for (int s = 0; s < count; ++s) total += occ[s].ne;
+    int j = 0, k = -1;
+    for (int e = 0; e < total; ++e) {
+        bool is_light = e < n;
+        if (!is_light) {  // the next occluder edge (j, k)
+            k++;
+            while (k >= occ[j].ne) { j++; k = 0; }
         }
+        vec3 a, b;
+        float lo = 0.0, hi = 1.0;
+        if (is_light) {
+            a = P[e]; b = P[(e + 1 == n) ? 0 : e + 1];
+        } else {
+            a = sgn > 0.0 ? occ[j].b[k] : occ[j].a[k]; b = sgn > 0.0 ? occ[j].a[k] : occ[j].b[k];  // a hole: reversed
+            vec2 lh = a == b ? vec2(1.0, 0.0) : light_interval(P, n, sgn, a, b);
+            lo = lh.x; hi = lh.y;
+        }
+        if (lo < hi) add_uncovered(r, a, b, lo, hi, occ, count, is_light ? -1 : j, is_light, acc);
     }
     return acc;
 }

@@ -206,8 +206,8 @@ Occluder read_occluder(uint i, int s, vec3 x, vec3 PW[POLY_MAX], int n, vec3 nl,
     if (kind == 1) return box_occluder(x, p0, p1, p2, p3);
     if (kind == 2) return sphere_occluder(x, p0, p1.x);
     if (kind == 3) {
-        vec3 V[POLY_MAX];
-        for (int k = 0; k < POLY_MAX; ++k) V[k] = p0 - p1 + p2;
+        vec3 V[OCC_VERTS];
+        for (int k = 0; k < OCC_VERTS; ++k) V[k] = p0 - p1 + p2;
         V[0] = p0 - p1 - p2; V[1] = p0 + p1 - p2; V[2] = p0 + p1 + p2; V[3] = p0 - p1 + p2;
         return polygon_occluder(x, V, 4, nl, wl);
     }

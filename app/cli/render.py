@@ -47,11 +47,12 @@ def cmd_render(args) -> int:
 
         load_ltsd(scene.form)
     t = time.perf_counter()
-    shadows = getattr(args, "shadows", "none")
-    if shadows == "ratio" and args.method != "ltsd":
-        raise UserError("--shadows ratio works with --method ltsd (it corrects the LTSD image); for shadowed Monte Carlo use --method mc --shadows rays")
+    shadows = getattr(args, "shadows", None) or (scene.shadows if args.method == "ltsd" else "none")
+    if shadows in ("ratio", "analytic") and args.method != "ltsd":
+        raise UserError(f"--shadows {shadows} works with --method ltsd; for shadowed Monte Carlo use --method mc --shadows rays")
     if shadows == "rays" and args.method != "mc":
-        raise UserError("--shadows rays works with --method mc; for LTSD use --shadows ratio")
+        raise UserError("--shadows rays works with --method mc; for LTSD use --shadows analytic (or ratio)")
+    scene = scene.with_overrides(shadows=shadows) if shadows in ("none", "analytic", "ratio") else scene
     if shadows == "ratio":  # issue 9: LTSD x (MC shadowed / MC unshadowed), see ltsd.reference.shadows
         from ltsd.gpu.renderer import default_renderer
         from ltsd.reference.shadows import render_shadowed
@@ -140,8 +141,9 @@ def register(sub):
     p.add_argument("--exr", help="also write linear radiance to this .exr (or .npy)")
     p.add_argument("--method", default="ltsd", choices=("ltsd", "mc"), help="LTSD (default) or the Monte Carlo reference")
     p.add_argument("--spp", type=int, help="samples per pixel for --method mc (and for --shadows ratio, default 16)")
-    p.add_argument("--shadows", default="none", choices=("none", "ratio", "rays"),
-                   help="volumetric shadows: ratio (LTSD x MC shadowed/unshadowed ratio) or rays (--method mc with shadow rays)")
+    p.add_argument("--shadows", choices=("none", "analytic", "ratio", "rays"),
+                   help="shadows (default: the scene's render.shadows): analytic (the visible part of each light, in "
+                        "the LTSD pass), ratio (LTSD x MC shadowed/unshadowed ratio) or rays (--method mc with shadow rays)")
     p.add_argument("--no-denoise", action="store_true", help="--shadows ratio: no joint-bilateral filtering of the ratio")
     p.set_defaults(func=cmd_render)
 

@@ -50,8 +50,10 @@ def register(sub):
     p.add_argument("--scale", type=float, help="render scale (default: 1, or automatic on a software rasterizer)")
     p.add_argument("--display", choices=DISPLAY_MODES, default="ltsd", help="start in LTSD, Monte Carlo or split view")
     p.add_argument("--no-panel", action="store_true", help="start with the panel hidden (Tab shows it)")
-    p.add_argument("--shadows", default="none", choices=("none", "ratio"),
-                   help="ratio: the Monte Carlo display shows the shadow ratio estimator (LTSD x MC shadowed/unshadowed)")
+    p.add_argument("--shadows", default="none", choices=("none", "analytic", "ratio"),
+                   help="analytic: the LTSD display with analytic shadows (the visible part of each light; a toggle "
+                        "in the panel); ratio: the Monte Carlo display shows the shadow ratio estimator (LTSD x MC "
+                        "shadowed/unshadowed)")
     p.add_argument("--out-dir", default=".", help="where screenshots go (default: the current directory)")
     p.add_argument("--save-to", help="TOML path for Ctrl+S (default OUT_DIR/SCENE-view.toml)")
     p.add_argument("--script", help="run viewer commands from this file ('-' = stdin), see below")

@@ -18,6 +18,7 @@ from ltsd.scene import (
     accuracy_options, check_g_range, check_image_size, uses_peak_table
 )
 from ltsd.scene.pack import camera_uniforms, pack_scene_block
+from ltsd.scene.checks import check_analytic_shadows
 
 TILE = 512
 
@@ -219,7 +220,8 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
     vertex, so the extra edges are degenerate and add exactly 0), whether the medium is
     bounded and whether sigma_t is grey (one exp per transmittance instead of three), the
     light count and the object types (each object intersected by its own primitive only);
-    the air-light loop unrolled over the lights with each one's own vertex count. The web page
+    the air-light loop unrolled over the lights with each one's own vertex count; analytic shadows
+    and the most occluders a light can have (scene.checks.check_analytic_shadows). The web page
     (ltsd.web, ltsd.js) follows the same rules."""
     nodes, light_T, peak = accuracy_options(scene, nodes, light_T, peak)
     lobe2 = 0
@@ -227,6 +229,7 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
         _, second = peak_table.params(scene.g)  # as ltsd_peak_fetch interpolates it
         lobe2 = (1 if second[0, 1] != 0.0 else 0) + (2 if second[1, 1] != 0.0 else 0)
     nv = max((len(light.vertices) for light in scene.lights), default=3)
+    analytic = scene.shadows == "analytic"  # SPEC §10; "ratio" corrects the unshadowed image outside the pass
     st = np.float32(scene.medium.sigma_s) + np.float32(scene.medium.sigma_a)  # as the shader sums them
     return {"LTSD_NODES": NODES.index(nodes), "LTSD_LIGHT_T": LIGHT_TRANSMITTANCE.index(light_T),
             "LTSD_PEAK": int(uses_peak_table(scene, peak)), "LTSD_LOBE2": lobe2, "LIGHT_NV": nv, "POLY_MAX": nv + 1,
@@ -234,7 +237,8 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
             "LIGHT_COUNT": len(scene.lights),
             "LTSD_FAN_FINE": sum(1 << i for i, light in enumerate(scene.lights) if fan_fine(scene, light)),
             "AIRLIGHT_LIGHTS": " ".join(f"AIRLIGHT_LIGHT({i}, {len(light.vertices)})" for i, light in enumerate(scene.lights)),
-            "OBJECT_TYPES": ", ".join(str(OBJECT_TYPES.index(o.type)) for o in scene.objects) + (", -1" if scene.objects else "-1")}
+            "OBJECT_TYPES": ", ".join(str(OBJECT_TYPES.index(o.type)) for o in scene.objects) + (", -1" if scene.objects else "-1"),
+            "SHADOWS": int(analytic), "SHADOW_CANDIDATES": check_analytic_shadows(scene) if analytic else 1}
 
 
 def pack_scene_block_dummy() -> bytes:

@@ -160,6 +160,34 @@ def plane_occluder(x, plane_normal, plane_offset, P_light) -> Occluder:
     return _occluder([_inward(a - x, b - x, P[np.argmax(far)] - x)])
 
 
+def may_shadow(c, r, V, nl, wl, cl, p0, p1) -> bool:
+    """Can the sphere (c, r) bound an occluder of some point of the segment p0 p1 (p0 = p1: one
+    surface point) from the light V (world; plane dot(nl, y) = wl, centroid cl)? Only if it meets
+    the convex hull of the light and the segment: False when a supporting plane of that hull has
+    the sphere wholly outside: the light's plane (the segment on one side of it), or for each
+    light edge the plane through it and p0 or p1 that has the other point inside."""
+    h0, h1, hc = np.dot(nl, p0) - wl, np.dot(nl, p1) - wl, np.dot(nl, c) - wl
+    if (h0 > 0 and h1 > 0 and hc < -r) or (h0 < 0 and h1 < 0 and hc > r):
+        return False
+    n = len(V)
+    for i in range(n):
+        a, e = V[i], V[(i + 1) % n] - V[i]
+        for p, other in ((p0, p1), (p1, p0)):
+            nk = np.cross(e, p - a)
+            if np.dot(nk, cl - a) < 0.0:
+                nk = -nk  # the light's inside (its centroid) on the inside
+            if np.dot(nk, cl - a) != 0.0 and np.dot(nk, other - a) >= 0.0 and np.dot(nk, c - a) < -r * np.linalg.norm(nk):
+                return False
+    return True
+
+
+def plane_may_shadow(pn, off, V, p0, p1) -> bool:
+    """Can the plane dot(pn, y) = off hide part of the light V from a point of the segment p0 p1?
+    Only if it separates some of those points."""
+    s = np.concatenate([[np.dot(pn, p0) - off, np.dot(pn, p1) - off], np.asarray(V) @ pn - off])
+    return bool((s > 0).any() and (s < 0).any())
+
+
 def cone_interval(occ: Occluder, a, b) -> tuple[float, float]:
     """The part [lo, hi] of the segment a + u (b - a), u in [0, 1], inside the occluder's cone
     (Cyrus-Beck against the planes through x of its edges); (EMPTY, EMPTY) if none."""

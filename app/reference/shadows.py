@@ -99,12 +99,14 @@ class RatioEstimator:
         from dataclasses import replace
 
         self.settings = {s: replace(base, shadows=s) for s in (False, True)}
+        # the terms render.mode draws (issue 22: --mode airlight returned the full image)
+        self.terms = tuple(m for m in TERMS if scene.mode in ("full", m))
         t0 = time.perf_counter()
-        self.ltsd = {m: renderer.render(scene.with_overrides(mode=m)) for m in TERMS}
+        self.ltsd = {m: renderer.render(scene.with_overrides(mode=m)) for m in self.terms}
         self.time_ltsd = time.perf_counter() - t0
         self.time_mc = 0.0
-        self.num = {m: np.zeros((scene.height, scene.width, 3)) for m in TERMS}
-        self.den = {m: np.zeros((scene.height, scene.width, 3)) for m in TERMS}
+        self.num = {m: np.zeros((scene.height, scene.width, 3)) for m in self.terms}
+        self.den = {m: np.zeros((scene.height, scene.width, 3)) for m in self.terms}
         self.spp = 0
         self.batch = 0
         self._depth = depth
@@ -119,7 +121,7 @@ class RatioEstimator:
         a fresh batch of seeds each call)."""
         t0 = time.perf_counter()
         self.batch += 1
-        for m in TERMS:
+        for m in self.terms:
             s = self.scene.with_overrides(mode=m)
             for shadows, store in ((True, self.num), (False, self.den)):
                 img, n = render_mc_timed(self.r, s, spp, seed=self.seed, settings=self.settings[shadows], batch=self.batch)
@@ -147,7 +149,7 @@ class RatioEstimator:
 
     def ratios(self, denoise: bool = False, **filter_kw) -> dict:
         out = {}
-        for m in TERMS:
+        for m in self.terms:
             num, den = self.num[m], self.den[m]
             if denoise:
                 num, den = joint_bilateral([num, den], self.guides(m), **filter_kw)
@@ -155,12 +157,12 @@ class RatioEstimator:
         return out
 
     def image(self, denoise: bool = False, **filter_kw) -> np.ndarray:
-        """(H, W, 3) float32: LTSD_air × ratio_air + LTSD_surface × ratio_surface."""
+        """(H, W, 3) float32: LTSD_air × ratio_air + LTSD_surface × ratio_surface (the terms
+        render.mode draws)."""
         if self.spp == 0:
             raise ValueError("no samples accumulated: call add(spp) first")
         q = self.ratios(denoise, **filter_kw)
-        out = self.ltsd["airlight"] * q["airlight"] + self.ltsd["surface"] * q["surface"]
-        return out.astype(np.float32)
+        return sum(self.ltsd[m] * q[m] for m in self.terms).astype(np.float32)
 
 
 def render_shadowed(renderer, scene, spp: int = 16, *, denoise: bool = False, seed: int = 0, step: int = 8) -> np.ndarray:

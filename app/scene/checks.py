@@ -15,7 +15,7 @@ import warnings
 import numpy as np
 
 from ltsd.scene.geometry import length, unit
-from ltsd.scene.limits import CAMERA_CLEARANCE, F32_AREA_TOL, F32_HALF_EXTENT_MIN, MAX_IMAGE_DIM
+from ltsd.scene.limits import CAMERA_CLEARANCE, F32_AREA_TOL, F32_HALF_EXTENT_MIN, MAX_IMAGE_DIM, SHADOW_CANDIDATES_MAX
 from ltsd.scene.validate import DomainError, GClampWarning, SceneError
 
 
@@ -179,3 +179,46 @@ def check_g_range(scene, g_max: float) -> bool:
         f"[{-g_max:g}, {g_max:g}]: the LTSD lookup clamps it to {math.copysign(g_max, g):g} "
         f"(render.form = {scene.form!r})"), stacklevel=3)
     return True
+
+
+def _reach(obj, n) -> float:
+    """How far object obj (not a plane) extends from its centre along the unit vector n."""
+    p = obj.params
+    if obj.type == "sphere":
+        return float(p["radius"])
+    axes = p["axes"] if obj.type == "box" else np.array([p["u"], p["v"]])
+    return float(np.sum(np.abs(axes @ n)))
+
+
+def check_analytic_shadows(scene) -> int:
+    """render.shadows = "analytic" (SPEC §10): every box and sphere lies on one side of each
+    light's plane (the pass does not clip them there; rectangles and lights it clips), and no
+    light has more than SHADOW_CANDIDATES_MAX possible occluders (objects and other lights not
+    wholly behind a one-sided light or on its plane). Returns the most any light has: the pass's
+    SHADOW_CANDIDATES, at least 1. Raises SceneError naming the objects and the limit."""
+    most = 1
+    for l, light in enumerate(scene.lights):
+        n = light.normal
+        w = float(n @ light.centroid)
+        count = 0
+        for i, obj in enumerate(scene.objects):
+            if obj.type == "plane":
+                count += 1
+                continue
+            h, reach = float(n @ obj.params["center"]) - w, _reach(obj, n)
+            if obj.type in ("box", "sphere") and abs(h) < reach * (1.0 - 1e-6):
+                raise SceneError(f"{scene.source}: objects[{i}] ({obj.type}) crosses the plane of lights[{l}]; analytic "
+                                 "shadows (render.shadows = \"analytic\") need every box and sphere on one side of "
+                                 "each light's plane (move it, or make the light smaller)")
+            count += light.two_sided or h + reach > 0.0
+        for j, other in enumerate(scene.lights):
+            d = other.vertices @ n - w
+            behind = not light.two_sided and d.max() <= 0.0
+            coplanar = np.abs(d).max() <= 1e-5 * (1.0 + abs(w))
+            count += j != l and not behind and not coplanar
+        most = max(most, int(count))
+    if most > SHADOW_CANDIDATES_MAX:
+        raise SceneError(f"{scene.source}: analytic shadows (render.shadows = \"analytic\"): a light has {most} possible "
+                         f"occluders (objects and other lights in front of it); at most {SHADOW_CANDIDATES_MAX} "
+                         "(SHADOW_CANDIDATES_MAX)")
+    return most

@@ -53,6 +53,13 @@ PEAK_LOBES = ("one", "two")                                   # render.peak (aff
 ACCURACY_DEFAULTS = {"nodes": "gauss", "light_T": "fan-rule", "peak": "two"}  # docs/accuracy.md
 
 
+SHADOWS = ("none", "analytic", "ratio")  # render.shadows: unshadowed (Algorithm 1), the visible part of
+                                         # each light in the pass (SPEC §10), LTSD x an MC shadow ratio
+
+
+SHADOW_CANDIDATES_MAX = 33  # render.shadows = "analytic": occluders (objects, other lights) any light can have
+
+
 AIRLIGHT_SCALES = (1, 2, 4)  # render.airlight_scale: the air-light at 1/s resolution (docs/performance.md)
 
 

@@ -150,6 +150,7 @@ class Scene:
     light_T: str = ACCURACY_DEFAULTS["light_T"]
     peak: str = ACCURACY_DEFAULTS["peak"]
     airlight_scale: int = 1
+    shadows: str = "none"
     source: str = "<scene>"
     raw: dict = field(default_factory=dict, repr=False, compare=False)
 
@@ -171,7 +172,7 @@ class Scene:
 SHORTHANDS = {"width": "render.width", "height": "render.height", "N": "render.N", "g": "medium.g",
               "exposure": "render.exposure", "tone": "render.tone", "form": "render.form", "mode": "render.mode",
               "nodes": "render.nodes", "light_T": "render.light_T", "peak": "render.peak",
-              "airlight_scale": "render.airlight_scale"}
+              "airlight_scale": "render.airlight_scale", "shadows": "render.shadows"}
 
 
 def set_dotted(raw: dict, key: str, value, source="<overrides>") -> None:
@@ -246,7 +247,7 @@ def _to_scene(f: SceneFile, source: str, raw: dict) -> Scene:
         objects=tuple(Object(o.type, o.params, _object_material(o.material, named)) for o in f.objects),
         width=r.width, height=r.height, N=r.N, exposure=r.exposure, tone=r.tone, form=r.form, mode=r.mode,
         nodes=r.nodes, light_T=r.light_T, peak=r.peak, airlight_scale=r.airlight_scale,
-        source=source, raw=copy.deepcopy(raw),
+        shadows=r.shadows, source=source, raw=copy.deepcopy(raw),
     )
 
 

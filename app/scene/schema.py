@@ -24,7 +24,7 @@ from pydantic.json_schema import GenerateJsonSchema
 from ltsd.scene.checks import check_camera_clearance, check_float32, check_half_extents, check_ordered, check_polygon
 from ltsd.scene.geometry import euler_matrix, rect_vertices, unit
 from ltsd.scene.limits import (
-    ACCURACY_DEFAULTS, AIRLIGHT_SCALES, COORD_MAX, FORMS, LIGHT_TRANSMITTANCE, MAX_IMAGE_DIM, MAX_LIGHT_VERTS,
+    ACCURACY_DEFAULTS, AIRLIGHT_SCALES, COORD_MAX, SHADOWS, FORMS, LIGHT_TRANSMITTANCE, MAX_IMAGE_DIM, MAX_LIGHT_VERTS,
     MAX_LIGHTS, MAX_OBJECTS, MODES, N_MAX, NODES, OBJECT_TYPES, PEAK_LOBES, SIZE_MAX, TONE_CURVES
 )
 from ltsd.scene.validate import DomainError, Expected, choice_message, show_value
@@ -331,6 +331,8 @@ class RenderTable(Table, title="[render]"):
                                                  description="Transmittance from a light to the ray")
     peak: Choice(PEAK_LOBES) = Field(ACCURACY_DEFAULTS["peak"], description="Peak lobes of the affine form's table")
     airlight_scale: Choice(AIRLIGHT_SCALES) = Field(1, description="Compute the air-light at 1/scale resolution")
+    shadows: Choice(SHADOWS) = Field("none", description="Shadows: none, analytic (the visible part of each light, "
+                                                          "in the pass), or ratio (LTSD x a Monte Carlo shadow ratio)")
 
 
 class SceneFile(Table):

@@ -328,3 +328,76 @@ def node_rule_study(renderer, scenes, width: int, height: int, Ns=(8, 32), rules
               + "  " + "  ".join(f"{r}/{rules[0]}: {row[f'per_node_ratio_{r}']:.2f}" for r in rules[1:])
               + "  (" + ", ".join(f"{k} {v:.0f} ms" for k, v in row["ms"].items()) + ")", flush=True)
     return out
+
+
+def candidate_counts(scene, stride: int = 8) -> float:
+    """Mean over pixels (every `stride`-th in x and y) of the sum over lights of the shadow
+    candidates of the camera ray's lit segment (ltsd.maths.shadows, the pass's per-pixel culling)."""
+    from ltsd.maths.node_rules import lit_segment
+    from ltsd.maths.raycast import medium_interval, ray_cast
+    from ltsd.maths.shadows import shadow_candidates
+    from ltsd.scene.pack import camera_ray
+
+    counts = []
+    for y in range(stride // 2, scene.height, stride):
+        for x in range(stride // 2, scene.width, stride):
+            o, d = camera_ray(scene, scene.width, scene.height, x, y)
+            h = ray_cast(scene, o, d)
+            iv = medium_interval(scene, o, d, scene.medium.max_distance if h.kind == 0 else h.t)
+            k = 0
+            for l, light in enumerate(scene.lights):
+                plane = np.array([*light.normal, float(light.normal @ light.centroid)])
+                seg = lit_segment(o, d, iv, plane, light.two_sided)
+                if seg[1] > seg[0]:
+                    k += len(shadow_candidates(scene, l, o + seg[0] * d, o + seg[1] * d))
+            counts.append(k)
+    return float(np.mean(counts))
+
+
+def shadow_cost_study(renderer, scenes, width: int, height: int, Ns=(8, 16), frames: int = 3) -> list[dict]:
+    """Per scene: the frame (full image) with analytic shadows against the unshadowed one at the
+    last N, interleaved (ratio of medians), and the air-light pass's extra cost per node x light x
+    candidate occluder: the slope in N of (shadowed - unshadowed) per pixel, divided by the mean
+    candidates per pixel summed over the lights (candidate_counts), in ns and kernel units."""
+    import ltsd
+
+    unit = calibration_ns(renderer.ctx)
+    out = []
+    for name in scenes:
+        base = ltsd.load_scene(name).with_overrides(width=width, height=height) if isinstance(name, str) else name
+        label = name if isinstance(name, str) else base.source
+        times = {(sh, mode, N): [] for sh in ("none", "analytic") for mode in ("full", "airlight") for N in Ns}
+        for _ in range(frames):
+            for sh, mode, N in times:
+                times[sh, mode, N].append(pass_ms(renderer, base.with_overrides(N=N, shadows=sh, mode=mode), 1))
+        ms = {k: float(np.median(v)) for k, v in times.items()}
+        cand = candidate_counts(base)
+        extra = ((ms["analytic", "airlight", Ns[-1]] - ms["analytic", "airlight", Ns[0]])
+                 - (ms["none", "airlight", Ns[-1]] - ms["none", "airlight", Ns[0]])) / (Ns[-1] - Ns[0])
+        per = extra * 1e6 / (width * height * max(cand, 1e-9))
+        row = {"scene": label, "objects": len(base.objects), "N": Ns[-1],
+               "ms_none": ms["none", "full", Ns[-1]], "ms_analytic": ms["analytic", "full", Ns[-1]],
+               "frame_ratio": ms["analytic", "full", Ns[-1]] / ms["none", "full", Ns[-1]],
+               "candidates_per_pixel": cand, "per_node_light_candidate_ns": per, "per_node_light_candidate_units": per / unit}
+        out.append(row)
+        print(f"{label:18s} objects {row['objects']:2d}: frame {row['ms_none']:.0f} -> {row['ms_analytic']:.0f} ms "
+              f"({row['frame_ratio']:.2f}x) at N = {Ns[-1]}; {cand:.2f} candidates per pixel (all lights); "
+              f"{per:.1f} ns = {per / unit:.1f} units per node x light x candidate", flush=True)
+    return out
+
+
+def objects_scene(k: int, width: int, height: int):
+    """The default scene's main light and camera with k small boxes on a grid under the light and
+    nothing else (the shadow-cost growth study): every box can shadow some of the fog."""
+    import ltsd
+    from ltsd.scene import parse_scene
+
+    base = ltsd.load_scene("default")
+    raw = dict(base.raw)
+    side = int(np.ceil(np.sqrt(k)))
+    boxes = [{"type": "box", "center": [-0.9 + 1.8 * (i % side + 0.5) / side, 0.8 + 0.5 * ((i // side) % 2),
+                                        -0.6 + 1.2 * (i // side + 0.5) / side],
+              "size": [0.6 / side, 0.08, 0.6 / side], "material": {"albedo": 0.5}} for i in range(k)]
+    raw["objects"] = boxes
+    raw["lights"] = base.raw["lights"][:1]
+    return parse_scene(raw, f"{k} boxes").with_overrides(width=width, height=height)

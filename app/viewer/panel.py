@@ -92,6 +92,10 @@ class ViewerPanel:
             ch, i = imgui.combo("mode", MODES.index(s.mode), ["full", "air-light only", "surface only"])
             if ch:
                 st.set("mode", MODES[i])
+            # analytic shadows (SPEC §10): the part of each light that each point sees, in the pass
+            ch, on = imgui.checkbox("analytic shadows", s.shadows == "analytic")
+            if ch:
+                st.set("shadows", "analytic" if on else "none")
             # the accuracy switches (docs/accuracy.md); the first entry of each is the paper's rule
             from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 

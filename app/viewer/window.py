@@ -45,6 +45,9 @@ class Viewer(ViewerInput, ViewerPanel):
         from ltsd.viewer.state import ViewerState
 
         self.state = ViewerState(scene)
+        if shadows == "analytic":  # the LTSD display's own shadows: render.shadows, toggled in the panel
+            overrides = {"shadows": "analytic", **(overrides or {})}
+            shadows = "none"
         for k, v in (overrides or {}).items():
             if not self.state.set(k, v):
                 raise UserError(self.state.error)

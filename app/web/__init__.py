@@ -17,12 +17,14 @@ from pathlib import Path
 import numpy as np
 
 from ltsd.scene import LIGHT_TRANSMITTANCE, MAX_LIGHT_VERTS, MAX_LIGHTS, MAX_OBJECTS, NODES, PEAK_LOBES, TONE_CURVES, Scene
+from ltsd.scene import SceneError
+from ltsd.scene.checks import check_analytic_shadows
 from ltsd.scene.pack import LAYOUT, pack_scene_block
 from ltsd.gpu.shaders import compose, read_glsl
 
 SHADERS = ("ltsd_main.frag", "fullscreen.vert", "viewer_blit.frag")
 # defines the page computes itself from its state (ltsd.js: defines)
-PAGE_DEFINES = ("LTSD_NODES", "LTSD_LIGHT_T", "LTSD_PEAK", "LTSD_LOBE2", "MEDIUM_GREY")
+PAGE_DEFINES = ("LTSD_NODES", "LTSD_LIGHT_T", "LTSD_PEAK", "LTSD_LOBE2", "MEDIUM_GREY", "SHADOWS")
 
 
 def es_shader(name: str, defines: dict | None = None) -> str:
@@ -63,11 +65,17 @@ def scene_json(scene: Scene) -> dict:
         at += count
     fixed = {"MAX_LIGHTS": MAX_LIGHTS, "MAX_OBJECTS": MAX_OBJECTS,
              **{k: v for k, v in pass_defines(scene, pk).items() if k not in PAGE_DEFINES}}
+    try:  # the page's shadows toggle: the most occluders a light has, if analytic shadows can run here
+        fixed["SHADOW_CANDIDATES"] = check_analytic_shadows(scene)
+        shadows_ok = True
+    except SceneError:
+        shadows_ok = False
     cam = scene.camera
     return {
         "title": scene.raw.get("title", ""), "source": scene.source,
         "width": scene.width, "height": scene.height, "N": scene.N, "g": scene.g, "form": scene.form,
         "nodes": scene.nodes, "light_T": scene.light_T, "peak": scene.peak,
+        "shadows": shadows_ok and scene.shadows == "analytic", "shadows_available": shadows_ok,
         "exposure": scene.exposure, "tone": TONE_CURVES.index(scene.tone),
         "choices": {"nodes": list(NODES), "light_T": list(LIGHT_TRANSMITTANCE), "peak": list(PEAK_LOBES),
                     "tone": list(TONE_CURVES)},

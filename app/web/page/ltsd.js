@@ -80,6 +80,7 @@ function defines(S, st) {
     }
   }
   d.LTSD_LOBE2 = lobe2;
+  d.SHADOWS = st.shadows ? 1 : 0;  // analytic shadows (SPEC §10): the visible part of each light
   const f = Math.fround;
   const t = [0, 1, 2].map((k) => f(f(st.sigma_s[k]) + f(st.sigma_a[k])));
   d.MEDIUM_GREY = t[0] === t[1] && t[1] === t[2] ? 1 : 0;
@@ -156,6 +157,7 @@ async function main() {
 
   const st = {
     N: +(q.get("N") || S.N), g: +(q.get("g") || S.g), nodes: S.nodes, light_T: S.light_T, peak: S.peak,
+    shadows: q.has("shadows") ? q.get("shadows") === "analytic" : S.shadows,
     sigma_s: [...S.medium.sigma_s], sigma_a: [...S.medium.sigma_a], exposure: S.exposure, tone: S.tone,
     cam: { ...S.camera }, lights: S.lights.map((l) => ({ ...l, vertices: l.vertices.map((v) => [...v]), gain: 1 })),
   };
@@ -362,6 +364,9 @@ function buildPanel(S, st, redraw, dragging, released) {
   select(m, "nodes", S.choices.nodes, st.nodes, (v) => { st.nodes = v; redraw(); });
   select(m, "T(A)", S.choices.light_T, st.light_T, (v) => { st.light_T = v; redraw(); });
   select(m, "peak lobes", S.choices.peak, st.peak, (v) => { st.peak = v; redraw(); });
+  if (S.shadows_available) {
+    select(m, "shadows", ["none", "analytic"], st.shadows ? "analytic" : "none", (v) => { st.shadows = v === "analytic"; redraw(); });
+  }
   const md = $("medium");
   const ss = st.sigma_s.reduce((a, b) => Math.max(a, b), 0) || 1, sa = st.sigma_a.reduce((a, b) => Math.max(a, b), 0) || 1;
   const baseS = [...st.sigma_s], baseA = [...st.sigma_a];
