@@ -55,10 +55,9 @@ vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POL
     split_measures(P, lP, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x), S, E, E2, Om);
 #if SHADOWS
     if (n_occ > 0) {
-        Occluder occ[SHADOW_CANDIDATES];
-        int k = scene_occluders(l, x, F, cand, n_occ, occ);
+        int k = scene_occluders(l, x, F, cand, n_occ);
         if (k > 0) visible_split_measures(P, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x),
-                                          occ, k, S, E, E2);
+                                          k, S, E, E2);
     }
 #endif
     float f = ltsd_combine(S, E, E2, upper, lower, upper2, lower2);

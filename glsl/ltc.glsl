@@ -149,21 +149,21 @@ vec3 ltc_shade(vec3 P_world[POLY_MAX], int n, vec3 N, vec3 V, vec3 albedo, float
     return albedo * E_d + (F0 * amp.x + (1.0 - F0) * amp.y) * E_s;
 }
 
-// ltc_shade over the part of the light that the point sees behind the occluders occ[0..count)
-// (relative to the point, world orientation; visibility.glsl): the same terms, with E(clip_H(P))
+// ltc_shade over the part of the light that the point sees behind the occluders in slots 0..count
+// (visibility.glsl; relative to the point, world orientation): the same terms, with E(clip_H(P))
 // and E(M^-1 clip_H(P)) taken over the visible region's boundary.
 vec3 ltc_shade_visible(vec3 P_world[POLY_MAX], int n, vec3 N, vec3 V, vec3 albedo, float roughness, vec3 F0, bool two_sided,
-                       Occluder occ[SHADOW_CANDIDATES], int count) {
+                       int count) {
     mat3 F = ltc_shading_frame(N, V);
     vec3 P[POLY_MAX];
     for (int i = 0; i < POLY_MAX; ++i) P[i] = to_local(P_world[i], F);
     if (n < 3 || (!two_sided && !faces_origin(P, n))) return vec3(0.0);
-    for (int s = 0; s < count; ++s) occ[s] = rotated(occ[s], F);
+    rotate_occluders(count, F);
     float cv = clamp(dot(N, V), 0.0, 1.0);
     vec4 minv;
     vec2 amp;
     ltc_fetch(cv, roughness, minv, amp);
     float sgn = dot(polygon_normal(P, n), P[0]) > 0.0 ? 1.0 : -1.0;
-    vec2 E = visible_form_factors(P, n, sgn, ltc_minv_matrix(minv), occ, count);
+    vec2 E = visible_form_factors(P, n, sgn, ltc_minv_matrix(minv), count);
     return albedo * E.x + (F0 * amp.x + (1.0 - F0) * amp.y) * (E.y / ltc_horizon_share(minv));
 }

@@ -69,10 +69,14 @@ Occluder scene_occluder(int id, int l, vec3 x) {
     vec4 b = object_bound(id);
     if (!may_shadow(b.xyz, b.w, V, n, nl, wl, cl, x, x)) return no_occluder();
     float hc = side * (dot(nl, p0.xyz) - wl);
-    if (type == OBJ_SPHERE) return hc + p0.w < 0.0 ? no_occluder() : sphere_occluder(x, p0.xyz, p0.w);
+    // (no ?: between structures: GLSL ES 3.00 forbids it)
+    if (type == OBJ_SPHERE) {
+        if (hc + p0.w < 0.0) return no_occluder();
+        return sphere_occluder(x, p0.xyz, p0.w);
+    }
     if (type == OBJ_BOX) {
-        float reach = abs(dot(nl, p1.xyz)) + abs(dot(nl, p2.xyz)) + abs(dot(nl, p3.xyz));
-        return hc + reach < 0.0 ? no_occluder() : box_occluder(x, p0.xyz, p1.xyz, p2.xyz, p3.xyz);
+        if (hc + abs(dot(nl, p1.xyz)) + abs(dot(nl, p2.xyz)) + abs(dot(nl, p3.xyz)) < 0.0) return no_occluder();
+        return box_occluder(x, p0.xyz, p1.xyz, p2.xyz, p3.xyz);
     }
     for (int k = 0; k < OCC_VERTS; ++k) W[k] = p0.xyz - p1.xyz + p2.xyz;
     W[0] = p0.xyz - p1.xyz - p2.xyz; W[1] = p0.xyz + p1.xyz - p2.xyz; W[2] = p0.xyz + p1.xyz + p2.xyz;
@@ -80,12 +84,12 @@ Occluder scene_occluder(int id, int l, vec3 x) {
 }
 
 // The occluders of light l at x, in the frame F, among the candidates cand[0..count): those with a
-// cone there, compacted into occ[0..returned count).
-int scene_occluders(int l, vec3 x, mat3 F, int cand[SHADOW_CANDIDATES], int count, out Occluder occ[SHADOW_CANDIDATES]) {
+// cone there, compacted into the slots 0..returned count (visibility.glsl's store_occluder).
+int scene_occluders(int l, vec3 x, mat3 F, int cand[SHADOW_CANDIDATES], int count) {
     int m = 0;
     for (int s = 0; s < count; ++s) {
         Occluder o = scene_occluder(cand[s], l, x);
-        if (o.any) { occ[m] = rotated(o, F); m++; }
+        if (o.any) { store_occluder(m, o, F); m++; }
     }
     return m;
 }

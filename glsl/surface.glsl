@@ -20,9 +20,8 @@ vec3 surface_radiance(vec3 x, vec3 N, vec3 V, int obj) {
         // the part of the light that x sees (SPEC §10): the objects and lights in the hull of x and the light
         int cand[SHADOW_CANDIDATES];
         int count = shadow_candidates(l, x, x, obj, cand);
-        Occluder occ[SHADOW_CANDIDATES];
-        int k = count > 0 ? scene_occluders(l, x, mat3(1.0), cand, count, occ) : 0;
-        if (k > 0) f = ltc_shade_visible(P, n, N, V, m0.rgb, m0.a, m1.rgb, true, occ, k);
+        int k = count > 0 ? scene_occluders(l, x, mat3(1.0), cand, count) : 0;
+        if (k > 0) f = ltc_shade_visible(P, n, N, V, m0.rgb, m0.a, m1.rgb, true, k);
         else
 #endif
         f = ltc_shade(P, n, N, V, m0.rgb, m0.a, m1.rgb, true);

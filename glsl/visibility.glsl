@@ -37,18 +37,25 @@ const float VIS_EMPTY = 2.0;  // an empty coverage interval, past the end of eve
 struct Occluder {
     vec3 a[OCCLUDER_EDGES];
     vec3 b[OCCLUDER_EDGES];
-    vec3 nrm[OCCLUDER_EDGES];  // cross(a, b): the edge's plane through x (set by cone_normals)
     int ne;     // edges in use: a[0..ne), some of them zero (unused)
     bool any;   // has a cone at all; one with only zero edges is every direction (a plane hiding the light)
 };
 
 Occluder no_occluder() {
     Occluder o;
-    for (int k = 0; k < OCCLUDER_EDGES; ++k) { o.a[k] = vec3(0.0); o.b[k] = vec3(0.0); o.nrm[k] = vec3(0.0); }
+    for (int k = 0; k < OCCLUDER_EDGES; ++k) { o.a[k] = vec3(0.0); o.b[k] = vec3(0.0); }
     o.ne = 0;
     o.any = false;
     return o;
 }
+
+// The current point's occluders, at module scope (GLSL passes arrays by value: a parameter would be
+// copied into every call): slot s's edges are occ_a/occ_b[s * OCCLUDER_EDGES + k], k < occ_ne[s],
+// with their planes' normals occ_n = cross(a, b); store_occluder fills a slot.
+vec3 occ_a[SHADOW_CANDIDATES * OCCLUDER_EDGES];
+vec3 occ_b[SHADOW_CANDIDATES * OCCLUDER_EDGES];
+vec3 occ_n[SHADOW_CANDIDATES * OCCLUDER_EDGES];
+int occ_ne[SHADOW_CANDIDATES];
 
 // (a, b), or (b, a), whichever has `inside` in its half-space cross(a, b) . inside >= 0.
 void inward_edge(vec3 a, vec3 b, vec3 inside, out vec3 ea, out vec3 eb) {
@@ -209,25 +216,37 @@ bool plane_may_shadow(vec3 pn, float off, vec3 V[POLY_MAX], int n, vec3 p0, vec3
     return pos && neg;
 }
 
-// The same cone in the frame F (to_local: a rotation, orientation kept), with its edges' plane
-// normals computed once for every segment tested against it.
-Occluder rotated(Occluder o, mat3 F) {
+// Occluder o in the frame F (to_local: a rotation, orientation kept) into slot s, with its edges'
+// plane normals, computed once for every segment tested against it.
+void store_occluder(int s, Occluder o, mat3 F) {
+    occ_ne[s] = o.any ? o.ne : 0;
     for (int k = 0; k < OCCLUDER_EDGES; ++k) {
         if (k >= o.ne) break;
-        o.a[k] = to_local(o.a[k], F); o.b[k] = to_local(o.b[k], F);
-        o.nrm[k] = cross(o.a[k], o.b[k]);
+        vec3 a = to_local(o.a[k], F), b = to_local(o.b[k], F);
+        occ_a[s * OCCLUDER_EDGES + k] = a;
+        occ_b[s * OCCLUDER_EDGES + k] = b;
+        occ_n[s * OCCLUDER_EDGES + k] = cross(a, b);
     }
-    return o;
 }
 
-// The part [lo, hi] of the segment a + u (b - a), u in [0, 1], inside the occluder's cone
-// (Cyrus-Beck against the planes through x of its edges); (VIS_EMPTY, VIS_EMPTY) if none.
-vec2 cone_interval(Occluder o, vec3 a, vec3 b) {
-    if (!o.any) return vec2(VIS_EMPTY);
+// Slots 0..count into the frame F (a rotation).
+void rotate_occluders(int count, mat3 F) {
+    for (int s = 0; s < count; ++s) {
+        for (int k = 0; k < occ_ne[s]; ++k) {
+            int i = s * OCCLUDER_EDGES + k;
+            occ_a[i] = to_local(occ_a[i], F); occ_b[i] = to_local(occ_b[i], F); occ_n[i] = to_local(occ_n[i], F);
+        }
+    }
+}
+
+// The part [lo, hi] of the segment a + u (b - a), u in [0, 1], inside the cone of the occluder in
+// slot s (Cyrus-Beck against the planes through x of its edges); (VIS_EMPTY, VIS_EMPTY) if none.
+vec2 cone_interval(int s, vec3 a, vec3 b) {
+    if (occ_ne[s] == 0) return vec2(VIS_EMPTY);
     float lo = 0.0, hi = 1.0;
     bool empty = false;
-    for (int k = 0; k < o.ne; ++k) {
-        vec3 nk = o.nrm[k];
+    for (int k = 0; k < occ_ne[s]; ++k) {
+        vec3 nk = occ_n[s * OCCLUDER_EDGES + k];
         float f0 = dot(nk, a), df = dot(nk, b - a);
         if (dot(nk, nk) == 0.0) continue;  // an unused edge (the full cone has none)
         if (df == 0.0) { empty = empty || f0 < 0.0; continue; }
@@ -342,11 +361,11 @@ void add_visible_piece(PieceRule r, vec3 p, vec3 q, bool is_light, inout PieceSu
 // interval [s0, s1), found without sorting. A piece starts at lo or at an interval's end that no
 // interval covers (each start once) and ends at the next interval's start, or at hi. The pieces
 // are found first, then added: a point pays for the pieces it has.
-void add_uncovered(PieceRule r, vec3 a, vec3 b, float lo, float hi, Occluder occ[SHADOW_CANDIDATES], int count,
-                   int skip, bool is_light, inout PieceSums acc) {
+void add_uncovered(PieceRule r, vec3 a, vec3 b, float lo, float hi, int count, int skip, bool is_light,
+                   inout PieceSums acc) {
     float s0[SHADOW_CANDIDATES], s1[SHADOW_CANDIDATES];
     for (int s = 0; s < count; ++s) {
-        vec2 iv = s != skip ? cone_interval(occ[s], a, b) : vec2(VIS_EMPTY);
+        vec2 iv = s != skip ? cone_interval(s, a, b) : vec2(VIS_EMPTY);
         s0[s] = iv.x; s1[s] = iv.y;
     }
     vec2 piece[SHADOW_CANDIDATES + 1];
@@ -370,30 +389,31 @@ void add_uncovered(PieceRule r, vec3 a, vec3 b, float lo, float hi, Occluder occ
 }
 
 // The sums of the rule r over the boundary of the visible part of the light P[0..n) (relative to
-// x, in r's frame; sgn = the sign of its plane's distance), behind the occluders occ[0..count)
-// (same frame, each with a cone), oriented as P (SPEC §10).
-PieceSums visible_boundary(PieceRule r, vec3 P[POLY_MAX], int n, float sgn, Occluder occ[SHADOW_CANDIDATES], int count) {
+// x, in r's frame; sgn = the sign of its plane's distance), behind the occluders in slots 0..count
+// (same frame), oriented as P (SPEC §10).
+PieceSums visible_boundary(PieceRule r, vec3 P[POLY_MAX], int n, float sgn, int count) {
     PieceSums acc = PieceSums(0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
     // one loop over every edge, the light's then each occluder's (one copy of its body: code size)
     int total = n;
-    for (int s = 0; s < count; ++s) total += occ[s].ne;
+    for (int s = 0; s < count; ++s) total += occ_ne[s];
     int j = 0, k = -1;
     for (int e = 0; e < total; ++e) {
         bool is_light = e < n;
         if (!is_light) {  // the next occluder edge (j, k)
             k++;
-            while (k >= occ[j].ne) { j++; k = 0; }
+            while (k >= occ_ne[j]) { j++; k = 0; }
         }
         vec3 a, b;
         float lo = 0.0, hi = 1.0;
         if (is_light) {
             a = P[e]; b = P[(e + 1 == n) ? 0 : e + 1];
         } else {
-            a = sgn > 0.0 ? occ[j].b[k] : occ[j].a[k]; b = sgn > 0.0 ? occ[j].a[k] : occ[j].b[k];  // a hole: reversed
+            int i = j * OCCLUDER_EDGES + k;
+            a = sgn > 0.0 ? occ_b[i] : occ_a[i]; b = sgn > 0.0 ? occ_a[i] : occ_b[i];  // a hole: reversed
             vec2 lh = a == b ? vec2(1.0, 0.0) : light_interval(P, n, sgn, a, b);
             lo = lh.x; hi = lh.y;
         }
-        if (lo < hi) add_uncovered(r, a, b, lo, hi, occ, count, is_light ? -1 : j, is_light, acc);
+        if (lo < hi) add_uncovered(r, a, b, lo, hi, count, is_light ? -1 : j, is_light, acc);
     }
     return acc;
 }
@@ -401,7 +421,7 @@ PieceSums visible_boundary(PieceRule r, vec3 P[POLY_MAX], int n, float sgn, Occl
 // split_measures (ltsd.glsl) of the visible part of P: P and the occluders relative to the medium
 // point in the frame z = wo; m = P's closest point (the fan apex, polygon_closest_point).
 void visible_split_measures(vec3 P[POLY_MAX], int n, vec3 m, float lm, float sgn, vec2 alpha, vec2 beta,
-                            Occluder occ[SHADOW_CANDIDATES], int count, out vec2 S, out vec2 E, out vec2 E2) {
+                            int count, out vec2 S, out vec2 E, out vec2 E2) {
     PieceRule r;
     r.kind = PIECES_SPLIT;
     r.m = m; r.lm = lm; r.sgn = sgn;
@@ -410,7 +430,7 @@ void visible_split_measures(vec3 P[POLY_MAX], int n, vec3 m, float lm, float sgn
     r.R = horizon_reference(P, n);
     r.R2 = vec3(0.0);
     r.Mi = mat3(1.0);
-    PieceSums acc = visible_boundary(r, P, n, sgn, occ, count);
+    PieceSums acc = visible_boundary(r, P, n, sgn, count);
     float Sp = lm == 0.0 ? 2.0 * PI : clamp(acc.Sp, 0.0, 2.0 * PI);
     S = vec2(clamp(acc.Su, 0.0, Sp), Sp);
     E = min(abs(vec2(acc.Fu, acc.Fl)) * INV_2PI, vec2(1.0));
@@ -419,7 +439,7 @@ void visible_split_measures(vec3 P[POLY_MAX], int n, vec3 m, float lm, float sgn
 
 // (E(clip_H(A_vis)), E(M^-1 clip_H(A_vis)) clipped again to z >= 0): ltc_diffuse and ltc_evaluate
 // of the visible part. P and the occluders relative to the surface point in its tangent frame.
-vec2 visible_form_factors(vec3 P[POLY_MAX], int n, float sgn, mat3 Mi, Occluder occ[SHADOW_CANDIDATES], int count) {
+vec2 visible_form_factors(vec3 P[POLY_MAX], int n, float sgn, mat3 Mi, int count) {
     PieceRule r;
     r.kind = PIECES_LTC;
     r.m = vec3(0.0); r.lm = 0.0; r.sgn = sgn;
@@ -429,6 +449,6 @@ vec2 visible_form_factors(vec3 P[POLY_MAX], int n, float sgn, mat3 Mi, Occluder 
     float det = determinant(Mi);
     r.R2 = vec3(-Mi[0][2] * det >= 0.0 ? 1.0 : -1.0, 0.0, 0.0);
     r.Mi = Mi;
-    PieceSums acc = visible_boundary(r, P, n, sgn, occ, count);
+    PieceSums acc = visible_boundary(r, P, n, sgn, count);
     return vec2(min(abs(acc.Fu) * INV_2PI, 1.0), abs(acc.Fl) * INV_2PI);
 }

@@ -224,13 +224,9 @@ void kernel(uint i) {
     int n = read_poly(i, PW);
     vec3 nl = normalize(polygon_normal(PW, n));
     float wl = dot(nl, PW[0]);
-    Occluder occ[SHADOW_CANDIDATES];
-    int count = 0;
     mat3 F = local_frame(wo);
-    for (int s = 0; s < SHADOW_CANDIDATES; ++s) {
-        occ[s] = no_occluder();
-        if (s < OCC_SLOTS) { occ[s] = rotated(read_occluder(i, s, x, PW, n, nl, wl), F); count = s + 1; }
-    }
+    for (int s = 0; s < OCC_SLOTS; ++s) store_occluder(s, read_occluder(i, s, x, PW, n, nl, wl), F);
+    int count = OCC_SLOTS;
     vec3 P[POLY_MAX];
     for (int k = 0; k < POLY_MAX; ++k) P[k] = to_local(PW[k] - x, F);
     vec3 N = polygon_normal(P, n);
@@ -239,8 +235,8 @@ void kernel(uint i) {
     vec3 m = polygon_closest_point(P, n, nhat, h);
     float sgn = h > 0.0 ? 1.0 : -1.0;
     vec2 S, E, E2;
-    visible_split_measures(P, n, m, length(m), sgn, alpha, beta, occ, count, S, E, E2);
-    vec2 ff = visible_form_factors(P, n, sgn, Mi, occ, count);
+    visible_split_measures(P, n, m, length(m), sgn, alpha, beta, count, S, E, E2);
+    vec2 ff = visible_form_factors(P, n, sgn, Mi, count);
     OUT(y, i, 0) = S.x; OUT(y, i, 1) = S.y; OUT(y, i, 2) = E.x; OUT(y, i, 3) = E.y;
     OUT(y, i, 4) = E2.x; OUT(y, i, 5) = E2.y; OUT(y, i, 6) = ff.x; OUT(y, i, 7) = ff.y;
 }

@@ -81,10 +81,25 @@ def test_changed_g_changes_the_image(site, browser, tmp_path):
 
 
 @pytest.mark.slow
+def test_analytic_shadows_in_the_page_match_cli_render(site, browser, tmp_path):
+    """?shadows=analytic (the page's shadows select): the image `ltsd render --shadows analytic` makes."""
+    img, log = shoot(browser, f"{site}/default/index.html?embed=1&width={W}&height={H}&shadows=analytic")
+    ref = cli_png("default", tmp_path, "--shadows", "analytic")
+    bare = cli_png("default", tmp_path, "--shadows", "none")
+    d = np.abs(img.astype(int) - ref.astype(int))
+    print(f"\nshadows: browser vs ltsd render, mean |diff| {d.mean():.3f}/255, 99th pct {np.percentile(d, 99):.1f}/255; "
+          f"against the unshadowed render {np.abs(img.astype(int) - bare.astype(int)).mean():.3f}/255")
+    assert not webgl_errors(log), log
+    assert d.mean() <= 2.0 and np.percentile(d, 99) <= 10.0
+    assert np.abs(ref.astype(int) - bare.astype(int)).mean() > 1.0  # the shadows are visible: the test can fail
+
+
+@pytest.mark.slow
 def test_full_page_draws_with_its_panel(site, browser):
     """The page without embed: the panel's controls are there and the frame time is shown."""
     page, log = open_page(browser, f"{site}/default/index.html", 960, 400)
-    assert page.locator("#panel input[type=range]").count() >= 8 and page.locator("#panel select").count() == 4
+    # selects: nodes, T(A), peak lobes, shadows, tone curve
+    assert page.locator("#panel input[type=range]").count() >= 8 and page.locator("#panel select").count() == 5
     assert "ms" in page.locator("#frame").inner_text()
     page.close()
     assert not webgl_errors(log), log

@@ -100,6 +100,16 @@ def cmd_bench(args) -> int:
         print(f"node rules, air-light pass: {w}x{h}, cost per node = slope of the frame time between N = {Ns[0]} and {Ns[1]}")
         results = {"width": w, "height": h, "N": list(Ns),
                    "scenes": node_rule_study(default_renderer(), names, w, h, Ns, frames=args.frames)}
+    elif args.shadow_study:
+        from ltsd.studies.performance import objects_scene, shadow_cost_study
+
+        Ns = (min(args.Ns), max(args.Ns)) if len(args.Ns) > 1 else (8, 16)
+        names = args.scenes or ["shafts", "default"]
+        print(f"analytic shadows against none, interleaved: {w}x{h}, frame at N = {Ns[1]}, cost per node x light x "
+              f"candidate from the slope between N = {Ns[0]} and {Ns[1]}")
+        results = {"width": w, "height": h, "N": list(Ns), "scenes": shadow_cost_study(default_renderer(), names, w, h, Ns, args.frames),
+                   "objects": shadow_cost_study(default_renderer(), [objects_scene(k, w, h) for k in (1, 4, 16, 32)],
+                                                w, h, Ns, args.frames)}
     elif args.against:
         scenes = args.scenes or [args.scene or "default"]
         print(f"interleaved: this checkout vs {args.against}; {w}x{h}, {args.frames} frames x {args.rounds} rounds, "
@@ -107,6 +117,8 @@ def cmd_bench(args) -> int:
         results = against(args.against, scenes, w, h, args.Ns, args.frames, args.rounds, Path.cwd())
     else:
         scene = scene_from_args(args).with_overrides(width=w, height=h)
+        if args.shadows:
+            scene = scene.with_overrides(shadows=args.shadows)
         r = default_renderer()
         results = {"renderer": describe(r.ctx)["renderer"], "width": w, "height": h, "scene": scene.source,
                    "frames": args.frames, "N": {}}
@@ -160,6 +172,10 @@ def register(sub):
                    help="error and speed-up of render.airlight_scale 2 and 4 on every shipped scene (N = first of --Ns)")
     b.add_argument("--node-rules", action="store_true",
                    help="cost per node of the gauss rule against the equiangular one (air-light pass, every shipped scene)")
+    b.add_argument("--shadows", choices=("none", "analytic"), help="the frame with analytic shadows, or without (default: the scene's)")
+    b.add_argument("--shadow-study", action="store_true",
+                   help="analytic shadows against none (interleaved) on --scenes (default shafts, default), the cost per "
+                        "node x light x candidate occluder, and how it grows with 1, 4, 16, 32 boxes")
     b.add_argument("--rounds", type=int, default=3, help="--against: alternations per case (median over them)")
     b.add_argument("--equal-time", action="store_true", help="equal-time study against Monte Carlo (see ltsd compare)")
     b.set_defaults(func=cmd_bench)

@@ -1,0 +1,51 @@
+"""Analytic shadows against the shadowed deterministic ground truth (issue 23, SPEC §10).
+
+Per scene, at the references' size (96 x 54) and each N: LTSD with render.shadows = "analytic"
+against docs/accuracy_refs/deterministic_shadowed/<scene>.npz: the air-light's and the whole
+image's rel. RMSE, and the shadow error fraction ||LTSD - ref|| / ||ref_unshadowed - ref||
+(pixels x channels; the unshadowed reference from docs/accuracy_refs/deterministic/), which is
+1.0 for an unshadowed image and 0 for an exact one. The unshadowed LTSD's figures beside them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ltsd.reference.deterministic import load_reference
+from ltsd.studies.ground_truth import (DEFAULT_REF_DIR, DEFAULT_SHADOWED_REF_DIR, air_and_full, reference_path,
+                                       reference_scene, rel_rmse)
+
+
+def shadow_accuracy(renderer, name: str, Ns=(8, 16, 32), ref_dir=DEFAULT_SHADOWED_REF_DIR,
+                    bare_dir=DEFAULT_REF_DIR) -> dict:
+    scene = reference_scene(name)
+    ref = load_reference(reference_path(ref_dir, name), scene, shadows=True)
+    bare = load_reference(reference_path(bare_dir, name), scene)
+    ref_air, ref_total = ref["air"], ref["air"] + ref["surface"]
+    bare_air, bare_total = bare["air"], bare["air"] + bare["surface"]
+
+    def fraction(img, r, b):
+        d = np.linalg.norm(b - r)
+        return float(np.linalg.norm(img - r) / d) if d > 0 else float("nan")
+
+    out = {"scene": name, "shadow_share_air": float(np.linalg.norm(bare_air - ref_air) / np.linalg.norm(ref_air)),
+           "shadow_share_total": float(np.linalg.norm(bare_total - ref_total) / np.linalg.norm(ref_total)), "N": {}}
+    for N in Ns:
+        row = {}
+        for sh in ("analytic", "none"):
+            air, full = air_and_full(renderer, scene, N, shadows=sh)
+            row[sh] = {"air": rel_rmse(air, ref_air), "total": rel_rmse(full, ref_total),
+                       "fraction_air": fraction(air, ref_air, bare_air), "fraction_total": fraction(full, ref_total, bare_total)}
+        out["N"][str(N)] = row
+    return out
+
+
+def shadow_accuracy_markdown(rows) -> str:
+    lines = ["| scene | N | air-light rel. RMSE | whole image rel. RMSE | shadow error fraction (air / whole) | unshadowed LTSD: rel. RMSE (whole), fraction |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        for N, v in r["N"].items():
+            a, u = v["analytic"], v["none"]
+            lines.append(f"| {r['scene']} | {N} | {a['air']:.2%} | {a['total']:.2%} | {a['fraction_air']:.3f} / "
+                         f"{a['fraction_total']:.3f} | {u['total']:.1%}, {u['fraction_total']:.2f} |")
+    return "\n".join(lines)
