@@ -1,6 +1,7 @@
 """Regenerate the golden images (an explicit step; tests never write them).
 
     python tests/update_goldens.py            # every shipped scene at 64 x 36, N = 16
+    python tests/update_goldens.py NAME ...   # only these (e.g. a new scene's)
 
 Goldens are regression tests only: correctness comes from tests/test_render.py and the Monte
 Carlo reference. Regenerate after an intended change to the shaders, scenes or tables, and say
@@ -28,15 +29,17 @@ def shipped_scenes():
     return sorted(p.stem for p in scenes_dir().glob("*.toml"))
 
 
-def main():
+def main(names=()):
     import ltsd
 
     GOLDEN_DIR.mkdir(exist_ok=True)
-    for name in shipped_scenes():
+    for name in names or shipped_scenes():
         img = ltsd.render(golden_scene(name))
         np.save(GOLDEN_DIR / f"{name}.npy", img.astype(np.float32))
         print(f"wrote {GOLDEN_DIR / name}.npy  (max {img.max():.4g})")
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    main(sys.argv[1:])

@@ -138,13 +138,17 @@ def cmd_ground_truth(args) -> int:
                   f"-> {Path(mc_dir) / (name + '.npz')}", flush=True)
         return 0
     if args.check:
-        doc = {"generated_by": "ltsd ground-truth --check" + (" --shadows" if shadows else ""),
+        from ltsd.reference.deterministic import Orders
+
+        doc = {"generated_by": "ltsd ground-truth --check" + (" --shadows" if shadows else "")
+               + (" --orders default" if args.orders == "default" else ""),
                "pixels_per_scene": args.pixels, "scenes": {}}
         if args.write and Path(args.write).is_file():  # scene by scene: keep the other scenes' figures
             doc["scenes"] = json.loads(Path(args.write).read_text()).get("scenes", {})
         for name in names:
             t = time.perf_counter()
-            e = refinement_error(name, refs, args.pixels, args.workers, shadows=shadows)
+            e = refinement_error(name, refs, args.pixels, args.workers, shadows=shadows,
+                                 base_orders=Orders() if args.orders == "default" else None)
             doc["scenes"][name] = e
             surf = f", surfaces {e['surface']:.5%}" if "surface" in e else ""
             print(f"{name:18s} refined vs committed{label} at {e['pixels']} pixels: air {e['air']:.5%}{surf}, whole "
@@ -250,7 +254,12 @@ def register(sub):
     gt.add_argument("--check", action="store_true", help="measure the committed references against a run with every "
                                                         "quadrature order doubled, at --pixels pixels per scene")
     gt.add_argument("--pixels", type=int, default=64, help="--check: pixels per scene (default 64)")
-    gt.add_argument("--write", help="--check: write the figures as JSON here")
+    gt.add_argument("--write", help="--check: write the figures as JSON here (scene by scene, keeping the other "
+                                    "scenes' figures of an existing file)")
+    gt.add_argument("--orders", choices=("committed", "default"), default="committed",
+                    help="--check: refine the orders the reference was rendered at (committed), or the unshadowed "
+                         "Orders() rendered afresh at the same pixels (default: what a shadowed reference at "
+                         "those orders would miss)")
     gt.add_argument("--mc", action="store_true", help="instead: render the converged MC images the references are "
                                                      "z-tested against (tests/test_deterministic_reference.py)")
     gt.add_argument("--mc-dir", help=f"--mc: their folder (default {DEFAULT_MC_DIR}, with --shadows {DEFAULT_SHADOWED_MC_DIR})")

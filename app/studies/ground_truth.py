@@ -116,21 +116,27 @@ def check_pixels(scene, images, count: int, rng_seed: int = 0, edges: bool = Fal
     return [(int(i % W), int(i // W)) for i in picks]
 
 
-def refinement_error(name: str, ref_dir, count: int = 64, workers=None, shadows: bool = False) -> dict:
+def refinement_error(name: str, ref_dir, count: int = 64, workers=None, shadows: bool = False, base_orders=None) -> dict:
     """The committed reference against a run with every order doubled, at check_pixels: rel. RMSE
     over those pixels of the air-light and of the whole image (exact transmittance); for a
     shadowed reference (with shadow-edge pixels) also of the surface term alone, and the seconds
-    the refined run took."""
+    the refined run took. base_orders: instead of the committed images, those orders rendered
+    afresh at the same pixels against their own refinement (e.g. Orders() for a shadowed
+    reference: how far the unshadowed orders are from converged there)."""
     from ltsd.reference.deterministic import Orders, load_reference, reference_pixels
 
     scene = reference_scene(name)
     images = load_reference(reference_path(ref_dir, name), scene, shadows)
-    orders = Orders(**images["meta"]["orders"]).refined()
     pix = check_pixels(scene, images, count, edges=shadows)
+    if base_orders is None:
+        orders = Orders(**images["meta"]["orders"]).refined()
+        base = {k: np.array([images[k][py, px] for px, py in pix]) for k in ("air", "surface")}
+    else:
+        orders = base_orders.refined()
+        base = reference_pixels(scene, pix, base_orders, workers, shadows=shadows)
     t = time.perf_counter()
     fine = reference_pixels(scene, pix, orders, workers, shadows=shadows)
     seconds = time.perf_counter() - t
-    base = {k: np.array([images[k][py, px] for px, py in pix]) for k in ("air", "surface")}
     out = {"pixels": len(pix), "orders": orders.__dict__,
            "air": rel_rmse(base["air"], fine["air"]),
            "total": rel_rmse(base["air"] + base["surface"], fine["air"] + fine["surface"])}
