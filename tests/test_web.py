@@ -81,25 +81,23 @@ def test_changed_g_changes_the_image(site, browser, tmp_path):
 
 
 @pytest.mark.slow
-def test_analytic_shadows_in_the_page_match_cli_render(site, browser, tmp_path):
-    """?shadows=analytic (the page's shadows select): the image `ltsd render --shadows analytic` makes."""
-    img, log = shoot(browser, f"{site}/default/index.html?embed=1&width={W}&height={H}&shadows=analytic")
-    ref = cli_png("default", tmp_path, "--shadows", "analytic")
-    bare = cli_png("default", tmp_path, "--shadows", "none")
-    d = np.abs(img.astype(int) - ref.astype(int))
-    print(f"\nshadows: browser vs ltsd render, mean |diff| {d.mean():.3f}/255, 99th pct {np.percentile(d, 99):.1f}/255; "
-          f"against the unshadowed render {np.abs(img.astype(int) - bare.astype(int)).mean():.3f}/255")
-    assert not webgl_errors(log), log
-    assert d.mean() <= 2.0 and np.percentile(d, 99) <= 10.0
-    assert np.abs(ref.astype(int) - bare.astype(int)).mean() > 1.0  # the shadows are visible: the test can fail
+def test_analytic_shadows_on_software_webgl_are_refused(site, browser):
+    """?shadows=analytic in software WebGL (SwiftShader: it lost its context after 379 s compiling
+    the shadowed pass) ends in a clear message, not a hung tab; the panel offers no shadows select."""
+    page = browser.new_page(viewport={"width": W, "height": H})
+    page.goto(f"{site}/default/index.html?embed=1&width={W}&height={H}&shadows=analytic")
+    page.wait_for_function("document.title === 'ltsd:ready' || document.title === 'ltsd:error'", timeout=120_000)
+    assert page.title() == "ltsd:error"
+    assert "needs a GPU" in page.locator("#error").inner_text()
+    page.close()
 
 
 @pytest.mark.slow
 def test_full_page_draws_with_its_panel(site, browser):
     """The page without embed: the panel's controls are there and the frame time is shown."""
     page, log = open_page(browser, f"{site}/default/index.html", 960, 400)
-    # selects: nodes, T(A), peak lobes, shadows, tone curve
-    assert page.locator("#panel input[type=range]").count() >= 8 and page.locator("#panel select").count() == 5
+    # selects: nodes, T(A), peak lobes, tone curve (no shadows select in software WebGL)
+    assert page.locator("#panel input[type=range]").count() >= 8 and page.locator("#panel select").count() == 4
     assert "ms" in page.locator("#frame").inner_text()
     page.close()
     assert not webgl_errors(log), log

@@ -36,8 +36,13 @@ def shadow_study(r, scene, *, ref_spp=1024, ref_batches=8, limit_spp=512, mc_spp
     progress(f"reference {ref_spp} spp done")
     out = {"scene": scene.source, "width": scene.width, "height": scene.height, "ref_spp": ref_spp,
            "mc": [], "ratio": [], "ratio_denoised": []}
-    ltsd_full = r.render(scene)
+    ltsd_full = r.render(scene.with_overrides(shadows="none"))
     out["ltsd_unshadowed"] = error_metrics(ltsd_full, ref, se_y)
+    analytic = scene.with_overrides(shadows="analytic")
+    r.render(analytic)  # compiled once, not timed (as the other methods' programs)
+    t0 = time.perf_counter()
+    ltsd_analytic = r.render(analytic)
+    out["ltsd_analytic"] = {"time_s": time.perf_counter() - t0, **error_metrics(ltsd_analytic, ref, se_y)}
     for n in mc_spps:
         img, dt = _mc_timed(r, scene, n, seed + 11, True)
         out["mc"].append({"spp": n, "time_s": dt, **error_metrics(img, ref, se_y)})
@@ -68,7 +73,7 @@ def shadow_study(r, scene, *, ref_spp=1024, ref_batches=8, limit_spp=512, mc_spp
     out["ratio_vs_limit"] = [{"spp": n, **error_metrics(imgs[n][0], limit)} for n in ratio_spps]
     out["ratio_denoised_vs_limit"] = [{"spp": n, **error_metrics(imgs[n][1], limit)} for n in ratio_spps]
     progress("limit done")
-    return out, {"reference": ref, "ltsd": ltsd_full, "limit": limit, "ratio": imgs}
+    return out, {"reference": ref, "ltsd": ltsd_full, "ltsd_analytic": ltsd_analytic, "limit": limit, "ratio": imgs}
 
 
 def _interp_mc_at(rows, t):
@@ -96,6 +101,9 @@ def write_figures(res, imgs, scene, outdir, pic_spp=8):
                            ("ratio_denoised", "ratio estimator + denoiser", "^-")):
         rows = res[key]
         ax.loglog([r["time_s"] for r in rows], [r["rel_rmse"] for r in rows], st, label=label)
+    if "ltsd_analytic" in res:
+        a = res["ltsd_analytic"]
+        ax.loglog([a["time_s"]], [a["rel_rmse"]], "*", ms=11, color="C3", label="analytic shadows (one LTSD frame)")
     ax.axhline(res["limit_vs_reference"]["rel_rmse"], color="grey", ls="--", lw=1, label="ratio limit (LTSD x true ratio)")
     ax.axhline(res["ltsd_unshadowed"]["rel_rmse"], color="k", ls=":", lw=1, label="unshadowed LTSD")
     ax.set_xlabel("wall time (s, llvmpipe)"); ax.set_ylabel("rel. RMSE vs shadowed MC reference")
@@ -107,7 +115,8 @@ def write_figures(res, imgs, scene, outdir, pic_spp=8):
     t_ratio = next(r["time_s"] for r in res["ratio"] if r["spp"] == pic_spp)
     mc_row = min(res["mc"], key=lambda r: abs(np.log(r["time_s"] / t_ratio)))
     mc_img, _ = _mc_timed(__import__("ltsd.gpu.renderer", fromlist=["x"]).default_renderer(), scene, mc_row["spp"], 11, True)
-    panels = [("LTSD, no shadows", imgs["ltsd"]), (f"ratio, {pic_spp} spp", raw), (f"ratio + denoiser, {pic_spp} spp", dn),
+    panels = [("LTSD, no shadows", imgs["ltsd"]), ("LTSD, analytic shadows", imgs["ltsd_analytic"]),
+              (f"ratio, {pic_spp} spp", raw), (f"ratio + denoiser, {pic_spp} spp", dn),
               (f"plain MC, {mc_row['spp']} spp (~equal time)", mc_img), (f"MC reference, {res['ref_spp']} spp", imgs["reference"])]
     fig, axes = plt.subplots(1, len(panels), figsize=(2.6 * len(panels), 2.6 * scene.height / scene.width + 0.5), dpi=150)
     for a, (label, im) in zip(axes, panels):

@@ -154,10 +154,19 @@ async function main() {
   if (!gl.getExtension("EXT_color_buffer_float")) fail("This browser's WebGL2 cannot render to float targets (EXT_color_buffer_float is missing).");
   const floatLinear = !!gl.getExtension("OES_texture_float_linear");
   const timer = gl.getExtension("EXT_disjoint_timer_query_webgl2");
+  // Software WebGL (SwiftShader) loses the context compiling the shadowed pass (measured: 379 s,
+  // then CONTEXT_LOST), so analytic shadows are offered on a GPU only.
+  const info = gl.getExtension("WEBGL_debug_renderer_info");
+  const software = /swiftshader|llvmpipe|software/i.test(info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : "");
+  const canShadow = S.shadows_available && !software;
+  if (q.get("shadows") === "analytic" && !canShadow) {
+    fail(software ? "?shadows=analytic needs a GPU: this browser's WebGL is software (SwiftShader), which loses its context compiling the shadowed pass."
+                  : "?shadows=analytic: this scene cannot use analytic shadows (a box or sphere crosses a light's plane; see ltsd render --shadows analytic).");
+  }
 
   const st = {
     N: +(q.get("N") || S.N), g: +(q.get("g") || S.g), nodes: S.nodes, light_T: S.light_T, peak: S.peak,
-    shadows: q.has("shadows") ? q.get("shadows") === "analytic" : S.shadows,
+    shadows: (q.has("shadows") ? q.get("shadows") === "analytic" : S.shadows) && canShadow, canShadow,
     sigma_s: [...S.medium.sigma_s], sigma_a: [...S.medium.sigma_a], exposure: S.exposure, tone: S.tone,
     cam: { ...S.camera }, lights: S.lights.map((l) => ({ ...l, vertices: l.vertices.map((v) => [...v]), gain: 1 })),
   };
@@ -364,7 +373,7 @@ function buildPanel(S, st, redraw, dragging, released) {
   select(m, "nodes", S.choices.nodes, st.nodes, (v) => { st.nodes = v; redraw(); });
   select(m, "T(A)", S.choices.light_T, st.light_T, (v) => { st.light_T = v; redraw(); });
   select(m, "peak lobes", S.choices.peak, st.peak, (v) => { st.peak = v; redraw(); });
-  if (S.shadows_available) {
+  if (st.canShadow) {
     select(m, "shadows", ["none", "analytic"], st.shadows ? "analytic" : "none", (v) => { st.shadows = v === "analytic"; redraw(); });
   }
   const md = $("medium");
