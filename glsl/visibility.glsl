@@ -195,8 +195,10 @@ bool may_shadow(vec3 c, float r, vec3 V[POLY_MAX], int n, vec3 nl, float wl, vec
         vec3 n0 = cross(e, p0 - a), n1 = cross(e, p1 - a);
         n0 = dot(n0, cl - a) < 0.0 ? -n0 : n0;  // the light's inside (its centroid) on the inside
         n1 = dot(n1, cl - a) < 0.0 ? -n1 : n1;
-        bool s0 = dot(n0, cl - a) != 0.0 && dot(n0, p1 - a) >= 0.0;  // a supporting plane
-        bool s1 = dot(n1, cl - a) != 0.0 && dot(n1, p0 - a) >= 0.0;
+        // a supporting plane: the other end inside (or the same point: rounding must not decide)
+        bool same = p0 == p1;
+        bool s0 = dot(n0, cl - a) != 0.0 && (same || dot(n0, p1 - a) >= 0.0);
+        bool s1 = dot(n1, cl - a) != 0.0 && (same || dot(n1, p0 - a) >= 0.0);
         ok = ok && !(s0 && dot(n0, c - a) < -r * length(n0)) && !(s1 && dot(n1, c - a) < -r * length(n1));
     }
     return ok;

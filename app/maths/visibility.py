@@ -176,7 +176,8 @@ def may_shadow(c, r, V, nl, wl, cl, p0, p1) -> bool:
             nk = np.cross(e, p - a)
             if np.dot(nk, cl - a) < 0.0:
                 nk = -nk  # the light's inside (its centroid) on the inside
-            if np.dot(nk, cl - a) != 0.0 and np.dot(nk, other - a) >= 0.0 and np.dot(nk, c - a) < -r * np.linalg.norm(nk):
+            supporting = np.array_equal(p0, p1) or np.dot(nk, other - a) >= 0.0  # (the same point: not rounding)
+            if np.dot(nk, cl - a) != 0.0 and supporting and np.dot(nk, c - a) < -r * np.linalg.norm(nk):
                 return False
     return True
 
