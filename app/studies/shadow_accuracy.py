@@ -49,3 +49,22 @@ def shadow_accuracy_markdown(rows) -> str:
             lines.append(f"| {r['scene']} | {N} | {a['air']:.2%} | {a['total']:.2%} | {a['fraction_air']:.3f} / "
                          f"{a['fraction_total']:.3f} | {u['total']:.1%}, {u['fraction_total']:.2f} |")
     return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    """python -m ltsd.studies.shadow_accuracy [SCENE ...]: the table for the scenes (default: every
+    scene with a shadowed reference) whose shadowed references have been written."""
+    import sys
+
+    from ltsd.gpu.renderer import default_renderer
+    from ltsd.studies.ground_truth import SHADOWED_SCENES
+
+    names = (sys.argv[1:] if argv is None else argv) or list(SHADOWED_SCENES)
+    rows = [shadow_accuracy(default_renderer(), n) for n in names
+            if reference_path(DEFAULT_SHADOWED_REF_DIR, n).is_file()]
+    print(shadow_accuracy_markdown(rows) if rows else "no shadowed reference written yet (ltsd ground-truth --shadows)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
