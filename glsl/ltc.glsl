@@ -151,7 +151,7 @@ vec3 ltc_shade(vec3 P_world[POLY_MAX], int n, vec3 N, vec3 V, vec3 albedo, float
 
 // ltc_shade over the part of the light that the point sees behind the occluders in slots 0..count
 // (visibility.glsl; relative to the point, world orientation): the same terms, with E(clip_H(P))
-// and E(M^-1 clip_H(P)) taken over the visible region's boundary.
+// and E(M^-1 clip_H(P)) taken over the visible region's boundary. Twin: ltsd.maths.ltc.ltc_shade_visible.
 vec3 ltc_shade_visible(vec3 P_world[POLY_MAX], int n, vec3 N, vec3 V, vec3 albedo, float roughness, vec3 F0, bool two_sided,
                        int count) {
     mat3 F = ltc_shading_frame(N, V);

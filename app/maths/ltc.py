@@ -37,8 +37,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ltsd.maths.polygon import clip_to_upper, faces_origin, form_factor, vector_form_factor
+from ltsd.maths.polygon import clip_to_upper, faces_origin, form_factor, polygon_normal, vector_form_factor
 from ltsd.maths.tables import load_ltc
+from ltsd.maths.visibility import visible_form_factor
 
 
 def minv_matrix(minv_params) -> np.ndarray:
@@ -142,3 +143,21 @@ def ltc_shade(P_world, N, V, albedo, roughness, F0, two_sided=True, *, table=Non
     albedo = np.asarray(albedo, dtype=np.float64)
     F0 = np.asarray(F0, dtype=np.float64)
     return albedo * E_d + (F0 * A + (1.0 - F0) * B) * E_s
+
+
+def ltc_shade_visible(P_world, N, V, albedo, roughness, F0, two_sided=True, occluders=(), *, table=None) -> np.ndarray:
+    """ltc_shade over the part of the light that the point sees behind `occluders` (numpy twin of
+    GLSL ltc_shade_visible; ltsd.maths.visibility.Occluder, relative to the point, world
+    orientation): E(clip_H(P)) and E(M^-1 clip_H(P)) over the visible region's boundary."""
+    table = load_ltc() if table is None else table
+    F = shading_frame(N, V)
+    P = np.asarray(P_world, dtype=np.float64) @ F.T
+    if len(P) < 3 or (not two_sided and not faces_origin(P)):
+        return np.zeros(3)
+    occs = [o.rotated(F) for o in occluders]
+    cv = min(max(float(np.dot(N, V)), 0.0), 1.0)
+    minv, A, B = table.lookup(cv, roughness)
+    sgn = 1.0 if np.dot(polygon_normal(P), P[0]) > 0.0 else -1.0
+    E_d = visible_form_factor(P, sgn, occs)
+    E_s = visible_form_factor(P, sgn, occs, minv_matrix(minv)) / float(horizon_share(minv))
+    return np.asarray(albedo, np.float64) * E_d + (np.asarray(F0, np.float64) * A + (1.0 - np.asarray(F0, np.float64)) * B) * E_s
