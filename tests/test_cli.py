@@ -56,3 +56,26 @@ def test_bench_writes_json(tmp_path):
     assert r.returncode == 0, r.stderr
     data = json.loads(out.read_text())
     assert set(data["N"]) == {"1", "4"} and data["N"]["4"]["median_ms"] > 0 and data["renderer"]
+
+
+import pytest  # noqa: E402
+
+
+@pytest.mark.parametrize("args, message", [
+    (("web", "default", "-o", "/proc/ltsd-x"), "/proc/ltsd-x: cannot create this folder"),
+    (("web", "default", "-o", "{file}"), "is a file; give a folder"),
+    (("web", "no_such_scene", "-o", "{tmp}/site"), "no such scene file"),
+    (("export-tables", "-o", "/proc/ltsd-x"), "/proc/ltsd-x: cannot create this folder"),
+    (("export-tables", "-o", "{file}"), "is a file; give a folder"),
+    (("bench", "--against", "NO_SUCH_REV", "--Ns", "4", "--frames", "1"), "--against NO_SUCH_REV: "),
+])
+def test_bad_outputs_and_revisions_are_clear_errors(tmp_path, args, message):
+    """Unwritable outputs, missing files and unknown revisions end in exit 2 with a message that
+    names them, as `render`'s do (issue 22: these were internal errors), run from outside the
+    checkout (bench --against: "no such revision" from an editable install, "not in a git
+    checkout" from a plain one)."""
+    f = tmp_path / "a_file"
+    f.write_text("x")
+    r = run(*(a.format(file=f, tmp=tmp_path) for a in args), cwd=tmp_path)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert message in r.stderr and "internal error" not in r.stderr, r.stderr

@@ -8,7 +8,14 @@ from ltsd.web.export import export_tables
 
 
 def cmd_export_tables(args) -> int:
-    paths = export_tables(Path(args.output))
+    from ltsd.cli.options import check_output_folder
+    from ltsd.errors import UserError
+
+    check_output_folder(args.output)
+    try:
+        paths = export_tables(Path(args.output))
+    except OSError as exc:
+        raise UserError(f"{args.output}: cannot write the tables there ({exc.strerror or exc})") from None
     print(f"wrote {len(paths)} files into {args.output}/: " + ", ".join(p.name for p in paths))
     return 0
 

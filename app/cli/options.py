@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import tomllib
+from pathlib import Path
 
 from ltsd.errors import UserError
 from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
@@ -65,3 +66,16 @@ def add_scene_options(p):
     p.add_argument("--airlight-scale", dest="airlight_scale", type=int, choices=(1, 2, 4),
                    help="air-light at 1/s resolution, upsampled by a depth-aware filter (render.airlight_scale; default 1)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override any scene key, e.g. --set medium.sigma_s=0.3")
+
+
+def check_output_folder(p) -> Path:
+    """The folder `p`, created; a UserError (exit 2) naming it if it cannot be (issue 22: `ltsd web
+    -o /proc/x` and `export-tables -o /proc/x` ended in an internal error)."""
+    path = Path(p)
+    if path.exists() and not path.is_dir():
+        raise UserError(f"{p}: is a file; give a folder to write into")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"{p}: cannot create this folder ({exc.strerror or exc})") from None
+    return path

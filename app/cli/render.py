@@ -73,6 +73,30 @@ def cmd_render(args) -> int:
     return 0
 
 
+def checkout_of_package(rev: str) -> Path:
+    """The git checkout to take `rev` from: the one this `ltsd` runs from (an editable install),
+    else the one around the current directory; a UserError if there is none or `rev` is not in
+    it (issue 22: an unknown revision was a CalledProcessError)."""
+    import subprocess
+
+    import ltsd
+
+    def toplevel(d: Path):
+        r = subprocess.run(["git", "-C", str(d), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
+        return Path(r.stdout.strip()) if r.returncode == 0 else None
+
+    here = Path(ltsd.__file__).resolve().parent.parent  # app/ -> the checkout, for an editable install
+    repo = (here if (here / ".git").exists() else None) or toplevel(Path.cwd())
+    if repo is None:
+        raise UserError(f"--against {rev}: neither this ltsd ({here}) nor the current directory is in a git "
+                        "checkout; run it in the checkout")
+    ok = subprocess.run(["git", "-C", str(repo), "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}"],
+                        capture_output=True).returncode == 0
+    if not ok:
+        raise UserError(f"--against {rev}: no such revision in {repo} (a commit, tag or branch, e.g. HEAD~3)")
+    return repo
+
+
 def cmd_bench(args) -> int:
     if getattr(args, "equal_time", None):
         from ltsd.cli.reference import cmd_bench_equal_time
@@ -112,9 +136,10 @@ def cmd_bench(args) -> int:
                                                 w, h, Ns, args.frames)}
     elif args.against:
         scenes = args.scenes or [args.scene or "default"]
+        repo = checkout_of_package(args.against)  # a bad revision fails here, before any timing
         print(f"interleaved: this checkout vs {args.against}; {w}x{h}, {args.frames} frames x {args.rounds} rounds, "
               "each scene's own accuracy switches")
-        results = against(args.against, scenes, w, h, args.Ns, args.frames, args.rounds, Path.cwd())
+        results = against(args.against, scenes, w, h, args.Ns, args.frames, args.rounds, repo)
     else:
         scene = scene_from_args(args).with_overrides(width=w, height=h)
         if args.shadows:

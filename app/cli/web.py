@@ -8,10 +8,15 @@ from ltsd.web import serve, write_site
 
 
 def cmd_web(args) -> int:
-    from ltsd.cli.options import scene_from_args
+    from ltsd.cli.options import check_output_folder, scene_from_args
+    from ltsd.errors import UserError
 
     scene = scene_from_args(args)
-    out = write_site(scene, Path(args.output))
+    check_output_folder(args.output)
+    try:
+        out = write_site(scene, Path(args.output))
+    except OSError as exc:
+        raise UserError(f"{args.output}: cannot write the page there ({exc.strerror or exc})") from None
     print(f"wrote {out}/ (index.html, ltsd.js, shaders/, tables/, scene.json); open it through a web server, "
           f"e.g. (cd {out} && python3 -m http.server)")
     if args.serve is not None:
