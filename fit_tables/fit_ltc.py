@@ -79,13 +79,6 @@ def minv_of(x, iso=False):
     return Ki @ Rt
 
 
-def ltc_density(l, Minv):
-    """D_M(l) over the whole sphere for unit l (k, 3)."""
-    y = l @ Minv.T
-    n2 = np.einsum("ij,ij->i", y, y)
-    return np.maximum(y[:, 2], 0.0) * (abs(np.linalg.det(Minv)) / np.pi) / (n2 * n2)
-
-
 class Node:
     """The fitting problem at one grid node; everything that does not depend on M is cached."""
 

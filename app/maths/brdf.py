@@ -84,10 +84,6 @@ def ggx_g2(cos_v, cos_l, alpha):
     return np.where((np.asarray(cos_v) > 0) & (np.asarray(cos_l) > 0), g, 0.0)
 
 
-def ggx_g1(cos_v, alpha):
-    return np.where(np.asarray(cos_v) > 0, 1.0 / (1.0 + ggx_lambda(cos_v, alpha)), 0.0)
-
-
 def ggx_brdf_cos(l, v, alpha, f0=None):
     """f_r(v, l) cos theta_l for unit l, v (..., 3), F = 1 (or Schlick with f0); 0 below the horizon."""
     l = np.asarray(l, dtype=np.float64)

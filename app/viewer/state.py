@@ -185,10 +185,6 @@ class ViewerState:
         text = self.toml_text()
         return atomic_write(path, lambda p: Path(p).write_text(text, encoding="utf-8"))
 
-    # ------------------------------------------------------------------ render settings
-    def render_value(self, name: str):
-        return getattr(self.scene, name)
-
     # ------------------------------------------------------------------ medium
     @property
     def sigma_s_form(self) -> str:
