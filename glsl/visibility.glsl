@@ -11,9 +11,10 @@
 // clipped into a polygon. Loop shape (SPEC §9): the loops over occluders, their edges and an edge's
 // pieces run to runtime counts (the occluders that meet this point's hull, compacted; the edges
 // each uses; the pieces found), so a point pays for the occluders it has, not for the scene's most;
-// the price is runtime-indexed arrays in this path. Pieces are split at the horizon z = 0; the horizon chords of the parts are one spoke
-// per crossing to a point R of the light's outline on the horizon (the chords lie on one great
-// circle, so chord(X, Y) = spoke(X, R) + spoke(R, Y)): no sorting of crossings.
+// the price is runtime-indexed arrays in this path. Pieces are split at the horizon z = 0; the
+// horizon chords of the parts are one spoke per crossing to a point R of the light's outline on
+// the horizon (the chords lie on one great circle, so chord(X, Y) = spoke(X, R) + spoke(R, Y)):
+// no sorting of crossings.
 //
 // Boxes and spheres are not clipped at the shadowed light's plane: the scene check refuses one
 // that crosses a light's plane, and one wholly beyond it is dropped (scene_occluder). Polygons
