@@ -151,8 +151,12 @@ def cmd_ground_truth(args) -> int:
                                  base_orders=Orders() if args.orders == "default" else None)
             doc["scenes"][name] = e
             surf = f", surfaces {e['surface']:.5%}" if "surface" in e else ""
-            print(f"{name:18s} refined vs committed{label} at {e['pixels']} pixels: air {e['air']:.5%}{surf}, whole "
+            what = "Orders() refined vs Orders()" if args.orders == "default" else "refined vs committed"
+            print(f"{name:18s} {what}{label} at {e['pixels']} pixels: air {e['air']:.5%}{surf}, whole "
                   f"image {e['total']:.5%} ({time.perf_counter() - t:.0f} s)", flush=True)
+            for g, f in e.get("groups", {}).items():
+                print(f"{'':18s}   {g:8s} ({len(f['pixels'])} pixels): air {f['air']:.5%}, surfaces {f['surface']:.5%}, "
+                      f"whole image {f['total']:.5%}", flush=True)
             if args.write:
                 doc["scenes"] = dict(sorted(doc["scenes"].items()))
                 atomic_write(args.write, lambda p: Path(p).write_text(json.dumps(doc, indent=1) + "\n"))

@@ -85,49 +85,90 @@ def write_reference(name: str, ref_dir, orders=None, workers=None, progress=None
     return seconds
 
 
-def shadow_edges(images) -> np.ndarray:
-    """(H, W) the image's (air-light + surfaces) luminance step to its 4-neighbours, largest of
-    them: high at shadow edges (penumbrae on surfaces, shaft boundaries in the fog)."""
+def light_seen(scene) -> np.ndarray:
+    """(H, W) bool: the pixel's camera ray first hits a light (its surface term is that light's Le
+    times T(0, t), exact: no quadrature, and far brighter than any lit surface)."""
+    from ltsd.maths import raycast as rc
+    from ltsd.scene.pack import camera_ray
+
+    H, W = scene.height, scene.width
+    out = np.zeros((H, W), bool)
+    for py in range(H):
+        for px in range(W):
+            out[py, px] = rc.ray_cast(scene, *camera_ray(scene, W, H, px, py)).kind == 2
+    return out
+
+
+def shadow_edges(images, bare, lit) -> np.ndarray:
+    """(H, W) score of partial shadow: the largest step, to a 4-neighbour, of the ratio q of the
+    shadowed (images) to the unshadowed (bare) luminance (air-light + surfaces), at pixels whose
+    unshadowed luminance is >= 1 % of its RMS and that see no light directly (lit); 0 elsewhere.
+    High at penumbrae on surfaces and at the edges of shafts in the fog, where the light is partly
+    hidden: the integrand's step inside the light."""
     from ltsd.reference.converged import LUMA
 
-    Y = (images["air"] + images["surface"]) @ LUMA
-    P = np.pad(Y, 1, mode="edge")
-    H, W = Y.shape
-    return np.max([np.abs(P[1 + dy:1 + dy + H, 1 + dx:1 + dx + W] - Y) for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0))], 0)
+    Y, U = ((im["air"] + im["surface"]) @ LUMA for im in (images, bare))
+    ok = (U > 0.01 * np.sqrt(np.mean(U[~lit] ** 2))) & ~lit
+    q = np.where(ok, Y / np.where(ok, U, 1.0), 1.0)
+    P = np.pad(q, 1, mode="edge")
+    H, W = q.shape
+    step = np.max([np.abs(P[1 + dy:1 + dy + H, 1 + dx:1 + dx + W] - q) for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0))], 0)
+    return np.where(ok, step, 0.0)
 
 
-def check_pixels(scene, images, count: int, rng_seed: int = 0, edges: bool = False):
-    """The pixels a refinement check re-renders: the `count` // 4 brightest of the air-light and
-    of the surfaces each (where a g = 0.9 lobe looks into a light, or a glossy surface mirrors one),
-    with `edges` (shadowed references) also the `count` // 4 on the strongest shadow edges
-    (shadow_edges: where the light is partly hidden, the integrand's step inside it), and the
-    rest spread uniformly at random."""
+def check_pixel_groups(scene, images, count: int, rng_seed: int = 0, edges=None, exclude=None) -> dict:
+    """The pixels a refinement check re-renders, by why they were picked: the `count` // 4
+    brightest of the air-light ('air') and of the surfaces ('surface'; where a g = 0.9 lobe looks
+    into a light, or a glossy surface mirrors one; not among the `exclude` mask's pixels), with an
+    `edges` score (H, W) also the `count` // 4 highest of it ('edges', e.g. shadow_edges), and the
+    rest spread uniformly at random ('random'). {group: [(px, py), ...]}."""
     H, W = scene.height, scene.width
-    picks = []
-    for key in ("air", "surface"):
+    groups, taken = {}, set()
+
+    def pick(name, order, n, unique=True):
+        groups[name] = [int(i) for i in order if not unique or i not in taken][:n]
+        taken.update(groups[name])
+
+    for key in ("air", "surface"):  # (one pixel may be among both, as it always was)
         Y = images[key].sum(-1).ravel()
-        picks += list(np.argsort(-Y)[: count // 4])
-    if edges:
-        taken = set(picks)
-        picks += [i for i in np.argsort(-shadow_edges(images).ravel()) if i not in taken][: count // 4]
+        if key == "surface" and exclude is not None:
+            Y = np.where(np.asarray(exclude).ravel(), -np.inf, Y)
+        pick(key, np.argsort(-Y), count // 4, unique=False)
+    if edges is not None:
+        pick("edges", np.argsort(-np.asarray(edges).ravel()), count // 4)
     rng = np.random.default_rng(rng_seed)
-    rest = [i for i in rng.permutation(H * W) if i not in set(picks)]
-    picks += rest[: count - len(picks)]
-    return [(int(i % W), int(i // W)) for i in picks]
+    pick("random", rng.permutation(H * W), count - sum(len(g) for g in groups.values()))
+    return {k: [(int(i % W), int(i // W)) for i in v] for k, v in groups.items()}
 
 
-def refinement_error(name: str, ref_dir, count: int = 64, workers=None, shadows: bool = False, base_orders=None) -> dict:
+def check_pixels(scene, images, count: int, rng_seed: int = 0, edges=None, exclude=None):
+    """check_pixel_groups, as one list (brightest air-light, surfaces, edges, random)."""
+    return [p for g in check_pixel_groups(scene, images, count, rng_seed, edges, exclude).values() for p in g]
+
+
+def refinement_error(name: str, ref_dir, count: int = 64, workers=None, shadows: bool = False, base_orders=None,
+                     bare_dir=DEFAULT_REF_DIR) -> dict:
     """The committed reference against a run with every order doubled, at check_pixels: rel. RMSE
-    over those pixels of the air-light and of the whole image (exact transmittance); for a
-    shadowed reference (with shadow-edge pixels) also of the surface term alone, and the seconds
-    the refined run took. base_orders: instead of the committed images, those orders rendered
-    afresh at the same pixels against their own refinement (e.g. Orders() for a shadowed
-    reference: how far the unshadowed orders are from converged there)."""
+    over those pixels of the air-light and of the whole image (exact transmittance).
+
+    A shadowed reference (shadows) is checked at check_pixel_groups with the shadow_edges of it and
+    the unshadowed reference in bare_dir, the brightest surfaces not among the pixels that see a
+    light (light_seen); its figures leave out the surface term of those (exact, and so bright that
+    they would hide every other error), add the surface term alone, the same three figures per
+    group of pixels ('groups') and the seconds the refined run took. base_orders: instead of the
+    committed images, those orders rendered afresh at the same pixels against their own refinement
+    (e.g. Orders() for a shadowed reference: how far the unshadowed orders are from converged there)."""
     from ltsd.reference.deterministic import Orders, load_reference, reference_pixels
 
     scene = reference_scene(name)
     images = load_reference(reference_path(ref_dir, name), scene, shadows)
-    pix = check_pixels(scene, images, count, edges=shadows)
+    if shadows:
+        lit = light_seen(scene)
+        bare = load_reference(reference_path(bare_dir, name), scene)
+        groups = check_pixel_groups(scene, images, count, edges=shadow_edges(images, bare, lit), exclude=lit)
+    else:
+        groups = check_pixel_groups(scene, images, count)
+    pix = [p for g in groups.values() for p in g]
     if base_orders is None:
         orders = Orders(**images["meta"]["orders"]).refined()
         base = {k: np.array([images[k][py, px] for px, py in pix]) for k in ("air", "surface")}
@@ -137,11 +178,24 @@ def refinement_error(name: str, ref_dir, count: int = 64, workers=None, shadows:
     t = time.perf_counter()
     fine = reference_pixels(scene, pix, orders, workers, shadows=shadows)
     seconds = time.perf_counter() - t
-    out = {"pixels": len(pix), "orders": orders.__dict__,
-           "air": rel_rmse(base["air"], fine["air"]),
-           "total": rel_rmse(base["air"] + base["surface"], fine["air"] + fine["surface"])}
-    if shadows:
-        out |= {"surface": rel_rmse(base["surface"], fine["surface"]), "seconds": seconds, "workers": workers}
+    if not shadows:
+        return {"pixels": len(pix), "orders": orders.__dict__,
+                "air": rel_rmse(base["air"], fine["air"]),
+                "total": rel_rmse(base["air"] + base["surface"], fine["air"] + fine["surface"])}
+    keep = np.array([not lit[py, px] for px, py in pix])[:, None]
+    b = {"air": base["air"], "surface": base["surface"] * keep}
+    f = {"air": fine["air"], "surface": fine["surface"] * keep}
+
+    def figures(sel):
+        return {"air": rel_rmse(b["air"][sel], f["air"][sel]), "surface": rel_rmse(b["surface"][sel], f["surface"][sel]),
+                "total": rel_rmse(b["air"][sel] + b["surface"][sel], f["air"][sel] + f["surface"][sel])}
+
+    out = {"pixels": len(pix), "orders": orders.__dict__, **figures(slice(None)), "groups": {},
+           "lights_seen_left_out": int((~keep).sum()), "seconds": seconds, "workers": workers}
+    i = 0
+    for g, members in groups.items():
+        out["groups"][g] = figures(slice(i, i + len(members))) | {"pixels": members}
+        i += len(members)
     return out
 
 
