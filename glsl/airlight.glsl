@@ -37,7 +37,7 @@
 // The in-scatter of light l at x(t) = o + t d, T(0,t) T(A) integral_A p (T(A) = 1 unless with_TA):
 // P0 = the light relative to o in the frame F, nL its normal there, h0 its plane's signed distance
 // from o. With SHADOWS, the integral is over the part of the light that x sees behind the
-// candidates cand[0..count) (shadows.glsl); T(A) stays the whole light's.
+// candidates cand[0..n_occ) (shadows.glsl); T(A) stays the whole light's.
 vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POLY_MAX], vec3 nL, float h0, mat3 F,
                      vec3 upper, vec3 lower, vec3 upper2, vec3 lower2, float gc, bool with_TA,
                      int cand[SHADOW_CANDIDATES], int n_occ) {
@@ -48,29 +48,37 @@ vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POL
     float lP[POLY_MAX];
     for (int k = 0; k < POLY_MAX; ++k) { P[k] = P0[k] + vec3(0.0, 0.0, t); lP[k] = length(P[k]); }
     float h = h0 - t * dot(u_light_normal[l].xyz, d);
-    vec3 m = polygon_closest_point(P, n, nL, h);
-    float lm = length(m);
-    vec2 S, E, E2;
-    float Om[POLY_MAX];
-    split_measures(P, lP, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x), S, E, E2, Om);
+    float sgn = h > 0.0 ? 1.0 : -1.0;
+    int k = 0;
 #if SHADOWS
-    if (n_occ > 0) {
-        int k = scene_occluders(l, x, F, cand, n_occ);
-        if (k > 0) visible_split_measures(P, n, m, lm, h > 0.0 ? 1.0 : -1.0, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x),
-                                          k, S, E, E2);
-    }
+    // the occluders whose cones meet the light here; -1: one of them hides all of it
+    vec3 Pw[POLY_MAX];
+    light_polygon(l, x, Pw);
+    k = scene_occluders(l, x, F, cand, n_occ, Pw, n, sgn);
 #endif
-    float f = ltsd_combine(S, E, E2, upper, lower, upper2, lower2);
-    vec3 TA = vec3(1.0);
-    if (with_TA) {
+    vec3 L = vec3(0.0);
+    ONLY_IF(k >= 0) {
+        vec3 m = polygon_closest_point(P, n, nL, h);
+        float lm = length(m);
+        vec2 S, E, E2;
+        float Om[POLY_MAX];
+        split_measures(P, lP, n, m, lm, sgn, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x), S, E, E2, Om);
+#if SHADOWS
+        ONLY_IF(k > 0) visible_split_measures(P, n, m, lm, sgn, vec2(upper.x, lower.x), vec2(upper2.x, lower2.x), k, S, E, E2);
+#endif
+        float f = ltsd_combine(S, E, E2, upper, lower, upper2, lower2);
+        vec3 TA = vec3(1.0);
+        if (with_TA) {
 #if LTSD_LIGHT_T == 2
-        // the fan rule shares the fan triangles of the solid angle (same apex m)
-        TA = fan_rule_T(l, x, P, lP, n, m, lm, Om, F, vec3(0.0, 0.0, -1.0), gc, WEIGHT_PHASE, true);
+            // the fan rule shares the fan triangles of the solid angle (same apex m)
+            TA = fan_rule_T(l, x, P, lP, n, m, lm, Om, F, vec3(0.0, 0.0, -1.0), gc, WEIGHT_PHASE, true);
 #else
-        TA = light_transmittance_T(l, x, P, n, F, d, gc, WEIGHT_PHASE);
+            TA = light_transmittance_T(l, x, P, n, F, d, gc, WEIGHT_PHASE);
 #endif
+        }
+        L = f * transmittance_ray(iv, t) * TA;
     }
-    return f * transmittance_ray(iv, t) * TA;
+    return L;
 }
 
 // Light l's share of the air-light, Le sum_nodes w T(0,t) T(A) integral_A p; n = its vertex count

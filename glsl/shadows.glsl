@@ -12,6 +12,11 @@
 #ifndef SHADOWS
 #define SHADOWS 0  // 1: analytic shadows (the visible part of each light), 0: unshadowed (Algorithm 1)
 #endif
+#ifndef OCCLUDER_KINDS
+#define OCCLUDER_KINDS 31  // bit t: the scene has objects of type t (scene.glsl's OBJ_*); bit 4: other lights
+#endif
+const int OCC_LIGHT = 4;  // the kind of a light as an occluder (after the object types)
+bool occluder_kind(int t) { return ((OCCLUDER_KINDS >> t) & 1) != 0; }
 
 // A bounding sphere (centre, radius) of object i (not a plane).
 vec4 object_bound(int i) {
@@ -48,48 +53,60 @@ int shadow_candidates(int l, vec3 p0, vec3 p1, int self_obj, out int cand[SHADOW
     return count;
 }
 
-// The cone of candidate id seen from x, for light l; none where it cannot shadow x (outside the
-// hull of x and the light, or a box or sphere wholly beyond the light's plane).
-Occluder scene_occluder(int id, int l, vec3 x) {
+// The cone of candidate id seen from x, for light l, and how it meets the light P[0..n) (relative
+// to x in world orientation; sgn = the sign of its plane's distance; visibility.glsl's
+// cone_overlap); none (VIS_APART) where it cannot shadow x: outside the hull of x and the light,
+// or a box or sphere wholly beyond the light's plane. Each kind is built and classified in its
+// own ONLY_IF block (so the classification's loops run to that kind's edge count), and kinds
+// absent from the scene (OCCLUDER_KINDS) are not compiled.
+Occluder scene_occluder(int id, int l, vec3 x, vec3 P[POLY_MAX], int n, float sgn, out int overlap) {
     vec3 V[POLY_MAX];
-    int n = light_polygon(l, vec3(0.0), V);
+    light_polygon(l, vec3(0.0), V);
     vec3 nl = u_light_normal[l].xyz, cl = u_light_centroid[l].xyz;
     float wl = u_light_normal[l].w;
     float side = dot(nl, x) - wl > 0.0 ? 1.0 : -1.0;
-    vec3 W[OCC_VERTS];
-    if (id >= MAX_OBJECTS) {
-        int j = id - MAX_OBJECTS;
-        if (!may_shadow(u_light_centroid[j].xyz, u_light_info[j].x, V, n, nl, wl, cl, x, x)) return no_occluder();
-        for (int k = 0; k < OCC_VERTS; ++k) W[k] = u_light_v[j * LIGHT_VERTS + k].xyz;
-        return polygon_occluder(x, W, light_vertex_count(j), nl, wl);
-    }
-    int type = object_type(id);
-    vec4 p0 = u_obj[id * 5 + 1], p1 = u_obj[id * 5 + 2], p2 = u_obj[id * 5 + 3], p3 = u_obj[id * 5 + 4];
-    if (type == OBJ_PLANE) return plane_occluder(x, p0.xyz, p0.w, V, n);
-    vec4 b = object_bound(id);
-    if (!may_shadow(b.xyz, b.w, V, n, nl, wl, cl, x, x)) return no_occluder();
+    bool is_light = id >= MAX_OBJECTS;
+    int i = is_light ? 0 : id, j = is_light ? id - MAX_OBJECTS : 0;
+    int type = is_light ? OCC_LIGHT : object_type(i);
+    vec4 p0 = u_obj[i * 5 + 1], p1 = u_obj[i * 5 + 2], p2 = u_obj[i * 5 + 3], p3 = u_obj[i * 5 + 4];
+    vec4 b = is_light ? vec4(u_light_centroid[j].xyz, u_light_info[j].x) : object_bound(i);
+    bool ok = type == OBJ_PLANE || may_shadow(b.xyz, b.w, V, n, nl, wl, cl, x, x);
     float hc = side * (dot(nl, p0.xyz) - wl);
-    // (no ?: between structures: GLSL ES 3.00 forbids it)
-    if (type == OBJ_SPHERE) {
-        if (hc + p0.w < 0.0) return no_occluder();
-        return sphere_occluder(x, p0.xyz, p0.w);
+    float reach = abs(dot(nl, p1.xyz)) + abs(dot(nl, p2.xyz)) + abs(dot(nl, p3.xyz));
+    Occluder o = no_occluder();
+    overlap = VIS_APART;
+    ONLY_IF(occluder_kind(OBJ_PLANE) && type == OBJ_PLANE) {
+        o = plane_occluder(x, p0.xyz, p0.w, V, n);
+        overlap = cone_overlap(o, P, n, sgn);
     }
-    if (type == OBJ_BOX) {
-        if (hc + abs(dot(nl, p1.xyz)) + abs(dot(nl, p2.xyz)) + abs(dot(nl, p3.xyz)) < 0.0) return no_occluder();
-        return box_occluder(x, p0.xyz, p1.xyz, p2.xyz, p3.xyz);
+    ONLY_IF(occluder_kind(OBJ_SPHERE) && ok && type == OBJ_SPHERE && hc + p0.w >= 0.0) {
+        o = sphere_occluder(x, p0.xyz, p0.w);
+        overlap = cone_overlap(o, P, n, sgn);
     }
-    for (int k = 0; k < OCC_VERTS; ++k) W[k] = p0.xyz - p1.xyz + p2.xyz;
-    W[0] = p0.xyz - p1.xyz - p2.xyz; W[1] = p0.xyz + p1.xyz - p2.xyz; W[2] = p0.xyz + p1.xyz + p2.xyz;
-    return polygon_occluder(x, W, 4, nl, wl);
+    ONLY_IF(occluder_kind(OBJ_BOX) && ok && type == OBJ_BOX && hc + reach >= 0.0) {
+        o = box_occluder(x, p0.xyz, p1.xyz, p2.xyz, p3.xyz);
+        overlap = cone_overlap(o, P, n, sgn);
+    }
+    ONLY_IF((occluder_kind(OBJ_RECT) || occluder_kind(OCC_LIGHT)) && ok && (type == OBJ_RECT || is_light)) {
+        vec3 W[OCC_VERTS];
+        for (int k = 0; k < OCC_VERTS; ++k) W[k] = is_light ? u_light_v[j * LIGHT_VERTS + k].xyz : p0.xyz - p1.xyz + p2.xyz;
+        if (!is_light) { W[0] = p0.xyz - p1.xyz - p2.xyz; W[1] = p0.xyz + p1.xyz - p2.xyz; W[2] = p0.xyz + p1.xyz + p2.xyz; }
+        o = polygon_occluder(x, W, is_light ? light_vertex_count(j) : 4, nl, wl);
+        overlap = cone_overlap(o, P, n, sgn);
+    }
+    return o;
 }
 
-// The occluders of light l at x, in the frame F, among the candidates cand[0..count): those with a
-// cone there, compacted into the slots 0..returned count (visibility.glsl's store_occluder).
-int scene_occluders(int l, vec3 x, mat3 F, int cand[SHADOW_CANDIDATES], int count) {
+// The occluders of light l at x, in the frame F, among the candidates cand[0..count): those whose
+// cone meets the light, compacted into the slots 0..returned count (store_occluder); -1 if one of
+// them covers the whole light. P, n, sgn as in scene_occluder.
+int scene_occluders(int l, vec3 x, mat3 F, int cand[SHADOW_CANDIDATES], int count, vec3 P[POLY_MAX], int n, float sgn) {
     int m = 0;
     for (int s = 0; s < count; ++s) {
-        Occluder o = scene_occluder(cand[s], l, x);
-        if (o.any) { store_occluder(m, o, F); m++; }
+        int overlap;
+        Occluder o = scene_occluder(cand[s], l, x, P, n, sgn, overlap);
+        if (overlap == VIS_COVERS) return -1;
+        ONLY_IF(overlap == VIS_PARTIAL) { store_occluder(m, o, F); m++; }
     }
     return m;
 }

@@ -32,6 +32,9 @@
 #ifndef SHADOW_CANDIDATES
 #define SHADOW_CANDIDATES 8  // occluders per light and pixel, at most (objects and other lights)
 #endif
+// A block of 0 or 1 trips: llvmpipe runs both sides of an if (masked) but leaves a loop that no
+// lane is in, so work that most points skip goes in one (SPEC §9); a GPU branches either way.
+#define ONLY_IF(c) for (int only_if_ = 0; only_if_ < ((c) ? 1 : 0); ++only_if_)
 #define OCC_VERTS 8            // vertices of a polygon occluder (a rectangle, a light), at most
 const float VIS_EMPTY = 2.0;  // an empty coverage interval, past the end of every edge (u <= 1)
 
@@ -240,6 +243,51 @@ void rotate_occluders(int count, mat3 F) {
             occ_a[i] = to_local(occ_a[i], F); occ_b[i] = to_local(occ_b[i], F); occ_n[i] = to_local(occ_n[i], F);
         }
     }
+}
+
+// How the cone of o meets the light P[0..n) (both relative to x, one frame; sgn = the sign of the
+// light plane's distance): VIS_APART if a plane through x of an edge of one has the other wholly
+// outside (for two convex cones in a half-space such a plane exists whenever they are disjoint:
+// the separating axis theorem in the gnomonic projection); VIS_COVERS if every light vertex is
+// inside the cone (both are convex, so the whole light is); else VIS_PARTIAL. Decided before an
+// occluder is stored, so that the boundary sums see only the cones that cut the light (SPEC §10).
+const int VIS_APART = 0;
+const int VIS_PARTIAL = 1;
+const int VIS_COVERS = 2;
+int cone_overlap(Occluder o, vec3 P[POLY_MAX], int n, float sgn) {
+    if (!o.any) return VIS_APART;
+    bool covers = true, apart = false;
+    int used = 0;
+    for (int k = 0; k < OCCLUDER_EDGES; ++k) {
+        vec3 nk = cross(o.a[k], o.b[k]);
+        if (k >= o.ne || dot(nk, nk) == 0.0) continue;
+        used++;
+        bool outside = true;
+        for (int i = 0; i < POLY_MAX; ++i) {
+            if (i >= n) break;
+            float f = dot(nk, P[i]);
+            outside = outside && f < 0.0;
+            covers = covers && f >= 0.0;
+        }
+        apart = apart || outside;
+    }
+    if (apart) return VIS_APART;
+    if (covers) return VIS_COVERS;
+    // a bounded cone (not a plane's half-space, one edge) is spanned by its edges' starts (its
+    // edges run around it in a closed loop)
+    if (o.ne < 3) return VIS_PARTIAL;
+    for (int i = 0; i < POLY_MAX; ++i) {
+        if (i >= n) break;
+        vec3 ni = sgn * cross(P[i], P[(i + 1 == n) ? 0 : i + 1]);
+        bool outside = true;
+        for (int k = 0; k < OCCLUDER_EDGES; ++k) {
+            vec3 nk = cross(o.a[k], o.b[k]);
+            bool zero = k >= o.ne || dot(nk, nk) == 0.0;
+            outside = outside && (zero || dot(ni, o.a[k]) < 0.0);
+        }
+        apart = apart || outside;
+    }
+    return apart ? VIS_APART : VIS_PARTIAL;
 }
 
 // The part [lo, hi] of the segment a + u (b - a), u in [0, 1], inside the cone of the occluder in

@@ -225,15 +225,19 @@ void kernel(uint i) {
     vec3 nl = normalize(polygon_normal(PW, n));
     float wl = dot(nl, PW[0]);
     mat3 F = local_frame(wo);
-    for (int s = 0; s < OCC_SLOTS; ++s) store_occluder(s, read_occluder(i, s, x, PW, n, nl, wl), F);
-    int count = OCC_SLOTS;
-    vec3 P[POLY_MAX];
-    for (int k = 0; k < POLY_MAX; ++k) P[k] = to_local(PW[k] - x, F);
+    vec3 P[POLY_MAX], Pw[POLY_MAX];
+    for (int k = 0; k < POLY_MAX; ++k) { Pw[k] = PW[k] - x; P[k] = to_local(Pw[k], F); }
     vec3 N = polygon_normal(P, n);
     vec3 nhat = normalize(N);
     float h = dot(nhat, P[0]);
     vec3 m = polygon_closest_point(P, n, nhat, h);
     float sgn = h > 0.0 ? 1.0 : -1.0;
+    for (int s = 0; s < OCC_SLOTS; ++s) {
+        Occluder o = read_occluder(i, s, x, PW, n, nl, wl);
+        OUT(y, i, 8 + s) = float(cone_overlap(o, Pw, n, sgn));
+        store_occluder(s, o, F);
+    }
+    int count = OCC_SLOTS;
     vec2 S, E, E2;
     visible_split_measures(P, n, m, length(m), sgn, alpha, beta, count, S, E, E2);
     vec2 ff = visible_form_factors(P, n, sgn, Mi, count);
@@ -313,29 +317,32 @@ def _twin(PW, pt, specs):
     nl /= np.linalg.norm(nl)
     wl = float(nl @ PW[0])
     F = local_frame(wo)
-    occs = []
-    for s in specs:
-        if s is None:
-            o = vz.Occluder(np.zeros((vz.OCCLUDER_EDGES, 3)), np.zeros((vz.OCCLUDER_EDGES, 3)), np.zeros(vz.OCCLUDER_EDGES, bool))
-        elif s[0] == "box":
-            o = vz.box_occluder(x, s[1], s[2])
-        elif s[0] == "sphere":
-            o = vz.sphere_occluder(x, s[1], s[2])
-        elif s[0] == "rect":
-            o = vz.polygon_occluder(x, rect_vertices(*s[1:]), nl, wl)
-        else:
-            o = vz.plane_occluder(x, s[1], s[2], PW)
-        occs.append(o.rotated(F))
+    occs = [spec_occluder(s, x, PW, nl, wl) for s in specs]
     P = (PW - x) @ F.T
     N = polygon_normal(P)
     nhat = N / np.linalg.norm(N)
     h = float(nhat @ P[0])
     m = polygon_closest_point(P, len(P), nhat, h)
     sgn = 1.0 if h > 0 else -1.0
+    overlap = [vz.cone_overlap(o, PW - x, sgn) for o in occs]
+    occs = [o.rotated(F) for o in occs]
     S, E, E2 = vz.visible_split_measures(P, m, sgn, pt[6:8], pt[8:10], occs)
     a, b, c, d = pt[10:14]
     Mi = np.array([[a, 0.0, b], [0.0, 1.0, 0.0], [c, 0.0, d]])
-    return np.array([*S, *E, *E2, vz.visible_form_factor(P, sgn, occs), vz.visible_form_factor(P, sgn, occs, Mi)])
+    return np.array([*S, *E, *E2, vz.visible_form_factor(P, sgn, occs), vz.visible_form_factor(P, sgn, occs, Mi), *overlap])
+
+
+def spec_occluder(s, x, PW, nl, wl):
+    """The occluder of one spec of _specs_of seen from x (world orientation, relative to x)."""
+    if s is None:
+        return vz.Occluder(np.zeros((vz.OCCLUDER_EDGES, 3)), np.zeros((vz.OCCLUDER_EDGES, 3)), np.zeros(vz.OCCLUDER_EDGES, bool))
+    if s[0] == "box":
+        return vz.box_occluder(x, s[1], s[2])
+    if s[0] == "sphere":
+        return vz.sphere_occluder(x, s[1], s[2])
+    if s[0] == "rect":
+        return vz.polygon_occluder(x, rect_vertices(*s[1:]), nl, wl)
+    return vz.plane_occluder(x, s[1], s[2], PW)
 
 
 def test_visibility_twin(ctx):
@@ -347,19 +354,82 @@ def test_visibility_twin(ctx):
     PW32 = [np.asarray(c[0], np.float32).astype(np.float64) for c in cases]
     occ32 = np.array([c[1] for c in cases], np.float32)
     pt32 = np.array([c[2] for c in cases], np.float32)
-    out = run_kernel(ctx, KERNEL, inputs={"poly": pack(PW32), "occ": occ32, "pt": pt32}, outputs={"y": 8},
+    out = run_kernel(ctx, KERNEL, inputs={"poly": pack(PW32), "occ": occ32, "pt": pt32}, outputs={"y": 8 + OCC_SLOTS},
                      includes=["visibility.glsl"], defines={"OCC_SLOTS": OCC_SLOTS})["y"]
     ref = np.array([_twin(PW32[i], pt32[i].astype(np.float64), _specs_of(occ32[i].astype(np.float64)))
                     for i in range(len(cases))])
     assert np.all(np.isfinite(out))
+    cls_out, cls_ref = out[:, 8:], ref[:, 8:]
+    out, ref = out[:, :8], ref[:, :8]
     scale = np.maximum(np.abs(ref).max(axis=0), 1e-6)
     err = np.abs(out - ref) / scale
     print(f"\nvisibility twin: max error / scale per output {np.array2string(err.max(0), precision=1)}")
-    bare = np.array([_twin(PW32[i], pt32[i].astype(np.float64), [None] * OCC_SLOTS) for i in range(len(cases))])
+    kinds = np.bincount(cls_ref.astype(int).ravel(), minlength=3)
+    differ = int(np.sum(cls_out != cls_ref))
+    print(f"cone_overlap: {differ} of {cls_ref.size} classes differ; apart / partial / covers {kinds}")
+    assert differ == 0 and kinds.min() >= 30
+    bare = np.array([_twin(PW32[i], pt32[i].astype(np.float64), [None] * OCC_SLOTS)[:8] for i in range(len(cases))])
     shadowed = np.mean(ref[:, 1] < 0.99 * bare[:, 1])
     print(f"cases with at least 1% of the light's solid angle hidden: {shadowed:.0%}")
     assert shadowed > 0.3, "too few cases are shadowed for the test to mean anything"
     assert err.max() <= 5e-5, f"worst case {np.unravel_index(err.argmax(), err.shape)}"
+
+
+def _light_points(PW, rng, count):
+    """Uniform random points of the convex polygon PW (a fan of triangles from PW[0])."""
+    tri = np.array([np.linalg.norm(np.cross(PW[k] - PW[0], PW[k + 1] - PW[0])) for k in range(1, len(PW) - 1)])
+    k = rng.choice(len(tri), count, p=tri / tri.sum()) + 1
+    u, v = rng.random(count), rng.random(count)
+    flip = u + v > 1
+    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+    return PW[0] + u[:, None] * (PW[k] - PW[0]) + v[:, None] * (PW[k + 1] - PW[0])
+
+
+def test_cone_overlap_against_sampled_light():
+    """cone_overlap, the pass's shortcut, against the light sampled with ray tests written here:
+    an occluder called apart blocks no light point, one that covers blocks them all (boxes,
+    rectangles, planes; 4000 points per light). A sphere's cone is its 12-gon, so there it is
+    held to the boundary sums instead: apart leaves the visible solid angle as it is, covers makes
+    it 0. And the shortcut must be worth having: most occluders that block nothing are found
+    apart, most that block everything are found to cover."""
+    rng = np.random.default_rng(5)
+    found = {"apart": [0, 0], "covers": [0, 0]}  # [classified so, sampled so]
+    for _ in range(400):
+        PW, occ, pt = _random_case(rng)
+        x = pt[:3]
+        nl = polygon_normal(PW)
+        nl /= np.linalg.norm(nl)
+        wl = float(nl @ PW[0])
+        P = PW - x
+        sgn = 1.0 if float(nl @ P[0]) > 0 else -1.0
+        Y = _light_points(PW, rng, 4000)
+        D = Y - x
+        r = np.linalg.norm(D, axis=1)
+        w = D / r[:, None]
+        for spec in _specs_of(occ):
+            if spec is None:
+                continue
+            o = spec_occluder(spec, x, PW, nl, wl)
+            if not o.on.any():  # x inside a box or sphere (never a pass's point), or a rectangle edge-on
+                continue
+            cls = vz.cone_overlap(o, P, sgn)
+            if spec[0] == "sphere":
+                m = polygon_closest_point(P, len(P), nl, float(nl @ P[0]))
+                S = vz.visible_split_measures(P, m, sgn, (1.0, 1.0), (1.0, 1.0), [o])[0][1]
+                S0 = vz.visible_split_measures(P, m, sgn, (1.0, 1.0), (1.0, 1.0), [])[0][1]
+                assert cls != vz.VIS_APART or abs(S - S0) <= 1e-9 * S0, (S, S0)
+                assert cls != vz.VIS_COVERS or S <= 1e-9 * S0, (S, S0)
+                continue
+            frac = float(_blocked(spec, x, w, r).mean())  # (rays end at the light: a rectangle's part beyond is clipped)
+            assert cls != vz.VIS_APART or frac == 0.0, (spec[0], frac)
+            assert cls != vz.VIS_COVERS or frac == 1.0, (spec[0], frac)
+            found["apart"][0] += cls == vz.VIS_APART
+            found["apart"][1] += frac == 0.0
+            found["covers"][0] += cls == vz.VIS_COVERS
+            found["covers"][1] += frac == 1.0
+    print(f"\ncone_overlap found (classified, sampled): {found}")
+    assert found["apart"][0] >= 0.8 * found["apart"][1] and found["covers"][0] >= 0.8 * found["covers"][1]
+    assert found["apart"][1] >= 20 and found["covers"][1] >= 20  # (measured: 26 and 39 cases)
 
 
 # ---------------------------------------------------------------------------- culling

@@ -221,7 +221,7 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
     bounded and whether sigma_t is grey (one exp per transmittance instead of three), the
     light count and the object types (each object intersected by its own primitive only);
     the air-light loop unrolled over the lights with each one's own vertex count; analytic shadows
-    and the most occluders a light can have (scene.checks.check_analytic_shadows). The web page
+    the most occluders a light can have (scene.checks.check_analytic_shadows) and their kinds. The web page
     (ltsd.web, ltsd.js) follows the same rules."""
     nodes, light_T, peak = accuracy_options(scene, nodes, light_T, peak)
     lobe2 = 0
@@ -238,7 +238,15 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
             "LTSD_FAN_FINE": sum(1 << i for i, light in enumerate(scene.lights) if fan_fine(scene, light)),
             "AIRLIGHT_LIGHTS": " ".join(f"AIRLIGHT_LIGHT({i}, {len(light.vertices)})" for i, light in enumerate(scene.lights)),
             "OBJECT_TYPES": ", ".join(str(OBJECT_TYPES.index(o.type)) for o in scene.objects) + (", -1" if scene.objects else "-1"),
-            "SHADOWS": int(analytic), "SHADOW_CANDIDATES": check_analytic_shadows(scene) if analytic else 1}
+            "SHADOWS": int(analytic), "SHADOW_CANDIDATES": check_analytic_shadows(scene) if analytic else 1,
+            "OCCLUDER_KINDS": occluder_kinds(scene)}
+
+
+def occluder_kinds(scene: Scene) -> int:
+    """shadows.glsl's OCCLUDER_KINDS: bit t for the object type OBJECT_TYPES[t] in the scene, bit
+    len(OBJECT_TYPES) when a light has other lights to cast shadows (only these kinds compile)."""
+    bits = sum(1 << OBJECT_TYPES.index(t) for t in {o.type for o in scene.objects})
+    return bits | (1 << len(OBJECT_TYPES) if len(scene.lights) > 1 else 0)
 
 
 def pack_scene_block_dummy() -> bytes:

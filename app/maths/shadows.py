@@ -78,3 +78,21 @@ def scene_occluder(scene, cid: int, l: int, x) -> vz.Occluder:
         return none if hc + reach < 0.0 else vz.box_occluder(x, p["center"], p["axes"])
     c, u, v = p["center"], p["u"], p["v"]
     return vz.polygon_occluder(x, np.array([c - u - v, c + u - v, c + u + v, c - u + v]), nl, wl)
+
+
+def scene_occluders(scene, l: int, x, F, cand, P, sgn):
+    """The occluders of light l at x, rotated into the frame F (rows), among the candidates cand:
+    those whose cone meets the light P (relative to x, in F; sgn = the sign of its plane's
+    distance); None if one of them covers the whole light (vz.cone_overlap)."""
+    out = []
+    for cid in cand:
+        occ = scene_occluder(scene, cid, l, x)
+        if not occ.on.any():
+            continue
+        occ = occ.rotated(F)
+        overlap = vz.cone_overlap(occ, P, sgn)
+        if overlap == vz.VIS_COVERS:
+            return None
+        if overlap == vz.VIS_PARTIAL:
+            out.append(occ)
+    return out

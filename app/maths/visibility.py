@@ -189,6 +189,35 @@ def plane_may_shadow(pn, off, V, p0, p1) -> bool:
     return bool((s > 0).any() and (s < 0).any())
 
 
+VIS_APART, VIS_PARTIAL, VIS_COVERS = 0, 1, 2
+
+
+def cone_overlap(occ: Occluder, P, sgn) -> int:
+    """How the occluder's cone meets the light P's cone (both relative to x, one frame; sgn = the
+    sign of the light plane's distance): VIS_APART if a plane through x of an edge of one has the
+    other wholly outside (for convex cones in a half-space such a plane exists whenever they are
+    disjoint: the separating axis theorem in the gnomonic projection), VIS_COVERS if every light
+    vertex is inside the cone (both are convex), else VIS_PARTIAL."""
+    if not occ.on.any():
+        return VIS_APART
+    N = np.cross(occ.A, occ.B)
+    used = occ.on & np.any(N != 0.0, axis=1)
+    f = np.asarray(P) @ N[used].T  # (light vertices, used edges)
+    if np.any(np.all(f < 0.0, axis=0)):
+        return VIS_APART
+    if np.all(f >= 0.0):
+        return VIS_COVERS
+    if occ.on.sum() < 3:  # a plane's half-space: not spanned by its edge's ends
+        return VIS_PARTIAL
+    n = len(P)
+    starts = occ.A[used]  # the edges run around the cone in a closed loop: their starts span it
+    for i in range(n):
+        ni = sgn * np.cross(P[i], P[(i + 1) % n])
+        if np.all(starts @ ni < 0.0):
+            return VIS_APART
+    return VIS_PARTIAL
+
+
 def cone_interval(occ: Occluder, a, b) -> tuple[float, float]:
     """The part [lo, hi] of the segment a + u (b - a), u in [0, 1], inside the occluder's cone
     (Cyrus-Beck against the planes through x of its edges); (EMPTY, EMPTY) if none."""
