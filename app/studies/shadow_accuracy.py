@@ -4,7 +4,9 @@ Per scene, at the references' size (96 x 54) and each N: LTSD with render.shadow
 against docs/accuracy_refs/deterministic_shadowed/<scene>.npz: the air-light's and the whole
 image's rel. RMSE, and the shadow error fraction ||LTSD - ref|| / ||ref_unshadowed - ref||
 (pixels x channels; the unshadowed reference from docs/accuracy_refs/deterministic/), which is
-1.0 for an unshadowed image and 0 for an exact one. The unshadowed LTSD's figures beside them.
+1.0 for an unshadowed image and 0 for an exact one. The unshadowed LTSD's figures beside them,
+and the error of the shadows alone: ||(LTSD - LTSD_unshadowed) - (ref - ref_unshadowed)|| /
+||ref_unshadowed - ref|| (whole image), which leaves out LTSD's unshadowed error.
 """
 
 from __future__ import annotations
@@ -31,23 +33,25 @@ def shadow_accuracy(renderer, name: str, Ns=(8, 16, 32), ref_dir=DEFAULT_SHADOWE
     out = {"scene": name, "shadow_share_air": float(np.linalg.norm(bare_air - ref_air) / np.linalg.norm(ref_air)),
            "shadow_share_total": float(np.linalg.norm(bare_total - ref_total) / np.linalg.norm(ref_total)), "N": {}}
     for N in Ns:
-        row = {}
+        row, fulls = {}, {}
         for sh in ("analytic", "none"):
-            air, full = air_and_full(renderer, scene, N, shadows=sh)
+            air, fulls[sh] = air_and_full(renderer, scene, N, shadows=sh)
+            full = fulls[sh]
             row[sh] = {"air": rel_rmse(air, ref_air), "total": rel_rmse(full, ref_total),
                        "fraction_air": fraction(air, ref_air, bare_air), "fraction_total": fraction(full, ref_total, bare_total)}
+        row["shadows_alone"] = fraction(fulls["analytic"] - fulls["none"], ref_total - bare_total, 0.0 * bare_total)
         out["N"][str(N)] = row
     return out
 
 
 def shadow_accuracy_markdown(rows) -> str:
-    lines = ["| scene | N | air-light rel. RMSE | whole image rel. RMSE | shadow error fraction (air / whole) | unshadowed LTSD: rel. RMSE (whole), fraction |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| scene | N | air-light rel. RMSE | whole image rel. RMSE | shadow error fraction (air / whole) | shadows alone | unshadowed LTSD: rel. RMSE (whole), fraction |",
+             "|---|---|---|---|---|---|---|"]
     for r in rows:
         for N, v in r["N"].items():
             a, u = v["analytic"], v["none"]
             lines.append(f"| {r['scene']} | {N} | {a['air']:.2%} | {a['total']:.2%} | {a['fraction_air']:.3f} / "
-                         f"{a['fraction_total']:.3f} | {u['total']:.1%}, {u['fraction_total']:.2f} |")
+                         f"{a['fraction_total']:.3f} | {v['shadows_alone']:.3f} | {u['total']:.1%}, {u['fraction_total']:.2f} |")
     return "\n".join(lines)
 
 
