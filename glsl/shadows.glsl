@@ -27,6 +27,31 @@ vec4 object_bound(int i) {
     return vec4(p0.xyz, sqrt(dot(p1.xyz, p1.xyz) + dot(p2.xyz, p2.xyz) + dot(p3.xyz, p3.xyz)));
 }
 
+// Can candidate id shadow light l at all? Not a box, sphere or rectangle wholly behind a one-sided
+// light, nor another light behind it or in its plane. The scene check counts the others: the
+// most of any light is SHADOW_CANDIDATES (scene.checks.check_analytic_shadows, by the twin).
+bool may_occlude(int l, int id) {
+    vec3 nl = u_light_normal[l].xyz;
+    float wl = u_light_normal[l].w;
+    bool two = light_two_sided(l);
+    if (id >= MAX_OBJECTS) {
+        int j = id - MAX_OBJECTS;
+        float dmax = -1e30, amax = 0.0;
+        for (int k = 0; k < LIGHT_VERTS; ++k) {
+            if (k >= light_vertex_count(j)) break;
+            float d = dot(nl, u_light_v[j * LIGHT_VERTS + k].xyz) - wl;
+            dmax = max(dmax, d);
+            amax = max(amax, abs(d));
+        }
+        return j != l && (two || dmax > 0.0) && amax > 1e-5 * (1.0 + abs(wl));
+    }
+    int type = object_type(id);
+    vec4 p0 = u_obj[id * 5 + 1], p1 = u_obj[id * 5 + 2], p2 = u_obj[id * 5 + 3], p3 = u_obj[id * 5 + 4];
+    float reach = type == OBJ_SPHERE ? p0.w : abs(dot(nl, p1.xyz)) + abs(dot(nl, p2.xyz))
+                                              + (type == OBJ_BOX ? abs(dot(nl, p3.xyz)) : 0.0);
+    return type == OBJ_PLANE || two || dot(nl, p0.xyz) - wl + reach > 0.0;
+}
+
 // The candidates that may shadow light l from some point of the segment p0 p1 (p0 = p1: a surface
 // point on object self_obj, which cannot shadow itself: it is convex or flat, and the light is
 // clipped to its horizon). Returns their count.
@@ -41,13 +66,13 @@ int shadow_candidates(int l, vec3 p0, vec3 p1, int self_obj, out int cand[SHADOW
         if (i >= num_objects()) break;
         vec4 pl = u_obj[i * 5 + 1];
         vec4 b = object_bound(i);
-        bool ok = object_type(i) == OBJ_PLANE ? plane_may_shadow(pl.xyz, pl.w, V, n, p0, p1)
-                                              : may_shadow(b.xyz, b.w, V, n, nl, wl, cl, p0, p1);
+        bool ok = may_occlude(l, i) && (object_type(i) == OBJ_PLANE ? plane_may_shadow(pl.xyz, pl.w, V, n, p0, p1)
+                                                                    : may_shadow(b.xyz, b.w, V, n, nl, wl, cl, p0, p1));
         if (ok && i != self_obj && count < SHADOW_CANDIDATES) { cand[count] = i; count++; }
     }
     for (int j = 0; j < MAX_LIGHTS; ++j) {
         if (j >= num_lights()) break;
-        bool ok = j != l && may_shadow(u_light_centroid[j].xyz, u_light_info[j].x, V, n, nl, wl, cl, p0, p1);
+        bool ok = may_occlude(l, MAX_OBJECTS + j) && may_shadow(u_light_centroid[j].xyz, u_light_info[j].x, V, n, nl, wl, cl, p0, p1);
         if (ok && count < SHADOW_CANDIDATES) { cand[count] = MAX_OBJECTS + j; count++; }
     }
     return count;

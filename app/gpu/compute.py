@@ -5,7 +5,8 @@
     ''', inputs={"x": xs}, outputs={"y": 1}, includes=["phase.glsl"])
 
 Inputs are (n, k) float32 arrays (or (n,) for k = 1); `IN(name, i, j)` reads item i, column
-j; outputs are declared by column count and written with `OUT(name, i, j)`.
+j; outputs are declared by column count and written with `OUT(name, i, j)`. `blocks` binds
+uniform blocks by name (e.g. scene.glsl's SceneBlock: ltsd.scene.pack.pack_scene_block).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ LOCAL_SIZE = 64
 
 
 def run_kernel(ctx, body: str, inputs: dict[str, np.ndarray], outputs: dict[str, int], *,
-               includes=(), defines=None) -> dict[str, np.ndarray]:
+               includes=(), defines=None, blocks: dict[str, bytes] | None = None) -> dict[str, np.ndarray]:
     arrays = {k: np.ascontiguousarray(np.asarray(v, dtype=np.float32).reshape(len(v), -1))
               for k, v in inputs.items()}
     counts = {len(a) for a in arrays.values()}
@@ -59,6 +60,11 @@ def run_kernel(ctx, body: str, inputs: dict[str, np.ndarray], outputs: dict[str,
         buf.bind_to_storage_buffer(binding)
         out_bufs[name] = buf
         binding += 1
+    for unit, (name, data) in enumerate((blocks or {}).items()):
+        buf = ctx.buffer(data)
+        buf.bind_to_uniform_block(unit)
+        prog[name].binding = unit
+        buffers.append(buf)
     prog.run(group_x=(n + LOCAL_SIZE - 1) // LOCAL_SIZE)
     ctx.finish()
     result = {name: np.frombuffer(buf.read(), dtype=np.float32)[: n * outputs[name]].reshape(n, outputs[name]).copy()

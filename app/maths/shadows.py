@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ltsd.maths import visibility as vz
+from ltsd.scene.checks import may_occlude  # shadows.glsl's may_occlude, beside the check that counts it
 from ltsd.scene.limits import MAX_OBJECTS
 
 
@@ -38,6 +39,8 @@ def shadow_candidates(scene, l: int, p0, p1, self_obj: int = -1) -> list[int]:
     V, nl, wl, cl = _light_plane(scene.lights[l])
     out = []
     for i, obj in enumerate(scene.objects):
+        if not may_occlude(scene, l, i):
+            continue
         if obj.type == "plane":
             ok = vz.plane_may_shadow(obj.params["normal"], obj.params["offset"], V, p0, p1)
         else:
@@ -46,7 +49,7 @@ def shadow_candidates(scene, l: int, p0, p1, self_obj: int = -1) -> list[int]:
         if ok and i != self_obj:
             out.append(i)
     for j, other in enumerate(scene.lights):
-        if j != l and vz.may_shadow(other.centroid, _light_radius(other), V, nl, wl, cl, p0, p1):
+        if may_occlude(scene, l, MAX_OBJECTS + j) and vz.may_shadow(other.centroid, _light_radius(other), V, nl, wl, cl, p0, p1):
             out.append(MAX_OBJECTS + j)
     return out
 

@@ -15,7 +15,7 @@ import warnings
 import numpy as np
 
 from ltsd.scene.geometry import length, unit
-from ltsd.scene.limits import CAMERA_CLEARANCE, F32_AREA_TOL, F32_HALF_EXTENT_MIN, MAX_IMAGE_DIM, SHADOW_CANDIDATES_MAX
+from ltsd.scene.limits import CAMERA_CLEARANCE, F32_AREA_TOL, F32_HALF_EXTENT_MIN, MAX_IMAGE_DIM, MAX_OBJECTS, SHADOW_CANDIDATES_MAX
 from ltsd.scene.validate import DomainError, GClampWarning, SceneError
 
 
@@ -181,13 +181,29 @@ def check_g_range(scene, g_max: float) -> bool:
     return True
 
 
-def _reach(obj, n) -> float:
+def object_reach(obj, n) -> float:
     """How far object obj (not a plane) extends from its centre along the unit vector n."""
     p = obj.params
     if obj.type == "sphere":
         return float(p["radius"])
     axes = p["axes"] if obj.type == "box" else np.array([p["u"], p["v"]])
     return float(np.sum(np.abs(axes @ n)))
+
+
+def may_occlude(scene, l: int, cid: int) -> bool:
+    """Can candidate cid (an object index, or MAX_OBJECTS + a light index) shadow light l at all?
+    Not a box, sphere or rectangle wholly behind a one-sided light, nor another light behind it or
+    in its plane. check_analytic_shadows counts the others; numpy twin of shadows.glsl's
+    may_occlude (ltsd.maths.shadows imports it from here)."""
+    light = scene.lights[l]
+    n = light.normal
+    w = float(n @ light.centroid)
+    if cid >= MAX_OBJECTS:
+        j = cid - MAX_OBJECTS
+        d = scene.lights[j].vertices @ n - w
+        return j != l and (light.two_sided or d.max() > 0.0) and np.abs(d).max() > 1e-5 * (1.0 + abs(w))
+    obj = scene.objects[cid]
+    return obj.type == "plane" or light.two_sided or float(n @ obj.params["center"]) - w + object_reach(obj, n) > 0.0
 
 
 def check_analytic_shadows(scene) -> int:
@@ -200,23 +216,15 @@ def check_analytic_shadows(scene) -> int:
     for l, light in enumerate(scene.lights):
         n = light.normal
         w = float(n @ light.centroid)
-        count = 0
         for i, obj in enumerate(scene.objects):
-            if obj.type == "plane":
-                count += 1
-                continue
-            h, reach = float(n @ obj.params["center"]) - w, _reach(obj, n)
-            if obj.type in ("box", "sphere") and abs(h) < reach * (1.0 - 1e-6):
-                raise SceneError(f"{scene.source}: objects[{i}] ({obj.type}) crosses the plane of lights[{l}]; analytic "
-                                 "shadows (render.shadows = \"analytic\") need every box and sphere on one side of "
-                                 "each light's plane (move it, or make the light smaller)")
-            count += light.two_sided or h + reach > 0.0
-        for j, other in enumerate(scene.lights):
-            d = other.vertices @ n - w
-            behind = not light.two_sided and d.max() <= 0.0
-            coplanar = np.abs(d).max() <= 1e-5 * (1.0 + abs(w))
-            count += j != l and not behind and not coplanar
-        most = max(most, int(count))
+            if obj.type in ("box", "sphere"):
+                h, reach = float(n @ obj.params["center"]) - w, object_reach(obj, n)
+                if abs(h) < reach * (1.0 - 1e-6):
+                    raise SceneError(f"{scene.source}: objects[{i}] ({obj.type}) crosses the plane of lights[{l}]; "
+                                     "analytic shadows (render.shadows = \"analytic\") need every box and sphere on one "
+                                     "side of each light's plane (move it, or make the light smaller)")
+        ids = list(range(len(scene.objects))) + [MAX_OBJECTS + j for j in range(len(scene.lights))]
+        most = max(most, sum(may_occlude(scene, l, cid) for cid in ids))
     if most > SHADOW_CANDIDATES_MAX:
         raise SceneError(f"{scene.source}: analytic shadows (render.shadows = \"analytic\"): a light has {most} possible "
                          f"occluders (objects and other lights in front of it); at most {SHADOW_CANDIDATES_MAX} "
