@@ -18,13 +18,14 @@
 const int OCC_LIGHT = 4;  // the kind of a light as an occluder (after the object types)
 bool occluder_kind(int t) { return ((OCCLUDER_KINDS >> t) & 1) != 0; }
 
-// A bounding sphere (centre, radius) of object i (not a plane).
-vec4 object_bound(int i) {
+// Object i (not a plane) as c + E u + r w, |u_k| <= 1, |w| <= 1 (visibility.glsl's may_shadow):
+// a box by its half-extent vectors, a rectangle by its two, a sphere by its radius.
+void object_extent(int i, out vec3 c, out float r, out mat3 E) {
     int type = object_type(i);
     vec4 p0 = u_obj[i * 5 + 1], p1 = u_obj[i * 5 + 2], p2 = u_obj[i * 5 + 3], p3 = u_obj[i * 5 + 4];
-    if (type == OBJ_SPHERE) return p0;
-    if (type == OBJ_RECT) return vec4(p0.xyz, sqrt(dot(p1.xyz, p1.xyz) + dot(p2.xyz, p2.xyz)));
-    return vec4(p0.xyz, sqrt(dot(p1.xyz, p1.xyz) + dot(p2.xyz, p2.xyz) + dot(p3.xyz, p3.xyz)));
+    c = p0.xyz;
+    r = type == OBJ_SPHERE ? p0.w : 0.0;
+    E = type == OBJ_SPHERE ? mat3(0.0) : mat3(p1.xyz, p2.xyz, type == OBJ_BOX ? p3.xyz : vec3(0.0));
 }
 
 // Can candidate id shadow light l at all? Not a box, sphere or rectangle wholly behind a one-sided
@@ -65,14 +66,18 @@ int shadow_candidates(int l, vec3 p0, vec3 p1, int self_obj, out int cand[SHADOW
     for (int i = 0; i < MAX_OBJECTS; ++i) {
         if (i >= num_objects()) break;
         vec4 pl = u_obj[i * 5 + 1];
-        vec4 b = object_bound(i);
+        vec3 c;
+        float r;
+        mat3 E;
+        object_extent(i, c, r, E);
         bool ok = may_occlude(l, i) && (object_type(i) == OBJ_PLANE ? plane_may_shadow(pl.xyz, pl.w, V, n, p0, p1)
-                                                                    : may_shadow(b.xyz, b.w, V, n, nl, wl, cl, p0, p1));
+                                                                    : may_shadow(c, r, E, V, n, nl, wl, cl, p0, p1));
         if (ok && i != self_obj && count < SHADOW_CANDIDATES) { cand[count] = i; count++; }
     }
     for (int j = 0; j < MAX_LIGHTS; ++j) {
         if (j >= num_lights()) break;
-        bool ok = may_occlude(l, MAX_OBJECTS + j) && may_shadow(u_light_centroid[j].xyz, u_light_info[j].x, V, n, nl, wl, cl, p0, p1);
+        bool ok = may_occlude(l, MAX_OBJECTS + j)
+                  && may_shadow(u_light_centroid[j].xyz, u_light_info[j].x, mat3(0.0), V, n, nl, wl, cl, p0, p1);
         if (ok && count < SHADOW_CANDIDATES) { cand[count] = MAX_OBJECTS + j; count++; }
     }
     return count;
@@ -94,8 +99,11 @@ Occluder scene_occluder(int id, int l, vec3 x, vec3 P[POLY_MAX], int n, float sg
     int i = is_light ? 0 : id, j = is_light ? id - MAX_OBJECTS : 0;
     int type = is_light ? OCC_LIGHT : object_type(i);
     vec4 p0 = u_obj[i * 5 + 1], p1 = u_obj[i * 5 + 2], p2 = u_obj[i * 5 + 3], p3 = u_obj[i * 5 + 4];
-    vec4 b = is_light ? vec4(u_light_centroid[j].xyz, u_light_info[j].x) : object_bound(i);
-    bool ok = type == OBJ_PLANE || may_shadow(b.xyz, b.w, V, n, nl, wl, cl, x, x);
+    vec3 c = u_light_centroid[j].xyz;
+    float r = u_light_info[j].x;
+    mat3 E = mat3(0.0);
+    if (!is_light) object_extent(i, c, r, E);
+    bool ok = type == OBJ_PLANE || may_shadow(c, r, E, V, n, nl, wl, cl, x, x);
     float hc = side * (dot(nl, p0.xyz) - wl);
     float reach = abs(dot(nl, p1.xyz)) + abs(dot(nl, p2.xyz)) + abs(dot(nl, p3.xyz));
     Occluder o = no_occluder();

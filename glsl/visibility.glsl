@@ -185,14 +185,20 @@ Occluder plane_occluder(vec3 x, vec3 pn, float off, vec3 PL[POLY_MAX], int n) {
     return o;
 }
 
-// Culling (SPEC §10): can the sphere (c, r) bound an occluder of some point of the segment p0 p1
-// (p0 = p1: one surface point) from the light V[0..n) (world; plane dot(nl, y) = wl, centroid cl)?
-// Only if it meets the convex hull of the light and the segment: false when a supporting plane
-// of that hull has the sphere wholly outside: the light's plane (the segment on one side of it),
-// or for each light edge the plane through it and p0 or p1 that has the other point inside.
-bool may_shadow(vec3 c, float r, vec3 V[POLY_MAX], int n, vec3 nl, float wl, vec3 cl, vec3 p0, vec3 p1) {
-    float h0 = dot(nl, p0) - wl, h1 = dot(nl, p1) - wl, hc = dot(nl, c) - wl;
-    bool ok = !(h0 > 0.0 && h1 > 0.0 && hc < -r) && !(h0 < 0.0 && h1 < 0.0 && hc > r);
+// Culling (SPEC §10): can the occluder bounded by c + E u + r w (|u_k| <= 1, |w| <= 1: a box with
+// half-extent vectors E[k], a sphere of radius r with E = 0, a rectangle) be between some point of
+// the segment p0 p1 (p0 = p1: one surface point) and the light V[0..n) (world; plane
+// dot(nl, y) = wl, centroid cl)? Only if it meets the convex hull of the light and the segment:
+// false when a supporting plane of that hull has it wholly outside: the light's plane (the segment
+// on one side of it), or for each light edge the plane through it and p0 or p1 that has the other
+// point inside. Its reach along a normal m is r |m| + sum_k |m . E[k]|.
+float occluder_reach(float r, mat3 E, vec3 m) {
+    return r * length(m) + abs(dot(m, E[0])) + abs(dot(m, E[1])) + abs(dot(m, E[2]));
+}
+
+bool may_shadow(vec3 c, float r, mat3 E, vec3 V[POLY_MAX], int n, vec3 nl, float wl, vec3 cl, vec3 p0, vec3 p1) {
+    float h0 = dot(nl, p0) - wl, h1 = dot(nl, p1) - wl, hc = dot(nl, c) - wl, rl = occluder_reach(r, E, nl);
+    bool ok = !(h0 > 0.0 && h1 > 0.0 && hc < -rl) && !(h0 < 0.0 && h1 < 0.0 && hc > rl);
     for (int i = 0; i < POLY_MAX; ++i) {
         if (i >= n) break;
         vec3 a = V[i], e = V[(i + 1 == n) ? 0 : i + 1] - a;
@@ -203,7 +209,7 @@ bool may_shadow(vec3 c, float r, vec3 V[POLY_MAX], int n, vec3 nl, float wl, vec
         bool same = p0 == p1;
         bool s0 = dot(n0, cl - a) != 0.0 && (same || dot(n0, p1 - a) >= 0.0);
         bool s1 = dot(n1, cl - a) != 0.0 && (same || dot(n1, p0 - a) >= 0.0);
-        ok = ok && !(s0 && dot(n0, c - a) < -r * length(n0)) && !(s1 && dot(n1, c - a) < -r * length(n1));
+        ok = ok && !(s0 && dot(n0, c - a) < -occluder_reach(r, E, n0)) && !(s1 && dot(n1, c - a) < -occluder_reach(r, E, n1));
     }
     return ok;
 }

@@ -444,8 +444,11 @@ void kernel(uint i) {
     for (int k = 0; k < POLY_MAX; ++k) if (k < n) cl += V[k] / float(n);
     vec3 c = vec3(IN(q, i, 0), IN(q, i, 1), IN(q, i, 2));
     vec3 p0 = vec3(IN(q, i, 4), IN(q, i, 5), IN(q, i, 6)), p1 = vec3(IN(q, i, 7), IN(q, i, 8), IN(q, i, 9));
-    OUT(y, i, 0) = may_shadow(c, IN(q, i, 3), V, n, nl, wl, cl, p0, p1) ? 1.0 : 0.0;
+    mat3 E;
+    for (int k = 0; k < 9; ++k) E[k / 3][k % 3] = IN(q, i, 10 + k);
+    OUT(y, i, 0) = may_shadow(c, IN(q, i, 3), mat3(0.0), V, n, nl, wl, cl, p0, p1) ? 1.0 : 0.0;
     OUT(y, i, 1) = plane_may_shadow(normalize(c), IN(q, i, 3), V, n, p0, p1) ? 1.0 : 0.0;
+    OUT(y, i, 2) = may_shadow(c, 0.0, E, V, n, nl, wl, cl, p0, p1) ? 1.0 : 0.0;
 }
 """
 
@@ -457,38 +460,42 @@ def _cull_cases(rng, count):
         p0 = rng.normal(size=3) * 0.6
         p1 = p0 if rng.random() < 0.3 else p0 + rng.normal(size=3) * 0.8  # a surface point, or a segment
         c = rng.normal(size=3) * 1.2 + np.array([0.0, 1.0, 0.0])
-        rows.append(np.concatenate([c, [rng.uniform(0.02, 0.6)], p0, p1]))
+        E = np.linalg.qr(rng.normal(size=(3, 3)))[0] * rng.uniform(0.02, 0.5, 3)  # a box's half-extent vectors (rows)
+        rows.append(np.concatenate([c, [rng.uniform(0.02, 0.6)], p0, p1, E.reshape(-1)]))
         polys.append(PW)
     return polys, np.array(rows)
 
 
 def test_culling_is_conservative_and_twin(ctx):
-    """may_shadow never drops a sphere that meets the hull of the light and the segment (checked
-    against 4000 random points of each hull), drops most of those that miss it, and its GLSL twin
-    and plane_may_shadow's agree with numpy on 3000 cases."""
+    """may_shadow never drops a sphere or a box that meets the hull of the light and the segment
+    (checked against 4000 random points of each hull), drops most of those that miss it, and its
+    GLSL twin and plane_may_shadow's agree with numpy on 3000 cases."""
     rng = np.random.default_rng(31)
     polys, q = _cull_cases(rng, 3000)
     P32 = [np.asarray(p, np.float32).astype(np.float64) for p in polys]
     q32 = q.astype(np.float32).astype(np.float64)
-    out = run_kernel(ctx, CULL_KERNEL, inputs={"poly": pack(P32), "q": q32.astype(np.float32)}, outputs={"y": 2},
+    out = run_kernel(ctx, CULL_KERNEL, inputs={"poly": pack(P32), "q": q32.astype(np.float32)}, outputs={"y": 3},
                      includes=["visibility.glsl"])["y"]
-    kept = missed = dropped = 0
+    counts = {kind: {"kept": 0, "missed": 0, "dropped": 0} for kind in ("sphere", "box")}
     for i, (PW, row) in enumerate(zip(P32, q32)):
-        c, r, p0, p1 = row[:3], row[3], row[4:7], row[7:10]
+        c, r, p0, p1, E = row[:3], row[3], row[4:7], row[7:10], row[10:19].reshape(3, 3)
         nl = polygon_normal(PW)
         nl /= np.linalg.norm(nl)
         wl, cl = float(nl @ PW[0]), PW.mean(axis=0)
-        ok = vz.may_shadow(c, r, PW, nl, wl, cl, p0, p1)
-        assert bool(out[i, 0]) == ok, f"case {i}: GLSL {out[i, 0]} numpy {ok}"
+        ok = {"sphere": vz.may_shadow(c, r, np.zeros((3, 3)), PW, nl, wl, cl, p0, p1),
+              "box": vz.may_shadow(c, 0.0, E, PW, nl, wl, cl, p0, p1)}
+        assert bool(out[i, 0]) == ok["sphere"] and bool(out[i, 2]) == ok["box"], f"case {i}: GLSL {out[i]} numpy {ok}"
         assert bool(out[i, 1]) == vz.plane_may_shadow(c / np.linalg.norm(c), r, PW, p0, p1), f"plane case {i}"
         # the hull's points: random convex combinations of its vertices
         pts = np.vstack([PW, p0, p1])
-        w = rng.dirichlet(np.full(len(pts), 0.3), 4000)
-        meets = np.min(np.linalg.norm(w @ pts - c, axis=1)) <= r
-        if meets:
-            assert ok, f"case {i}: a sphere meeting the hull was dropped"
-        kept += ok
-        missed += not meets
-        dropped += not meets and not ok
-    print(f"\nculling: kept {kept} of {len(q)}; of the {missed} spheres that miss their hull, {dropped} dropped")
-    assert dropped >= 0.5 * missed
+        X = rng.dirichlet(np.full(len(pts), 0.3), 4000) @ pts
+        meets = {"sphere": np.min(np.linalg.norm(X - c, axis=1)) <= r,
+                 "box": np.any(np.all(np.abs((X - c) @ np.linalg.inv(E)) <= 1.0, axis=1))}
+        for kind in counts:
+            assert ok[kind] or not meets[kind], f"case {i}: a {kind} meeting the hull was dropped"
+            counts[kind]["kept"] += ok[kind]
+            counts[kind]["missed"] += not meets[kind]
+            counts[kind]["dropped"] += not meets[kind] and not ok[kind]
+    print(f"\nculling (of {len(q)}): {counts}")
+    for kind, c in counts.items():
+        assert c["dropped"] >= 0.5 * c["missed"], kind

@@ -23,14 +23,15 @@ def _light_radius(light) -> float:
     return float(np.linalg.norm(light.vertices - light.vertices.mean(axis=0), axis=1).max())
 
 
-def object_bound(obj) -> tuple[np.ndarray, float]:
-    """A bounding sphere (centre, radius) of a box, sphere or rectangle."""
+def object_extent(obj) -> tuple[np.ndarray, float, np.ndarray]:
+    """A box, sphere or rectangle as c + E u + r w, |u_k| <= 1, |w| <= 1 (vz.may_shadow): a box by
+    its half-extent vectors, a rectangle by its two, a sphere by its radius."""
     p = obj.params
     if obj.type == "sphere":
-        return p["center"], float(p["radius"])
+        return p["center"], float(p["radius"]), np.zeros((3, 3))
     if obj.type == "rectangle":
-        return p["center"], float(np.sqrt(p["u"] @ p["u"] + p["v"] @ p["v"]))
-    return p["center"], float(np.sqrt(np.sum(p["axes"] ** 2)))
+        return p["center"], 0.0, np.array([p["u"], p["v"], np.zeros(3)])
+    return p["center"], 0.0, np.asarray(p["axes"], np.float64)
 
 
 def shadow_candidates(scene, l: int, p0, p1, self_obj: int = -1) -> list[int]:
@@ -44,12 +45,11 @@ def shadow_candidates(scene, l: int, p0, p1, self_obj: int = -1) -> list[int]:
         if obj.type == "plane":
             ok = vz.plane_may_shadow(obj.params["normal"], obj.params["offset"], V, p0, p1)
         else:
-            c, r = object_bound(obj)
-            ok = vz.may_shadow(c, r, V, nl, wl, cl, p0, p1)
+            ok = vz.may_shadow(*object_extent(obj), V, nl, wl, cl, p0, p1)
         if ok and i != self_obj:
             out.append(i)
     for j, other in enumerate(scene.lights):
-        if may_occlude(scene, l, MAX_OBJECTS + j) and vz.may_shadow(other.centroid, _light_radius(other), V, nl, wl, cl, p0, p1):
+        if may_occlude(scene, l, MAX_OBJECTS + j) and vz.may_shadow(other.centroid, _light_radius(other), np.zeros((3, 3)), V, nl, wl, cl, p0, p1):
             out.append(MAX_OBJECTS + j)
     return out
 
@@ -63,15 +63,14 @@ def scene_occluder(scene, cid: int, l: int, x) -> vz.Occluder:
     none = vz._occluder([])
     if cid >= MAX_OBJECTS:
         other = scene.lights[cid - MAX_OBJECTS]
-        if not vz.may_shadow(other.centroid, _light_radius(other), V, nl, wl, cl, x, x):
+        if not vz.may_shadow(other.centroid, _light_radius(other), np.zeros((3, 3)), V, nl, wl, cl, x, x):
             return none
         return vz.polygon_occluder(x, other.vertices, nl, wl)
     obj = scene.objects[cid]
     p = obj.params
     if obj.type == "plane":
         return vz.plane_occluder(x, p["normal"], p["offset"], V)
-    c, r = object_bound(obj)
-    if not vz.may_shadow(c, r, V, nl, wl, cl, x, x):
+    if not vz.may_shadow(*object_extent(obj), V, nl, wl, cl, x, x):
         return none
     hc = side * (np.dot(nl, p["center"]) - wl)
     if obj.type == "sphere":

@@ -160,14 +160,22 @@ def plane_occluder(x, plane_normal, plane_offset, P_light) -> Occluder:
     return _occluder([_inward(a - x, b - x, P[np.argmax(far)] - x)])
 
 
-def may_shadow(c, r, V, nl, wl, cl, p0, p1) -> bool:
-    """Can the sphere (c, r) bound an occluder of some point of the segment p0 p1 (p0 = p1: one
-    surface point) from the light V (world; plane dot(nl, y) = wl, centroid cl)? Only if it meets
-    the convex hull of the light and the segment: False when a supporting plane of that hull has
-    the sphere wholly outside: the light's plane (the segment on one side of it), or for each
-    light edge the plane through it and p0 or p1 that has the other point inside."""
+def may_shadow(c, r, E, V, nl, wl, cl, p0, p1) -> bool:
+    """Can the occluder bounded by c + E u + r w (|u_k| <= 1, |w| <= 1: a box with half-extent
+    vectors E (rows), a sphere of radius r with E = 0, a rectangle) be between some point of the
+    segment p0 p1 (p0 = p1: one surface point) and the light V (world; plane dot(nl, y) = wl,
+    centroid cl)? Only if it meets the convex hull of the light and the segment: False when a
+    supporting plane of that hull has it wholly outside: the light's plane (the segment on one
+    side of it), or for each light edge the plane through it and p0 or p1 that has the other point
+    inside. Its reach along a normal m is r |m| + sum_k |m . E_k|."""
+    E = np.asarray(E, np.float64).reshape(-1, 3)
+
+    def reach(m):
+        return r * np.linalg.norm(m) + float(np.sum(np.abs(E @ m)))
+
     h0, h1, hc = np.dot(nl, p0) - wl, np.dot(nl, p1) - wl, np.dot(nl, c) - wl
-    if (h0 > 0 and h1 > 0 and hc < -r) or (h0 < 0 and h1 < 0 and hc > r):
+    rl = reach(nl)
+    if (h0 > 0 and h1 > 0 and hc < -rl) or (h0 < 0 and h1 < 0 and hc > rl):
         return False
     n = len(V)
     for i in range(n):
@@ -177,7 +185,7 @@ def may_shadow(c, r, V, nl, wl, cl, p0, p1) -> bool:
             if np.dot(nk, cl - a) < 0.0:
                 nk = -nk  # the light's inside (its centroid) on the inside
             supporting = np.array_equal(p0, p1) or np.dot(nk, other - a) >= 0.0  # (the same point: not rounding)
-            if np.dot(nk, cl - a) != 0.0 and supporting and np.dot(nk, c - a) < -r * np.linalg.norm(nk):
+            if np.dot(nk, cl - a) != 0.0 and supporting and np.dot(nk, c - a) < -reach(nk):
                 return False
     return True
 
