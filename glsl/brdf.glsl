@@ -1,7 +1,7 @@
 // brdf.glsl — the surface BRDF of SPEC §5 for the Monte Carlo reference: diffuse albedo/pi +
 // GGX specular (alpha = roughness^2, height-correlated Smith G2, Schlick Fresnel with F0),
 // its evaluation, and sampling (cosine for the diffuse part, GGX visible normals, Heitz 2018,
-// for the specular part) with the mixture pdf. numpy twin: ltsd/brdf.py.
+// for the specular part) with the mixture pdf. numpy twin: app/maths/brdf.py.
 //
 // Frame: tangent space, normal = +z; v = direction toward the viewer, l = toward the light.
 

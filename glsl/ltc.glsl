@@ -1,6 +1,6 @@
 // ltc.glsl — surface shading of polygonal lights: Lambertian diffuse plus GGX specular with
 // Linearly Transformed Cosines (SPEC §5; Heitz, Dupuy, Hill, Neubelt 2016, fitted by this
-// project: fit_tables/fit_ltc.py). numpy twin: ltsd/ltc.py (same function names).
+// project: fit_tables/fit_ltc.py). numpy twin: app/maths/ltc.py (same function names).
 //
 // Frame and conventions. ltc_evaluate / ltc_diffuse take the polygon RELATIVE TO THE SHADING
 // POINT in the tangent frame: normal = +z, view direction (sin theta_v, 0, cos theta_v).
@@ -8,7 +8,7 @@
 // on the tangent plane, B = N x T). roughness is perceptual (GGX alpha = roughness^2); GGX with
 // Smith height-correlated masking-shadowing; Fresnel is Schlick, split into the table's A and B.
 //
-// Tables (LTCTable.textures / .uniforms in ltsd/ltc.py):
+// Tables (LTCTable.textures / .uniforms in app/maths/tables.py):
 //   u_ltc_minv  RGBA32F, width n_r (roughness), height n_s (s = sqrt(1 - cos theta_v)):
 //               (a, b, c, d) of M^-1 = [[a, 0, b], [0, 1, 0], [c, 0, d]]
 //   u_ltc_amp   RG32F, same grid: (A, B), A = integral_H f_r cos (F = 1) = directional albedo,

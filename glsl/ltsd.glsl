@@ -1,6 +1,6 @@
 // ltsd.glsl — closed-form integral of the HG phase function over a polygonal light with
 // Linearly Transformed Spherical Distributions (SPEC §4; Algorithm 1, Eq. 21 of the paper).
-// numpy twin: ltsd/maths/ltsd.py (ltsd_integral).
+// numpy twin: app/maths/ltsd.py (ltsd_integral).
 //
 // Frame: polygon relative to the medium point, local frame z = wo. Per hemisphere h
 // (upper; lower mirrored into z > 0): integral_{A_h} p ~ a_h S(A_h) + b_h E(M_h^-1 A_h),

@@ -1,5 +1,5 @@
 // ltsd_peak.glsl — the two-lobe peak table (issue 10, item 3): the LTSD closed form with a second
-// LTC lobe on the hemisphere holding the HG forward peak; numpy twin: ltsd/peak.py
+// LTC lobe on the hemisphere holding the HG forward peak; numpy twin: app/maths/ltsd_peak.py
 // (PeakTable.params, ltsd_integral_peak_local).
 //
 // Per hemisphere: integral_{A_h} p ~ a_h S(A_h) + b_h E(M_h^-1 A_h) + c_h E(N_h^-1 A_h), with
@@ -31,7 +31,7 @@ float ltsd_integral_peak(vec3 P[POLY_MAX], int n, vec3 upper, vec3 lower, vec3 u
 }
 
 // analytic_in_scatter (ltsd_table.glsl) with the two-lobe peak table; numpy twin:
-// analytic_in_scatter(P_world, wo, g, peak="two") in ltsd/maths/phase.py. World-oriented polygon, wo -> +z.
+// analytic_in_scatter(P_world, wo, g, peak="two") in app/maths/phase.py. World-oriented polygon, wo -> +z.
 float analytic_in_scatter_peak(vec3 P_world[POLY_MAX], int n, vec3 wo, float g) {
     mat3 F = local_frame(wo);
     vec3 P[POLY_MAX];

@@ -1,5 +1,5 @@
 // phase.glsl — Henyey-Greenstein, the LTC lobe, and the two hemisphere samplers;
-// numpy twin: ltsd/phase.py.
+// numpy twin: app/maths/phase.py.
 //
 // Frame: local, z = wo (direction toward the camera). Scattering cosine mu = dot(-wi, wo)
 // = -wi.z, so for g > 0 the HG peak lies in the lower hemisphere (SPEC §2).

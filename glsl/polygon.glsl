@@ -1,4 +1,4 @@
-// polygon.glsl — spherical-polygon toolbox (SPEC §3); numpy twin: ltsd/polygon.py.
+// polygon.glsl — spherical-polygon toolbox (SPEC §3); numpy twin: app/maths/polygon.py.
 //
 // Frame: polygons are arrays of vertices RELATIVE TO THE SHADING POINT, expressed in a local
 // frame (z = wo for medium points, z = normal for surfaces). Lights are convex and planar.

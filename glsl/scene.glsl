@@ -1,5 +1,5 @@
 // scene.glsl — scene data (one std140 uniform block) and ray casting against the analytic
-// primitives and the lights; mirrored by ltsd/scene_pack.py (packing) and ltsd/raycast.py.
+// primitives and the lights; mirrored by app/scene/pack.py (packing) and app/maths/raycast.py.
 //
 // World space, right-handed, +y up (SPEC §2). Lights are convex polygons, vertices
 // counter-clockwise seen from the emitting side. Objects (u_obj, 5 vec4 per object):

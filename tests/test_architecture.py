@@ -6,12 +6,15 @@ function, is an edge; the graph has no cycle, and the subpackages import one way
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import ltsd
 import ltsd.fit_tables
+from ltsd.gpu.shaders import glsl_dir
 
 PKG = Path(ltsd.__file__).parent
 FIT = Path(ltsd.fit_tables.__file__).parent  # inside the package once installed, beside it in a checkout
@@ -122,3 +125,15 @@ def test_renderer_makes_its_context_current():
         other.release()
         r.make_current()
     assert np.array_equal(before, after)
+
+
+def test_every_path_a_glsl_header_names_exists():
+    """The GLSL files and the page's ltsd.js name their numpy twins and neighbours by repository
+    path (app/maths/polygon.py, tests/..., docs/...): each must exist in the checkout."""
+    root = glsl_dir().parent
+    if not (root / "app").is_dir():
+        pytest.skip("not a checkout (installed package): the paths are the repository's")
+    path = re.compile(r"[A-Za-z0-9_./-]+/[A-Za-z0-9_.-]+\.(?:py|glsl|js|json|npz|md|toml)\b")
+    files = sorted(glsl_dir().glob("*.glsl")) + [PKG / "web" / "page" / "ltsd.js"]
+    missing = [(f.name, m) for f in files for m in path.findall(f.read_text()) if not (root / m).exists()]
+    assert not missing, missing

@@ -1,5 +1,5 @@
 """The Monte Carlo reference's building blocks in GLSL, through compute shaders:
-- brdf.glsl against its numpy twin ltsd/brdf.py (same float32 inputs);
+- brdf.glsl against its numpy twin app/maths/brdf.py (same float32 inputs);
 - every direction sampler against its own pdf: the pdf integrates to 1 over the sphere (dense
   midpoint quadrature) and E[1/pdf(w)] over the sampler's draws equals the measure of its support
   (4 pi, or 2 pi for the hemisphere samplers) — together, sampler and pdf describe the same
