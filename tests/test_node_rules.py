@@ -386,3 +386,13 @@ def test_glsl_defaults_equal_pythons():
 
     assert glsl_default("airlight.glsl", "LTSD_NODES") == NODES.index(ACCURACY_DEFAULTS["nodes"])
     assert glsl_default("node_rules.glsl", "GAUSS_SHARE_POW") == nr.GAUSS_SHARE_POW
+    from ltsd.maths import visibility as vz
+    from ltsd.scene.limits import LIGHT_TRANSMITTANCE, MAX_LIGHT_VERTS, MAX_LIGHTS, MAX_OBJECTS, PEAK_LOBES
+
+    assert glsl_default("airlight.glsl", "LTSD_PEAK") == PEAK_LOBES.index(ACCURACY_DEFAULTS["peak"])
+    assert glsl_default("light_transmittance.glsl", "LTSD_LIGHT_T") == LIGHT_TRANSMITTANCE.index(ACCURACY_DEFAULTS["light_T"])
+    assert glsl_default("scene.glsl", "MAX_LIGHTS") == MAX_LIGHTS and glsl_default("scene.glsl", "MAX_OBJECTS") == MAX_OBJECTS
+    assert glsl_default("polygon.glsl", "POLY_MAX") == MAX_LIGHT_VERTS + 1
+    assert glsl_default("shadows.glsl", "SHADOWS") == 0  # render.shadows defaults to "none"
+    for macro in ("OCCLUDER_EDGES", "SPHERE_SIDES", "SHADOW_CANDIDATES"):
+        assert glsl_default("visibility.glsl", macro) == getattr(vz, macro), macro
