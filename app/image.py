@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 TONE_CURVES = ("linear", "reinhard", "aces")
+LUMA = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 luminance weights
 
 
 def tone_map(img: np.ndarray, exposure: float = 0.0, curve: str = "aces") -> np.ndarray:

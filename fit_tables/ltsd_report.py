@@ -22,6 +22,7 @@ from ltsd.maths.phase import analytic_in_scatter, hg
 from ltsd.reference.polar_rule import hg_integral_reference
 from ltsd.maths.polygon import solid_angle
 from ltsd.maths.tables import load_ltsd
+from ltsd.scene.limits import FORMS
 from . import ltsd_model as M
 from . import ltsd_validate as V
 from .ltsd_validate import default_report_dir
@@ -31,7 +32,6 @@ CURVE_G = [-0.9, -0.5, 0.0, 0.3, 0.7, 0.9, 0.95]
 NORM_STUDY_G = [0.7, 0.9, 0.95]
 TAIL_STUDY_G = [0.3, 0.6, 0.9]
 REPORT_SEED = 2025
-FORMS = ("affine", "paper")
 
 
 def _tables(tables_dir):

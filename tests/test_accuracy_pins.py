@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from ltsd.gpu.renderer import default_renderer
-from ltsd.studies.accuracy import shipped_scenes
+from ltsd.scene import shipped_scenes
 from ltsd.studies.ground_truth import errors_at
 
 ROOT = Path(__file__).resolve().parent.parent

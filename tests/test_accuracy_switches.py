@@ -16,6 +16,7 @@ import pytest
 
 import ltsd
 from ltsd.scene import ACCURACY_DEFAULTS, SceneError
+from ltsd.scene.limits import PAPER
 
 W, H = 48, 27
 
@@ -134,7 +135,6 @@ def test_peak_integral_twin_matches_closed_form_pieces():
 # ratios (paper rel. RMSE / switch rel. RMSE) in the comments; bounds ~20 % below them.
 
 REFS = Path(__file__).resolve().parent.parent / "docs" / "accuracy_refs" / "deterministic"
-PAPER = {"nodes": "uniform", "light_T": "centroid", "peak": "one"}
 GAINS = [
     # (scene, N, the options that differ from the paper's, bound on paper / switch)
     ("stress_big_light", 32, {"light_T": "fan-rule"}, 4.9),     # 10.2% -> 1.65%, 6.17

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from ltsd.reference.deterministic import Orders, load_reference, reference_pixels
-from ltsd.studies.accuracy import shipped_scenes
+from ltsd.scene import shipped_scenes
 from ltsd.studies.ground_truth import check_pixels, mc_block_z, reference_path, reference_scene, rel_rmse
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "accuracy_refs"

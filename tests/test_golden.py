@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import ltsd
-from update_goldens import GOLDEN_DIR, golden_scene, shipped_scenes
+from ltsd.scene import shipped_scenes
+from update_goldens import GOLDEN_DIR, golden_scene
 
 
 @pytest.mark.parametrize("name", shipped_scenes())

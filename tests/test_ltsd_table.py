@@ -32,10 +32,10 @@ from ltsd.reference.polar_rule import hg_integral_reference
 from ltsd.fit_tables import ltsd_validate as V
 from ltsd.gpu.shaders import build_program, compose
 from ltsd.maths.tables import LTSD_KIND, TableError, lerp_index, load_ltsd, save_table
+from ltsd.scene.limits import FORMS
 from polygon_cases import GLSL_READ_POLY, degenerate_polygons, pack, polygon_family, unpack_row
 from test_glsl_twins import RTOL, THRESHOLD, _well_conditioned
 
-FORMS = ("affine", "paper")
 QUICK_TOL = 1e-6  # relative (floor 1e-9 absolute): Brent's tolerance in log alpha is ~1e-8
 
 

@@ -18,12 +18,12 @@ import numpy as np
 import pytest
 
 import ltsd
+from ltsd.image import LUMA
 from ltsd.reference.mc import render_mc_batches
 from ltsd.reference.mitsuba_export import export_scene, have_mitsuba, render_mitsuba, render_mitsuba_subprocess
 from ltsd.gpu.renderer import default_renderer
 
 pytestmark = pytest.mark.mitsuba
-LUMA = np.array([0.2126, 0.7152, 0.0722])
 BATCHES = 8
 
 

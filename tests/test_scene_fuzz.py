@@ -23,7 +23,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ltsd.cli import main
-from ltsd.scene import Scene, SceneError, load_scene, scenes_dir
+from ltsd.scene import Scene, SceneError, load_scene, scenes_dir, shipped_scenes
 
 N_MUTANTS = 3000
 N_RENDERS = 60
@@ -41,7 +41,7 @@ GARBAGE = ["[", "]", "=", '"', "'''", "[[", "]]", "\x00", "\ufeff", "é", "\\", 
 
 def sources():
     """(valid shipped scenes, bad scenes) as bytes."""
-    good = [f.read_bytes() for f in sorted(scenes_dir().glob("*.toml"))]
+    good = [(scenes_dir() / f"{n}.toml").read_bytes() for n in shipped_scenes()]
     bad = [f.read_bytes() for f in sorted((Path(__file__).parent / "bad_scenes").glob("*.toml"))]
     return good, bad
 

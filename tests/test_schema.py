@@ -21,14 +21,14 @@ from pydantic import ValidationError
 
 import ltsd.scene.schema as schema_module
 from ltsd.cli import main
-from ltsd.scene import OBJECT_TYPES, SceneError, load_scene, parse_scene, scenes_dir
+from ltsd.scene import OBJECT_TYPES, SceneError, load_scene, parse_scene, scenes_dir, shipped_scenes
 from ltsd.scene.checks import check_camera_clearance, check_polygon
 from ltsd.scene.schema import OBJECT_MODELS, SceneFile
 from ltsd.scene.validate import MESSAGE_KINDS, DomainError, scene_error, show_value
 from test_scene_fuzz import mutate, sources
 
 BAD = Path(__file__).parent / "bad_scenes"
-SHIPPED = sorted(scenes_dir().glob("*.toml"))
+SHIPPED = [scenes_dir() / f"{n}.toml" for n in shipped_scenes()]
 
 # Bad scenes whose fault JSON Schema can express: a type, a range, a choice, a count, an unknown
 # or a missing key (and the two either/or rules the schema states: vertices xor rect, a box's

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ltsd.scene import shipped_scenes
+
 GOLDEN_DIR = Path(__file__).parent / "golden"
 SIZE = (64, 36)
 N = 16
@@ -21,12 +23,6 @@ def golden_scene(name):
     import ltsd
 
     return ltsd.load_scene(name).with_overrides(width=SIZE[0], height=SIZE[1], N=N)
-
-
-def shipped_scenes():
-    from ltsd.scene import scenes_dir
-
-    return sorted(p.stem for p in scenes_dir().glob("*.toml"))
 
 
 def main(names=()):

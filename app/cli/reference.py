@@ -11,7 +11,8 @@ from pathlib import Path
 
 from ltsd.reference.mc import MCSettings
 from ltsd.reference.shadows import RatioEstimator
-from ltsd.studies.accuracy import COMPARE_SIZE, _table_meta, compare_scene, shipped_scenes
+from ltsd.scene import shipped_scenes
+from ltsd.studies.accuracy import COMPARE_SIZE, _table_meta, compare_scene
 from ltsd.studies.ground_truth import DEFAULT_MC_DIR, DEFAULT_REF_DIR, DEFAULT_SHADOWED_MC_DIR, DEFAULT_SHADOWED_REF_DIR
 from ltsd.studies.equal_time import equal_time_study, plot_equal_time
 from ltsd.studies.metrics import relative_error_map, save_comparison_png

@@ -108,18 +108,18 @@ def cmd_bench(args) -> int:
 
     w, h = args.width or 640, args.height or 360
     if args.airlight_study:
-        from ltsd.scene import scenes_dir
+        from ltsd.scene import shipped_scenes
         from ltsd.studies.performance import airlight_scale_study
 
-        names = args.scenes or sorted(p.stem for p in scenes_dir().glob("*.toml"))
+        names = args.scenes or shipped_scenes()
         print(f"render.airlight_scale 2 and 4 vs 1: {w}x{h}, N = {args.Ns[0]}, each scene's own accuracy switches")
         results = {"width": w, "height": h, "N": args.Ns[0],
                    "scenes": airlight_scale_study(default_renderer(), names, w, h, args.Ns[0], args.frames)}
     elif args.node_rules:
-        from ltsd.scene import scenes_dir
+        from ltsd.scene import shipped_scenes
         from ltsd.studies.performance import node_rule_study
 
-        names = args.scenes or sorted(p.stem for p in scenes_dir().glob("*.toml"))
+        names = args.scenes or shipped_scenes()
         Ns = (min(args.Ns), max(args.Ns)) if len(args.Ns) > 1 else (8, 32)
         print(f"node rules, air-light pass: {w}x{h}, cost per node = slope of the frame time between N = {Ns[0]} and {Ns[1]}")
         results = {"width": w, "height": h, "N": list(Ns),

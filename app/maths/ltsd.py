@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 
 from ltsd.maths.polygon import clip_to_upper, solid_angle
+from ltsd.scene.limits import FORMS
 
 
-FORMS = ("affine", "paper")
 
 
 def paper_to_affine(params) -> np.ndarray:

@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ltsd.scene.limits import FORMS
+
 FORMAT_VERSION = 1
 LTSD_KIND = "ltsd-hg"
-FORMS = ("affine", "paper")
 
 
 class TableError(RuntimeError):

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-LUMA = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 luminance weights
+from ltsd.image import LUMA  # noqa: F401  (re-exported: the studies read it from here)
+
 REF_SEED = 1_000  # references use seeds far from the ones the baselines use
 
 

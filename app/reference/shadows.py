@@ -29,10 +29,10 @@ import time
 
 import numpy as np
 
+from ltsd.image import LUMA
 from ltsd.reference.mc import MCSettings, render_mc_timed
 
 TERMS = ("airlight", "surface")
-LUMA = np.array([0.2126, 0.7152, 0.0722], np.float32)
 
 
 def safe_ratio(num: np.ndarray, den: np.ndarray) -> np.ndarray:
@@ -86,7 +86,7 @@ def joint_bilateral(images, guides, radius: int = 4, sigma_s: float = 2.5, sigma
 
 
 def _log_luma(img: np.ndarray) -> np.ndarray:
-    y = np.asarray(img, np.float64) @ LUMA.astype(np.float64)
+    y = np.asarray(img, np.float64) @ LUMA.astype(np.float32).astype(np.float64)  # (float32 weights, as always)
     return np.log(np.maximum(y, 0.0) + 1e-3 * max(float(y.mean()), 1e-12))
 
 

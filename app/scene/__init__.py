@@ -15,7 +15,7 @@ from ltsd.scene.checks import (
     check_image_size, check_g_range,
 )
 from ltsd.scene.model import (
-    scenes_dir, default_scene_path, resolve_scene_path, Camera, Medium, Light, Material,
+    scenes_dir, shipped_scenes, default_scene_path, resolve_scene_path, Camera, Medium, Light, Material,
     Object, Scene, SHORTHANDS, set_dotted, load_scene, parse_scene, accuracy_options,
     uses_peak_table,
 )
@@ -25,7 +25,7 @@ __all__ = [
     "MAX_IMAGE_DIM", "CAMERA_CLEARANCE", "F32_AREA_TOL", "MODES", "FORMS", "NODES",
     "LIGHT_TRANSMITTANCE", "PEAK_LOBES", "ACCURACY_DEFAULTS", "AIRLIGHT_SCALES", "TONE_CURVES",
     "OBJECT_TYPES", "SceneError", "GClampWarning", "check_image_size", "check_g_range",
-    "scenes_dir", "default_scene_path", "resolve_scene_path", "Camera", "Medium", "Light",
+    "scenes_dir", "shipped_scenes", "default_scene_path", "resolve_scene_path", "Camera", "Medium", "Light",
     "Material", "Object", "Scene", "SHORTHANDS", "set_dotted", "load_scene", "parse_scene",
     "accuracy_options", "uses_peak_table",
 ]

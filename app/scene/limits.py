@@ -3,6 +3,8 @@ the [render] keys (the first value of each accuracy switch is the paper's rule).
 
 from __future__ import annotations
 
+from ltsd.image import TONE_CURVES  # noqa: F401  (render.tone; one owner: ltsd.image)
+
 
 MAX_LIGHTS = 8
 
@@ -51,6 +53,7 @@ PEAK_LOBES = ("one", "two")                                   # render.peak (aff
 
 
 ACCURACY_DEFAULTS = {"nodes": "gauss", "light_T": "fan-rule", "peak": "two"}  # docs/accuracy.md
+PAPER = {"nodes": "uniform", "light_T": "centroid", "peak": "one"}  # Algorithm 1 as published
 
 
 SHADOWS = ("none", "analytic", "ratio")  # render.shadows: unshadowed (Algorithm 1), the visible part of
@@ -63,7 +66,6 @@ SHADOW_CANDIDATES_MAX = 33  # render.shadows = "analytic": occluders (objects, o
 AIRLIGHT_SCALES = (1, 2, 4)  # render.airlight_scale: the air-light at 1/s resolution (docs/performance.md)
 
 
-TONE_CURVES = ("linear", "reinhard", "aces")
 
 
 OBJECT_TYPES = ("plane", "rectangle", "box", "sphere")

@@ -48,6 +48,11 @@ def scenes_dir() -> Path:
     return Path(str(resources.files("ltsd.scenes")))
 
 
+def shipped_scenes() -> list[str]:
+    """The shipped scenes' names (the files in scenes/), sorted: the one list every command uses."""
+    return sorted(p.stem for p in scenes_dir().glob("*.toml"))
+
+
 def default_scene_path() -> Path:
     return scenes_dir() / "default.toml"
 
@@ -62,7 +67,7 @@ def resolve_scene_path(name) -> Path:
     shipped = scenes_dir() / (p.name if p.suffix == ".toml" else p.name + ".toml")
     if shipped.is_file():
         return shipped
-    names = ", ".join(sorted(f.stem for f in scenes_dir().glob("*.toml")))
+    names = ", ".join(shipped_scenes())
     raise SceneError(f"{name}: no such scene file (shipped scenes: {names})")
 
 

@@ -63,7 +63,3 @@ def _table_meta() -> dict:
             "accuracy_defaults": dict(ACCURACY_DEFAULTS), "peak_table": PEAK_FILE}
 
 
-def shipped_scenes() -> list[str]:
-    from ltsd.scene import scenes_dir
-
-    return sorted(p.stem for p in scenes_dir().glob("*.toml"))

@@ -33,21 +33,23 @@ from pathlib import Path
 
 import numpy as np
 
-PAPER = dict(N=32, nodes="uniform", light_T="centroid", peak="one")
+from ltsd.scene.limits import PAPER
+
+BASELINE = {"N": 32, **PAPER}  # Algorithm 1 as published, at N = 32
 SWITCHES = dict(nodes="equiangular", light_T="fan-rule", peak="two")  # every improvement on
 VARIANTS = {
     # name: (LTSD overrides, item)
-    "paper": (PAPER, "baseline"),
-    "T mean-direction": ({**PAPER, "light_T": "mean-direction"}, "T"),
-    "T fan-rule": ({**PAPER, "light_T": "fan-rule"}, "T"),
-    "uniform N=8": ({**PAPER, "N": 8}, "nodes"),
-    "equiangular N=8": ({**PAPER, "N": 8, "nodes": "equiangular"}, "nodes"),
-    "equiangular N=32": ({**PAPER, "nodes": "equiangular"}, "nodes"),
-    "mis N=8": ({**PAPER, "N": 8, "nodes": "mis"}, "nodes"),
-    "mis N=32": ({**PAPER, "nodes": "mis"}, "nodes"),
-    "peak two-lobe": ({**PAPER, "peak": "two"}, "peak"),
-    "all switches": ({**PAPER, **SWITCHES}, "defaults"),
-    "all switches N=8": ({**PAPER, **SWITCHES, "N": 8}, "defaults"),
+    "paper": (BASELINE, "baseline"),
+    "T mean-direction": ({**BASELINE, "light_T": "mean-direction"}, "T"),
+    "T fan-rule": ({**BASELINE, "light_T": "fan-rule"}, "T"),
+    "uniform N=8": ({**BASELINE, "N": 8}, "nodes"),
+    "equiangular N=8": ({**BASELINE, "N": 8, "nodes": "equiangular"}, "nodes"),
+    "equiangular N=32": ({**BASELINE, "nodes": "equiangular"}, "nodes"),
+    "mis N=8": ({**BASELINE, "N": 8, "nodes": "mis"}, "nodes"),
+    "mis N=32": ({**BASELINE, "nodes": "mis"}, "nodes"),
+    "peak two-lobe": ({**BASELINE, "peak": "two"}, "peak"),
+    "all switches": ({**BASELINE, **SWITCHES}, "defaults"),
+    "all switches N=8": ({**BASELINE, **SWITCHES, "N": 8}, "defaults"),
 }
 REFS = ("phase_fit_and_quadrature", "plus_centroid_transmittance")
 
@@ -177,7 +179,7 @@ def markdown(doc: dict) -> str:
 
 def bench(args) -> int:
     """Frame CPU time ratios to the first listed variant, interleaved frame by frame."""
-    from ltsd.studies.accuracy import shipped_scenes
+    from ltsd.scene import shipped_scenes
     from ltsd.gpu.renderer import default_renderer
     from ltsd.scene import load_scene
 
@@ -205,7 +207,7 @@ def bench(args) -> int:
 
 def main(argv=None) -> int:
     from ltsd.gpu.context import describe
-    from ltsd.studies.accuracy import shipped_scenes
+    from ltsd.scene import shipped_scenes
     from ltsd.gpu.renderer import default_renderer
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

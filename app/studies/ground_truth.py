@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ltsd.scene.limits import PAPER
+
 SIZE = (96, 54)               # the committed references' size
 NS = (4, 8, 16, 32)           # the table's node counts
 N_CONVERGED = 1024            # "N -> infinity" of the quadrature split
@@ -234,7 +236,6 @@ def measure(renderer, name: str, ref_dir, Ns=NS, **switches) -> dict:
 
 
 BEFORE = {"nodes": "equiangular"}  # the node rule the table compares the default with
-PAPER = {"nodes": "uniform", "light_T": "centroid", "peak": "one"}  # Algorithm 1 as published
 
 
 def errors_at(renderer, name: str, ref_dir, Ns, **switches) -> dict:

@@ -18,20 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from ltsd.scene import SHORTHANDS, Scene, SceneError, parse_scene, resolve_scene_path, set_dotted, load_scene
+from ltsd.scene.geometry import euler_matrix
 
 
 # tomli_w writes every array one item per line; put arrays of plain numbers back on one line
 _NUM_ARRAY = re.compile(r"\[\n(?:[ ]+[-+0-9.eEinfa]+,\n)+[ ]*\]")
-
-
-def euler_matrix(deg) -> np.ndarray:
-    """Rotation by Euler angles in degrees about world x, then y, then z (R = Rz Ry Rx)."""
-    rx, ry, rz = np.radians(np.asarray(deg, float))
-    cx, sx, cy, sy, cz, sz = math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry), math.cos(rz), math.sin(rz)
-    Rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    Ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    Rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    return Rz @ Ry @ Rx
 
 
 def plain(x):
