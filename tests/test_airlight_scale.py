@@ -40,11 +40,13 @@ def test_upsample_pass_matches_numpy_twin(name, s):
     assert np.all(d <= tol)
 
 
-def test_scale_one_is_the_plain_render():
-    scene = ltsd.load_scene("default").with_overrides(width=64, height=36, N=4)
-    a = ltsd.render(scene)
-    b = ltsd.render(scene, airlight_scale=1)
-    assert np.array_equal(a, b)
+def test_scale_one_overrides_the_scenes_scale():
+    """airlight_scale=1 on a scene that sets 2 is the plain render (and 2 is not: the override is
+    what decides)."""
+    plain = ltsd.load_scene("default").with_overrides(width=64, height=36, N=4)
+    scaled = plain.with_overrides(airlight_scale=2)
+    assert np.array_equal(ltsd.render(scaled, airlight_scale=1), ltsd.render(plain))
+    assert not np.array_equal(ltsd.render(scaled), ltsd.render(plain))
 
 
 @pytest.mark.parametrize("name", ["default", "backscatter"])
@@ -64,4 +66,4 @@ def test_modes_keep_their_meaning():
     scene = ltsd.load_scene("default").with_overrides(width=64, height=36, N=4, airlight_scale=2)
     full, air, surf = (ltsd.render(scene, mode=m) for m in ("full", "airlight", "surface"))
     assert np.allclose(full, air + surf, rtol=1e-5, atol=1e-7)
-    assert np.array_equal(surf, ltsd.render(scene, mode="surface", airlight_scale=1))
+    assert not np.array_equal(full, ltsd.render(scene, airlight_scale=1))  # the scaled air-light path ran

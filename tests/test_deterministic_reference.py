@@ -6,8 +6,8 @@ docs/accuracy_refs/deterministic/ by `ltsd ground-truth`) are accurate, shown th
 - their quadrature has converged: a run with every order doubled (Orders.refined) agrees at the
   pixels where that is hardest (the brightest air-light: a g = 0.9 lobe looking into a light;
   the brightest surfaces: glossy reflections) and at random ones, to <= 0.05 % rel. RMSE.
-  `ltsd ground-truth --check` measures the same at 64 pixels per scene
-  (docs/accuracy_refs/deterministic/refinement.json);
+  `ltsd ground-truth --check` measures the same at 64 pixels per scene (its record,
+  docs/accuracy_refs/deterministic/refinement.json, is data: the command is the check);
 - they agree with the converged Monte Carlo estimate of the same quantity (docs/accuracy_refs/mc/,
   256 spp in 8 batches; `ltsd ground-truth --mc`) within its standard error: per block of 6 x 8
   pixels, z = mean difference / its standard error must look like a standard normal sample
@@ -15,7 +15,6 @@ docs/accuracy_refs/deterministic/ by `ltsd ground-truth`) are accurate, shown th
   |mean z| < 0.4, i.e. 4 standard errors of the mean of 108 z-scores).
 """
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -52,13 +51,6 @@ def test_reference_quadrature_has_converged(name):
     e_all = rel_rmse(base["air"] + base["surface"], fine["air"] + fine["surface"])
     print(f"\n{name}: refined vs committed at {len(pix)} pixels: air {e_air:.2e}, whole {e_all:.2e}")
     assert e_air <= 5e-4 and e_all <= 5e-4
-
-
-def test_recorded_refinement_check_covers_every_scene_within_bound():
-    doc = json.loads((REFS / "refinement.json").read_text())
-    assert set(doc["scenes"]) == set(shipped_scenes())
-    for name, e in doc["scenes"].items():
-        assert e["pixels"] >= 64 and e["air"] <= 5e-4 and e["total"] <= 5e-4, (name, e)
 
 
 @pytest.mark.parametrize("name", shipped_scenes())
