@@ -10,11 +10,9 @@ import re
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 import ltsd
 import ltsd.fit_tables
-from ltsd.gpu.shaders import glsl_dir
 
 PKG = Path(ltsd.__file__).parent
 FIT = Path(ltsd.fit_tables.__file__).parent  # inside the package once installed, beside it in a checkout
@@ -129,11 +127,10 @@ def test_renderer_makes_its_context_current():
 
 def test_every_path_a_glsl_header_names_exists():
     """The GLSL files and the page's ltsd.js name their numpy twins and neighbours by repository
-    path (app/maths/polygon.py, tests/..., docs/...): each must exist in the checkout."""
-    root = glsl_dir().parent
-    if not (root / "app").is_dir():
-        pytest.skip("not a checkout (installed package): the paths are the repository's")
+    path (app/maths/polygon.py, tests/..., docs/...): each must exist in this checkout."""
+    root = Path(__file__).resolve().parent.parent
     path = re.compile(r"[A-Za-z0-9_./-]+/[A-Za-z0-9_.-]+\.(?:py|glsl|js|json|npz|md|toml)\b")
-    files = sorted(glsl_dir().glob("*.glsl")) + [PKG / "web" / "page" / "ltsd.js"]
+    files = sorted((root / "glsl").glob("*.glsl")) + [root / "app" / "web" / "page" / "ltsd.js"]
+    assert len(files) > 20 and files[-1].is_file()
     missing = [(f.name, m) for f in files for m in path.findall(f.read_text()) if not (root / m).exists()]
     assert not missing, missing
