@@ -115,7 +115,7 @@ def test_below_horizon_has_no_form_factor_and_split_conserves_solid_angle():
 
 def test_clip_vertex_counts():
     quad = _rect(1, 1, 1) + [0, 0, -1.0]  # on the horizon plane exactly: degenerate
-    assert len(pg.clip_to_upper(quad)) in (0, 4)
+    assert len(pg.clip_to_upper(quad)) == 4  # vertices with z == 0 count as inside (the docstring)
     tilted = np.array([[1, -1, -1], [1, 1, -1], [1, 1, 1], [1, -1, 1.0]])
     assert len(pg.clip_to_upper(tilted)) == 4
     corner = np.array([[1, 0, -1], [1, 1, 0.5], [1, -1, 0.5], [1, 0, 2.0]])  # cut off one corner
