@@ -4,9 +4,10 @@ Pixels are compared with numpy evaluations of the same quadrature, node rule and
 (ltsd.maths.airlight): a twin test of the whole pass, not a correctness reference for those
 rules. Those are checked independently: the node rules and the fan-rule T(A) against scipy's
 adaptive quadrature and brute-force averages (tests/test_node_rules.py), the whole images against
-the deterministic references (tests/test_accuracy_pins.py). The shader runs float32, so agreement
-is to ~1e-5 relative; the g = 0 test replaces the LTSD closed form by the exact isotropic
-in-scatter S(A) / 4 pi."""
+the deterministic references (tests/test_accuracy_pins.py). The shader runs float32: measured,
+2.3e-5 relative with g = 0 (where the test replaces the LTSD closed form by the exact isotropic
+in-scatter S(A) / 4 pi) and 1.0e-4 to 2.1e-4 with the LTSD closed forms (relative to the pixel,
+or to 1e-3 of the brightest); the bounds are about twice that."""
 
 import copy
 
@@ -60,7 +61,7 @@ def test_isotropic_airlight_matches_exact_in_scatter(name, nodes, light_T):
         if ref.max() > 1e-6:
             worst = max(worst, float(np.max(np.abs(img[py, px] / ref - 1))))
     print(f"\n{name}: g = 0 air-light vs exact S/(4 pi) quadrature: max rel. diff {worst:.2e}")
-    assert worst <= 1e-3
+    assert worst <= 5e-5  # measured 2.1e-5 to 2.3e-5
 
 
 def test_airlight_matches_numpy_algorithm1_on_many_pixels():
@@ -76,17 +77,17 @@ def test_airlight_matches_numpy_algorithm1_on_many_pixels():
                 worst = max(worst, float(np.max(np.abs(img[py, px] - ref) / np.maximum(ref, 1e-3 * ref.max()))))
                 count += 1
     print(f"\nair-light vs numpy Algorithm 1 on {count} pixels of {len(SCENES)} scenes: max rel. diff {worst:.2e}")
-    assert count >= 50 and worst <= 1e-3
+    assert count >= 50 and worst <= 4e-4  # measured 1.8e-4
 
 
 @pytest.mark.parametrize("nodes,light_T,peak,tol", [
-    ("equiangular", "centroid", "one", 1e-3),
-    ("mis", "centroid", "one", 1e-3),
+    ("equiangular", "centroid", "one", 4e-4),  # measured 1.6e-4
+    ("mis", "centroid", "one", 5e-4),  # measured 2.1e-4
     # The mean direction is the normalized vector form factor: near a light's plane (seen edge-on)
-    # float32 cancellation in that edge sum limits the shader to ~2% of such a light's share.
-    ("uniform", "mean-direction", "one", 2e-2),
-    ("uniform", "fan-rule", "one", 1e-3),  # no vector form factor: well conditioned (measured 1.6e-4)
-    ("uniform", "centroid", "two", 1e-3),  # two-lobe peak table (measured 3.6e-4 at g = 0.95)
+    # float32 cancellation in that edge sum limits the shader there (measured 7.2e-3).
+    ("uniform", "mean-direction", "one", 1.5e-2),
+    ("uniform", "fan-rule", "one", 3e-4),  # no vector form factor: well conditioned (measured 1.3e-4)
+    ("uniform", "centroid", "two", 3e-4),  # two-lobe peak table (measured 1.3e-4)
 ])
 def test_accuracy_switches_match_numpy(nodes, light_T, peak, tol):
     from ltsd.gpu.renderer import default_renderer
@@ -123,7 +124,7 @@ def test_full_pixels_match_numpy_twin_with_ltc_surfaces(light_T):
                 worst = max(worst, float(np.max(np.abs(img[py, px] - ref) / np.maximum(ref, 1e-3 * ref.max()))))
                 count += 1
     print(f"\nfull pixels (T(A) {light_T}) vs numpy twins on {count} pixels: max rel. diff {worst:.2e}")
-    assert count >= 30 and worst <= 1e-3
+    assert count >= 30 and worst <= 2e-4  # measured 9.8e-5
 
 
 def test_no_scattering_no_airlight():
