@@ -138,13 +138,13 @@ def region_errors(table):
 
 
 def test_polygon_error_regression_guard(region_errors):
-    """Regression guard at about 1.2 x the level MEASURED for the shipped table on these nodes
-    (worst node median 22.3%, worst 95th percentile 88%, median of the medians 3.7%), NOT the
-    acceptance bound, which is the xfail test below."""
+    """Regression guard at about 1.05 x the level MEASURED for the shipped table on these nodes
+    (worst node median 22.3%, worst 95th percentile 88%, median of the medians 3.7%; the table
+    and the cubature are deterministic), NOT the acceptance bound, which is the xfail test below."""
     med = np.array([x[2] for x in region_errors])
     p95 = np.array([x[3] for x in region_errors])
     print(f"\nworst median {med.max() * 100:.1f}%, worst 95th {p95.max() * 100:.1f}%, median of medians {np.median(med) * 100:.1f}%")
-    assert med.max() <= 0.27 and p95.max() <= 1.05 and np.median(med) <= 0.045
+    assert med.max() <= 0.235 and p95.max() <= 0.93 and np.median(med) <= 0.039
 
 
 @pytest.mark.xfail(strict=True, reason="issue 4 acceptance (median <= 5%, 95th <= 20% for roughness >= 0.2, "
