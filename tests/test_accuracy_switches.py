@@ -124,7 +124,7 @@ def test_peak_integral_twin_matches_closed_form_pieces():
         up = max(rows[0, 1] * S_u + rows[0, 2] * E[0], 0.0)
         lo = max(rows[1, 1] * S_l + rows[1, 2] * E[1] + lobe2[1, 1] * E2[1], 0.0)
         assert lobe2[0, 1] == 0.0 and lobe2[1, 1] != 0.0
-        assert up == pytest.approx(max(ltsd_integral(P, rows, "affine") - max(rows[1, 1] * S_l + rows[1, 2] * E[1], 0.0), 0.0), abs=1e-12)
+        assert up == pytest.approx(max(ltsd_integral(P, rows) - max(rows[1, 1] * S_l + rows[1, 2] * E[1], 0.0), 0.0), abs=1e-12)
         assert ltsd_integral_peak_local(P, rows, lobe2) == pytest.approx(up + lo, rel=1e-12, abs=1e-15)
 
 

@@ -165,7 +165,7 @@ def test_ltsd_integral(ctx, polys):
     }"""
     r = run_kernel(ctx, body, {"poly": packed, "par": params}, {"y": 1, "e": 2}, includes=["ltsd.glsl"])
     p32 = params.astype(np.float32).astype(np.float64)
-    aff = np.array([lt.ltsd_integral(p, q.reshape(2, 3), "affine") for p, q in zip(P, p32)])
+    aff = np.array([lt.ltsd_integral(p, q.reshape(2, 3)) for p, q in zip(P, p32)])
     E = np.array([lt.split_form_factors(p, q[0], q[3]) for p, q in zip(P, p32)])
     _rel_report("split_form_factors (upper)", r["e"][:, 0], E[:, 0], atol=2e-6, mask=well)
     _rel_report("split_form_factors (lower)", r["e"][:, 1], E[:, 1], atol=2e-6, mask=well)

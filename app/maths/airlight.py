@@ -195,7 +195,7 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=Non
     else:
         table = load_ltsd(scene.form)
         params = table.params(g) if params is None else params
-        integral = lambda P: ltsd_integral(P, params, "affine")  # noqa: E731
+        integral = lambda P: ltsd_integral(P, params)  # noqa: E731
         grid = table.g
     gc = float(np.clip(g, grid[0], grid[-1]))  # the fan rule's phase weight: g as the table lookup clamps it
     F = local_frame(-d)

@@ -7,7 +7,6 @@ from __future__ import annotations
 import numpy as np
 
 from ltsd.maths.polygon import clip_to_upper, solid_angle
-from ltsd.scene.limits import FORMS
 
 
 
@@ -65,18 +64,15 @@ def split_form_factors(P_local, alpha_u, alpha_l) -> tuple[float, float]:
     return min(abs(Fu) / (2 * np.pi), 1.0), min(abs(Fl) / (2 * np.pi), 1.0)  # at most the hemisphere, as in GLSL
 
 
-def ltsd_integral(P_local, params, form: str = "affine") -> float:
+def ltsd_integral(P_local, params) -> float:
     """Closed-form approximation of integral_A p(wo, wi) dwi (SPEC §4), polygon in the wo-frame.
 
-    params: (2, 3) rows for the upper (z > 0) and the mirrored lower hemisphere. Affine form:
-    (alpha, a, b) with integral_{A_h} ~ a S(A_h) + b E(M_h^-1 A_h). Paper form: see paper_to_affine.
-    As in the shader, S(A_lower) = S(A) - S(A_upper) and the E terms come from split_form_factors.
+    params: (2, 3) affine rows for the upper (z > 0) and the mirrored lower hemisphere, (alpha,
+    a, b) with integral_{A_h} ~ a S(A_h) + b E(M_h^-1 A_h); paper-form tables store the same rows
+    (paper_to_affine), as the shader reads them. As in the shader, S(A_lower) = S(A) - S(A_upper)
+    and the E terms come from split_form_factors.
     """
-    if form not in FORMS:
-        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
     p = np.asarray(params, dtype=np.float64).reshape(2, 3)
-    if form == "paper":
-        p = paper_to_affine(p)
     P = np.asarray(P_local, dtype=np.float64)
     if len(P) < 3:
         return 0.0

@@ -67,7 +67,7 @@ def analytic_in_scatter(P_world, wo, g, form: str = "affine", peak: str | None =
 
     params = load_ltsd(form).params(g)
     # table rows are affine (paper-form tables store their affine equivalents), as in the shader
-    return ltsd_integral(to_local(P_world, wo), params, "affine")
+    return ltsd_integral(to_local(P_world, wo), params)
 
 
 def _spherical(phi, cos_theta):
