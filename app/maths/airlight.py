@@ -28,17 +28,6 @@ def triangle_solid_angle(a, b, c, la, lb, lc) -> float:
     return 0.0 if num == 0.0 and den == 0.0 else 2.0 * float(np.arctan2(num, den))
 
 
-def length_toward_plane(scene: Scene, light, x, u, lu, hd) -> float:
-    """Medium length from x to where x + s u meets the light's plane (unbounded: hd lu / dot(n, u));
-    the centroid's if the ray misses the plane."""
-    c = np.dot(light.normal, u)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = hd / c
-    if not (s > 0.0) or np.isinf(s):
-        return rc.medium_length(scene, x, light.centroid)
-    return rc.medium_length(scene, x, x + s * u) if scene.medium.bounded else s * lu
-
-
 def fan_weight(u, lu, direction, g, weighting="phase") -> float:
     """HG p(dot(wi, d)) without its constant factor (it cancels in the ratio), or max(cos, 0)."""
     c = np.dot(u, direction) / lu
