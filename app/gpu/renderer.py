@@ -220,9 +220,9 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
     vertex, so the extra edges are degenerate and add exactly 0), whether the medium is
     bounded and whether sigma_t is grey (one exp per transmittance instead of three), the
     light count and the object types (each object intersected by its own primitive only);
-    the air-light loop unrolled over the lights with each one's own vertex count; analytic shadows
-    the most occluders a light can have (scene.checks.check_analytic_shadows) and their kinds. The web page
-    (ltsd.web, ltsd.js) follows the same rules."""
+    the air-light loop unrolled over the lights with each one's own vertex count; analytic
+    shadows, the most occluders a light can have (scene.checks.check_analytic_shadows) and their
+    kinds. The web page (ltsd.web, ltsd.js) follows the same rules."""
     nodes, light_T, peak = accuracy_options(scene, nodes, light_T, peak)
     lobe2 = 0
     if uses_peak_table(scene, peak):
