@@ -201,9 +201,9 @@ def may_occlude(scene, l: int, cid: int) -> bool:
     if cid >= MAX_OBJECTS:
         j = cid - MAX_OBJECTS
         d = scene.lights[j].vertices @ n - w
-        return j != l and (light.two_sided or d.max() > 0.0) and np.abs(d).max() > 1e-5 * (1.0 + abs(w))
+        return bool(j != l and (light.two_sided or d.max() > 0.0) and np.abs(d).max() > 1e-5 * (1.0 + abs(w)))
     obj = scene.objects[cid]
-    return obj.type == "plane" or light.two_sided or float(n @ obj.params["center"]) - w + object_reach(obj, n) > 0.0
+    return bool(obj.type == "plane" or light.two_sided or float(n @ obj.params["center"]) - w + object_reach(obj, n) > 0.0)
 
 
 def check_analytic_shadows(scene) -> int:
@@ -224,7 +224,7 @@ def check_analytic_shadows(scene) -> int:
                                      "analytic shadows (render.shadows = \"analytic\") need every box and sphere on one "
                                      "side of each light's plane (move it, or make the light smaller)")
         ids = list(range(len(scene.objects))) + [MAX_OBJECTS + j for j in range(len(scene.lights))]
-        most = max(most, sum(may_occlude(scene, l, cid) for cid in ids))
+        most = max(most, int(sum(bool(may_occlude(scene, l, cid)) for cid in ids)))
     if most > SHADOW_CANDIDATES_MAX:
         raise SceneError(f"{scene.source}: analytic shadows (render.shadows = \"analytic\"): a light has {most} possible "
                          f"occluders (objects and other lights in front of it); at most {SHADOW_CANDIDATES_MAX} "
