@@ -57,7 +57,10 @@ vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POL
     k = scene_occluders(l, x, F, cand, n_occ, Pw, n, sgn);
 #endif
     vec3 L = vec3(0.0);
-    ONLY_IF(k >= 0) {
+#if SHADOWS
+    ONLY_IF(k >= 0)
+#endif
+    {  // (unshadowed: a plain block; as a loop it made the unshadowed frame 0.73-0.89x as fast)
         vec3 m = polygon_closest_point(P, n, nL, h);
         float lm = length(m);
         vec2 S, E, E2;

@@ -263,11 +263,9 @@ const int VIS_COVERS = 2;
 int cone_overlap(Occluder o, vec3 P[POLY_MAX], int n, float sgn) {
     if (!o.any) return VIS_APART;
     bool covers = true, apart = false;
-    int used = 0;
     for (int k = 0; k < OCCLUDER_EDGES; ++k) {
         vec3 nk = cross(o.a[k], o.b[k]);
         if (k >= o.ne || dot(nk, nk) == 0.0) continue;
-        used++;
         bool outside = true;
         for (int i = 0; i < POLY_MAX; ++i) {
             if (i >= n) break;

@@ -1,107 +1,172 @@
-"""glsl/shadows.glsl against its numpy twin ltsd.maths.shadows, through a compute shader with the
-scene's own uniform block: per light, the candidates of a segment (the per-pixel cull), and at a
-point the occluders whose cones meet the light (the per-node cull and cone_overlap), on shipped
-scenes with boxes, spheres, rectangles, planes and several lights. The visible measures that
-those occluders feed are tested against sampled lights in tests/test_visibility.py."""
+"""Volumetric shadows by the ratio estimator (issue 9, ltsd.reference.shadows).
+
+- shadow-free scene: numerator and denominator take the same samples, so the ratio is exactly 1
+  and the estimate equals the unshadowed LTSD image bit for bit (with and without the denoiser);
+- shaft scene: the numerator never exceeds the denominator (same samples, occluded ones zeroed),
+  and the ratio estimate converges to LTSD_term x (true shadowed / unshadowed) with the true
+  ratio from the numpy quadrature (ltsd.reference.quadrature, shadows=True/False), within 4 jackknife
+  standard errors on pixels in and at the edge of the shafts, for air-light and surface;
+- the CLI: `ltsd render --shadows ratio`.
+"""
+
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-import ltsd
-from ltsd.gpu.compute import run_kernel
-from ltsd.gpu.renderer import pass_defines
-from ltsd.maths import shadows as sh
-from ltsd.maths.polygon import polygon_normal
-from ltsd.maths.tables import load_peak
-from ltsd.scene.pack import pack_scene_block
+from ltsd.reference.quadrature import pixel_reference
+from ltsd.gpu.renderer import default_renderer
+from ltsd.scene import load_scene
+from ltsd.reference.shadows import RatioEstimator, joint_bilateral, safe_ratio
 
-KERNEL = """
-void kernel(uint i) {
-    int l = int(IN(q, i, 0));
-    vec3 p0 = vec3(IN(q, i, 1), IN(q, i, 2), IN(q, i, 3)), p1 = vec3(IN(q, i, 4), IN(q, i, 5), IN(q, i, 6));
-    vec3 x = vec3(IN(q, i, 7), IN(q, i, 8), IN(q, i, 9));
-    int cand[SHADOW_CANDIDATES];
-    int count = shadow_candidates(l, p0, p1, -1, cand);
-    OUT(y, i, 0) = float(count);
-    for (int s = 0; s < SHADOW_CANDIDATES; ++s) OUT(y, i, 1 + s) = float(cand[s]);
-    int cx[SHADOW_CANDIDATES];
-    int nx = shadow_candidates(l, x, x, -1, cx);
-    vec3 P[POLY_MAX];
-    int n = light_polygon(l, x, P);
-    float sgn = dot(polygon_normal(P, n), P[0]) > 0.0 ? 1.0 : -1.0;
-    int k = scene_occluders(l, x, mat3(1.0), cx, nx, P, n, sgn);
-    OUT(y, i, 1 + SHADOW_CANDIDATES) = float(k);
-    for (int s = 0; s < SHADOW_CANDIDATES; ++s) {
-        // a stored cone as the sum of its unit edge-plane normals (independent of edge order)
-        vec3 acc = vec3(0.0);
-        for (int e = 0; e < OCCLUDER_EDGES; ++e) {
-            vec3 nk = occ_n[s * OCCLUDER_EDGES + e];
-            if (s < k && e < occ_ne[s] && dot(nk, nk) > 0.0) acc += normalize(nk);
-        }
-        for (int c = 0; c < 3; ++c) OUT(y, i, 2 + SHADOW_CANDIDATES + 3 * s + c) = acc[c];
-    }
-}
-"""
+FINE = dict(n_light=8, panels=24, quality=2.0, n_light_surface=64)
+COARSE = dict(n_light=4, panels=16, quality=1.0, n_light_surface=32)
 
 
-def _queries(scene, rng, count):
-    """Segments and points in the box around the lights and the camera."""
-    pts = np.concatenate([lt.vertices for lt in scene.lights] + [np.asarray(scene.camera.position, float)[None]])
-    lo, hi = pts.min(0) - 1.0, pts.max(0) + 1.0
-    lo[1] = max(lo[1], 0.02)  # above the floor
-    centres = [o.params["center"] for o in scene.objects if o.type != "plane"]
-    rows = []
-    for q in range(count):
-        l = int(rng.integers(len(scene.lights)))
-        p0, x = lo + (hi - lo) * rng.random(3), lo + (hi - lo) * rng.random(3)
-        if q % 2:  # half of the points behind an object, seen from a point of the light
-            c = centres[rng.integers(len(centres))]
-            y = scene.lights[l].vertices.mean(0) + 0.5 * rng.normal(size=3)
-            x = c + rng.uniform(0.05, 1.5) * (c - y)
-        p1 = p0 + rng.normal(size=3) * 1.5
-        light = scene.lights[l]
-        if not light.two_sided:  # the pass's segments are the part of a ray the light shines on
-            w = float(light.normal @ light.vertices[0])
-            p0, p1 = [p - 2.0 * min(light.normal @ p - w, 0.0) * light.normal for p in (p0, p1)]
-        rows.append(np.concatenate([[l], p0, p1, x]))
-    return np.array(rows)
+@pytest.fixture(scope="module")
+def r():
+    return default_renderer()
 
 
-def _twin(scene, row, slots):
-    l, p0, p1, x = int(row[0]), row[1:4], row[4:7], row[7:10]
-    cand = sh.shadow_candidates(scene, l, p0, p1)
-    out = np.full(2 + 4 * slots, 0.0)
-    out[0] = len(cand)
-    out[1:1 + slots] = -1
-    out[1:1 + len(cand)] = cand
-    P = scene.lights[l].vertices - x
-    sgn = 1.0 if polygon_normal(P) @ P[0] > 0 else -1.0
-    occs = sh.scene_occluders(scene, l, x, np.eye(3), sh.shadow_candidates(scene, l, x, x), P, sgn)
-    out[1 + slots] = -1 if occs is None else len(occs)
-    for s, o in enumerate(occs or []):
-        N = np.cross(o.A, o.B)[o.on]
-        N = N[np.linalg.norm(N, axis=1) > 0]
-        out[2 + slots + 3 * s: 5 + slots + 3 * s] = (N / np.linalg.norm(N, axis=1, keepdims=True)).sum(0)
-    return out
+def test_shadow_free_scene_equals_unshadowed_ltsd_exactly(r):
+    s = load_scene("halo").with_overrides(width=32, height=18)
+    e = RatioEstimator(r, s)
+    e.add(4)
+    e.add(3)
+    for denoise in (False, True):
+        q = e.ratios(denoise=denoise)
+        for m in q:
+            assert np.all(q[m] == 1.0), (m, denoise, q[m].min(), q[m].max())
+        assert np.array_equal(e.image(denoise=denoise), r.render(s))
+    assert np.any(e.den["airlight"] > 0) and np.any(e.den["surface"] > 0)
 
 
-@pytest.mark.parametrize("name", ["shafts", "default", "coloured_lights", "shadow_overlap", "shadow_plate"])
-def test_shadows_twin(ctx, name):
-    scene = ltsd.load_scene(name).with_overrides(shadows="analytic")
-    defines = pass_defines(scene, load_peak())
-    slots = defines["SHADOW_CANDIDATES"]
-    rows = _queries(scene, np.random.default_rng(11), 500).astype(np.float32)
-    out = run_kernel(ctx, KERNEL, inputs={"q": rows}, outputs={"y": 2 + 4 * slots}, includes=["shadows.glsl"],
-                     defines=defines, blocks={"SceneBlock": pack_scene_block(scene)})["y"]
-    ref = np.array([_twin(scene, r.astype(np.float64), slots) for r in rows])
-    cand_differ = np.any(out[:, :1 + slots] != ref[:, :1 + slots], axis=1)
-    k_out, k_ref = out[:, 1 + slots], ref[:, 1 + slots]
-    cones = np.abs(out[:, 2 + slots:] - ref[:, 2 + slots:]).max(axis=1)
-    print(f"\n{name}: candidates differ on {cand_differ.sum()} of {len(rows)}, occluder counts on "
-          f"{np.sum(k_out != k_ref)}; per-pixel candidates {ref[:, 0].mean():.2f}, at the points: covered "
-          f"{np.mean(k_ref < 0):.0%}, cut by some cone {np.mean(k_ref > 0):.0%}; worst cone difference "
-          f"{cones[k_out == k_ref].max():.1e}")
-    assert not cand_differ.any() and np.array_equal(k_out, k_ref)
-    assert cones[k_out == k_ref].max() < 1e-4
-    # the queries meet occluders: segments with candidates, points covered and points cut by a cone
-    assert np.sum(ref[:, 0] > 0) >= 50 and np.sum(k_ref < 0) >= 5 and np.sum(k_ref > 0) >= 5
+def test_samples_shared_numerator_never_exceeds_denominator(r):
+    s = load_scene("shafts").with_overrides(width=32, height=18)
+    e = RatioEstimator(r, s)
+    e.add(4)
+    for m in ("airlight", "surface"):
+        assert np.all(e.num[m] <= e.den[m]), m
+        q = e.ratios()[m]
+        assert q.min() < 0.2 and np.mean(q < 0.99) > 0.2, m  # the scene has shadows in both terms
+
+
+def test_safe_ratio_and_filter_basics():
+    assert np.array_equal(safe_ratio(np.array([0.0, 1.0]), np.array([0.0, 2.0])), [1.0, 0.5])
+    rng = np.random.default_rng(0)
+    img = rng.random((9, 11, 3))
+    const = np.full((9, 11, 3), 2.5)
+    g = rng.random((9, 11))
+    out_img, out_const = joint_bilateral([img, const], [g], radius=2)
+    assert np.allclose(out_const, 2.5)
+    assert out_img.std() < img.std()  # it smooths
+    # a guide edge stops the filter: two flat halves stay apart
+    step = np.zeros((9, 11, 1)); step[:, 6:] = 1.0
+    gd = np.zeros((9, 11)); gd[:, 6:] = 10.0
+    (f,) = joint_bilateral([step], [gd], radius=3, sigma_r=0.25)
+    assert np.allclose(f, step, atol=1e-9)
+
+
+# (term, pixel (x, y) from the top-left) at 16x9 on the shaft scene
+PIXELS = [("air", "airlight", (7, 4)), ("air", "airlight", (4, 6)), ("air", "airlight", (9, 2)),
+          ("surface", "surface", (3, 7)), ("surface", "surface", (8, 8)), ("surface", "surface", (1, 6))]
+
+
+def test_ratio_converges_to_ltsd_times_true_visibility_ratio(r):
+    s = load_scene("shafts").with_overrides(width=16, height=9)
+    e = RatioEstimator(r, s, seed=7)
+    B, per = 8, 64
+    nums, dens = {m: [] for m in ("airlight", "surface")}, {m: [] for m in ("airlight", "surface")}
+    for _ in range(B):
+        before = {m: (e.num[m].copy(), e.den[m].copy()) for m in nums}
+        e.add(per)
+        for m in nums:
+            nums[m].append(e.num[m] - before[m][0])
+            dens[m].append(e.den[m] - before[m][1])
+    for key, m, (px, py) in PIXELS:
+        refs = {}
+        for name, q in (("fine", FINE), ("coarse", COARSE)):
+            sh = pixel_reference(s, px, py, shadows=True, **q)[key].sum()
+            un = pixel_reference(s, px, py, shadows=False, **q)[key].sum()
+            refs[name] = sh / un
+        n = np.array([x[py, px].sum() for x in nums[m]])
+        d = np.array([x[py, px].sum() for x in dens[m]])
+        est = n.sum() / d.sum()
+        jack = np.array([(n.sum() - n[i]) / (d.sum() - d[i]) for i in range(B)])
+        se = np.sqrt((B - 1) / B * np.sum((jack - jack.mean()) ** 2))
+        assert abs(refs["fine"] - refs["coarse"]) < 0.3 * se + 1e-4, (key, px, py, refs)
+        assert 0.02 < refs["fine"] < 0.98, (key, px, py, refs)  # a partly shadowed pixel
+        assert abs(est - refs["fine"]) < 4 * se, (key, px, py, est, refs["fine"], se)
+        # the estimator's image at that pixel is the LTSD term times that ratio
+        ltsd_term = e.ltsd[m][py, px].sum()
+        img_term = (e.ltsd[m] * e.ratios()[m])[py, px].sum()
+        assert img_term == pytest.approx(ltsd_term * est, rel=1e-3)
+
+
+def test_cli_render_shadows_ratio(tmp_path):
+    out = tmp_path / "s.npy"
+    cmd = [sys.executable, "-m", "ltsd.cli", "render", "shafts", "--shadows", "ratio", "--spp", "2",
+           "--width", "32", "--height", "18", "-o", str(out)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    img = np.load(out)
+    assert img.shape == (18, 32, 3) and np.all(np.isfinite(img)) and img.max() > 0
+    bad = subprocess.run(cmd[:-2] + ["--method", "mc", "-o", str(out)], capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "--shadows" in bad.stderr
+
+
+def test_cli_compare_shadows_ratio(tmp_path):
+    import json
+    import os
+
+    out = tmp_path / "cmp"
+    cmd = [sys.executable, "-m", "ltsd.cli", "compare", "shafts", "--shadows", "ratio", "--width", "32", "--height", "18",
+           "--spp", "32", "--batches", "2", "--ratio-spp", "4", "--out", str(out)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env={**os.environ, "LTSD_CACHE": str(tmp_path / "c")})
+    assert p.returncode == 0, p.stderr
+    fig = json.loads((out / "compare.json").read_text())
+    e = fig["errors"]
+    # the shaft scene is mostly shadow: the unshadowed LTSD is far off, the ratio estimate much closer
+    assert e["ltsd_unshadowed"]["rel_rmse"] > 2.0 and e["ratio"]["rel_rmse"] < 0.5 * e["ltsd_unshadowed"]["rel_rmse"]
+    assert (out / "compare.png").is_file() and (out / "ratio_denoised.npy").is_file()
+
+
+def test_viewer_progress_channel_accumulates(r):
+    from ltsd.reference.shadows import ShadowProgress
+
+    s = load_scene("shafts").with_overrides(width=32, height=18)
+    p = ShadowProgress(denoise=False)
+    assert p.mean() is None
+    p.step(r, s)
+    img = p.step(r, s)
+    assert p.spp == p.est.spp >= 2 and p.steps == 2
+    assert np.array_equal(img, p.est.image()) and np.array_equal(p.mean(), img)
+    p.reset()
+    assert p.spp == 0 and p.est is None and p.mean() is None
+
+
+def test_viewer_shadows_ratio_screenshot_equals_cli(xdisplay, tmp_path):
+    import test_viewer as tv
+    W, H = tv.W, tv.H
+    script = """
+        display mc
+        wait-mc 4
+        print
+        screenshot m.npy
+        quit
+    """
+    r = tv.run_viewer(xdisplay, script, tmp_path, "shafts", "--width", W, "--height", H, "--scale", 1,
+                      "--size", f"{W}x{H}", "--no-panel", "--shadows", "ratio")
+    tv.assert_clean_exit(r)
+    (s1,) = tv.states(r.stdout)
+    spp = s1["mc_spp"]
+    assert spp >= 4
+    c = subprocess.run([sys.executable, "-m", "ltsd.cli", "render", "shafts", "--width", str(W), "--height", str(H),
+                        "--shadows", "ratio", "--spp", str(spp), "-o", "c.npy"], capture_output=True, text=True,
+                       cwd=tmp_path, timeout=300)
+    assert c.returncode == 0, c.stderr
+    assert np.array_equal(np.load(tmp_path / "m.npy"), np.load(tmp_path / "c.npy"))
+
+
+from test_viewer import xdisplay  # noqa: E402,F401  (the Xvfb fixture)

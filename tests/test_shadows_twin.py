@@ -1,0 +1,107 @@
+"""glsl/shadows.glsl against its numpy twin ltsd.maths.shadows, through a compute shader with the
+scene's own uniform block: per light, the candidates of a segment (the per-pixel cull), and at a
+point the occluders whose cones meet the light (the per-node cull and cone_overlap), on shipped
+scenes with boxes, spheres, rectangles, planes and several lights. The visible measures that
+those occluders feed are tested against sampled lights in tests/test_visibility.py."""
+
+import numpy as np
+import pytest
+
+import ltsd
+from ltsd.gpu.compute import run_kernel
+from ltsd.gpu.renderer import pass_defines
+from ltsd.maths import shadows as sh
+from ltsd.maths.polygon import polygon_normal
+from ltsd.maths.tables import load_peak
+from ltsd.scene.pack import pack_scene_block
+
+KERNEL = """
+void kernel(uint i) {
+    int l = int(IN(q, i, 0));
+    vec3 p0 = vec3(IN(q, i, 1), IN(q, i, 2), IN(q, i, 3)), p1 = vec3(IN(q, i, 4), IN(q, i, 5), IN(q, i, 6));
+    vec3 x = vec3(IN(q, i, 7), IN(q, i, 8), IN(q, i, 9));
+    int cand[SHADOW_CANDIDATES];
+    int count = shadow_candidates(l, p0, p1, -1, cand);
+    OUT(y, i, 0) = float(count);
+    for (int s = 0; s < SHADOW_CANDIDATES; ++s) OUT(y, i, 1 + s) = float(cand[s]);
+    int cx[SHADOW_CANDIDATES];
+    int nx = shadow_candidates(l, x, x, -1, cx);
+    vec3 P[POLY_MAX];
+    int n = light_polygon(l, x, P);
+    float sgn = dot(polygon_normal(P, n), P[0]) > 0.0 ? 1.0 : -1.0;
+    int k = scene_occluders(l, x, mat3(1.0), cx, nx, P, n, sgn);
+    OUT(y, i, 1 + SHADOW_CANDIDATES) = float(k);
+    for (int s = 0; s < SHADOW_CANDIDATES; ++s) {
+        // a stored cone as the sum of its unit edge-plane normals (independent of edge order)
+        vec3 acc = vec3(0.0);
+        for (int e = 0; e < OCCLUDER_EDGES; ++e) {
+            vec3 nk = occ_n[s * OCCLUDER_EDGES + e];
+            if (s < k && e < occ_ne[s] && dot(nk, nk) > 0.0) acc += normalize(nk);
+        }
+        for (int c = 0; c < 3; ++c) OUT(y, i, 2 + SHADOW_CANDIDATES + 3 * s + c) = acc[c];
+    }
+}
+"""
+
+
+def _queries(scene, rng, count):
+    """Segments and points in the box around the lights and the camera."""
+    pts = np.concatenate([lt.vertices for lt in scene.lights] + [np.asarray(scene.camera.position, float)[None]])
+    lo, hi = pts.min(0) - 1.0, pts.max(0) + 1.0
+    lo[1] = max(lo[1], 0.02)  # above the floor
+    centres = [o.params["center"] for o in scene.objects if o.type != "plane"]
+    rows = []
+    for q in range(count):
+        l = int(rng.integers(len(scene.lights)))
+        p0, x = lo + (hi - lo) * rng.random(3), lo + (hi - lo) * rng.random(3)
+        if q % 2:  # half of the points behind an object, seen from a point of the light
+            c = centres[rng.integers(len(centres))]
+            y = scene.lights[l].vertices.mean(0) + 0.5 * rng.normal(size=3)
+            x = c + rng.uniform(0.05, 1.5) * (c - y)
+        p1 = p0 + rng.normal(size=3) * 1.5
+        light = scene.lights[l]
+        if not light.two_sided:  # the pass's segments are the part of a ray the light shines on
+            w = float(light.normal @ light.vertices[0])
+            p0, p1 = [p - 2.0 * min(light.normal @ p - w, 0.0) * light.normal for p in (p0, p1)]
+        rows.append(np.concatenate([[l], p0, p1, x]))
+    return np.array(rows)
+
+
+def _twin(scene, row, slots):
+    l, p0, p1, x = int(row[0]), row[1:4], row[4:7], row[7:10]
+    cand = sh.shadow_candidates(scene, l, p0, p1)
+    out = np.full(2 + 4 * slots, 0.0)
+    out[0] = len(cand)
+    out[1:1 + slots] = -1
+    out[1:1 + len(cand)] = cand
+    P = scene.lights[l].vertices - x
+    sgn = 1.0 if polygon_normal(P) @ P[0] > 0 else -1.0
+    occs = sh.scene_occluders(scene, l, x, np.eye(3), sh.shadow_candidates(scene, l, x, x), P, sgn)
+    out[1 + slots] = -1 if occs is None else len(occs)
+    for s, o in enumerate(occs or []):
+        N = np.cross(o.A, o.B)[o.on]
+        N = N[np.linalg.norm(N, axis=1) > 0]
+        out[2 + slots + 3 * s: 5 + slots + 3 * s] = (N / np.linalg.norm(N, axis=1, keepdims=True)).sum(0)
+    return out
+
+
+@pytest.mark.parametrize("name", ["shafts", "default", "coloured_lights", "shadow_overlap", "shadow_plate"])
+def test_shadows_twin(ctx, name):
+    scene = ltsd.load_scene(name).with_overrides(shadows="analytic")
+    defines = pass_defines(scene, load_peak())
+    slots = defines["SHADOW_CANDIDATES"]
+    rows = _queries(scene, np.random.default_rng(11), 500).astype(np.float32)
+    out = run_kernel(ctx, KERNEL, inputs={"q": rows}, outputs={"y": 2 + 4 * slots}, includes=["shadows.glsl"],
+                     defines=defines, blocks={"SceneBlock": pack_scene_block(scene)})["y"]
+    ref = np.array([_twin(scene, r.astype(np.float64), slots) for r in rows])
+    cand_differ = np.any(out[:, :1 + slots] != ref[:, :1 + slots], axis=1)
+    k_out, k_ref = out[:, 1 + slots], ref[:, 1 + slots]
+    cones = np.abs(out[:, 2 + slots:] - ref[:, 2 + slots:]).max(axis=1)
+    print(f"\n{name}: candidates differ on {cand_differ.sum()} of {len(rows)}, occluder counts on "
+          f"{np.sum(k_out != k_ref)}; per-pixel candidates {ref[:, 0].mean():.2f}, at the points: covered "
+          f"{np.mean(k_ref < 0):.0%}, cut by some cone {np.mean(k_ref > 0):.0%}; worst cone difference "
+          f"{cones[k_out == k_ref].max():.1e}")
+    assert not cand_differ.any() and np.array_equal(k_out, k_ref)
+    assert cones[k_out == k_ref].max() < 1e-4
+    # the queries meet occluders: segments with candidates, points covered and points cut by a cone
+    assert np.sum(ref[:, 0] > 0) >= 50 and np.sum(k_ref < 0) >= 5 and np.sum(k_ref > 0) >= 5
