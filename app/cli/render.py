@@ -138,8 +138,8 @@ def cmd_bench(args) -> int:
         scenes = args.scenes or [args.scene or "default"]
         repo = checkout_of_package(args.against)  # a bad revision fails here, before any timing
         print(f"interleaved: this checkout vs {args.against}; {w}x{h}, {args.frames} frames x {args.rounds} rounds, "
-              "each scene's own accuracy switches")
-        results = against(args.against, scenes, w, h, args.Ns, args.frames, args.rounds, repo)
+              f"each scene's own accuracy switches, shadows {args.shadows or 'as each scene sets'}")
+        results = against(args.against, scenes, w, h, args.Ns, args.frames, args.rounds, repo, shadows=args.shadows)
     else:
         scene = scene_from_args(args).with_overrides(width=w, height=h)
         if args.shadows:

@@ -162,7 +162,7 @@ def cost_model(renderer, scene, Ns=(1, 4, 16, 64), light_counts=(1, 2, 4, 8), fr
 
 def worker() -> int:
     """Timing worker: one JSON request per stdin line, one JSON answer per stdout line.
-    {"calibrate": true} -> {"unit_ns"}; {"scene", "width", "height", "N", "frames"} -> {"ms"}."""
+    {"calibrate": true} -> {"unit_ns"}; {"scene", "width", "height", "N", "frames"[, "shadows"]} -> {"ms"}."""
     import importlib
 
     import ltsd
@@ -178,7 +178,8 @@ def worker() -> int:
         if req.get("calibrate"):
             out = {"unit_ns": calibration_ns(r.ctx)}  # this file's kernel, not REV's
         else:
-            s = ltsd.load_scene(req["scene"]).with_overrides(width=req["width"], height=req["height"], N=req["N"])
+            over = {k: req[k] for k in ("width", "height", "N", "shadows") if k in req}  # (shadows: revisions that have it)
+            s = ltsd.load_scene(req["scene"]).with_overrides(**over)
             out = {"ms": _median_ms(lambda: r.render(s), req["frames"])}
         print(json.dumps(out), flush=True)
     return 0
@@ -230,13 +231,15 @@ class Worker:
         self.proc.wait()
 
 
-def against(rev: str, scenes, width: int, height: int, Ns, frames: int, rounds: int, repo: Path) -> dict:
-    """Frame medians of this checkout and of `rev`, interleaved (A B A B ...) in one run."""
+def against(rev: str, scenes, width: int, height: int, Ns, frames: int, rounds: int, repo: Path,
+            shadows: str | None = None) -> dict:
+    """Frame medians of this checkout and of `rev`, interleaved (A B A B ...) in one run; shadows:
+    render.shadows for both (default: each scene's own)."""
     with tempfile.TemporaryDirectory(prefix="ltsd-against-") as tmp:
         site = export_revision(rev, Path(tmp), repo)
         head = Worker("this", None)
         base = Worker(rev, str(site))
-        out = {"rev": rev, "width": width, "height": height, "frames": frames, "rounds": rounds,
+        out = {"rev": rev, "width": width, "height": height, "frames": frames, "rounds": rounds, "shadows": shadows,
                "this_package": head.package, "rev_package": base.package, "cases": []}
         try:
             for scene in scenes:
@@ -245,7 +248,8 @@ def against(rev: str, scenes, width: int, height: int, Ns, frames: int, rounds: 
                     for _ in range(rounds):
                         for w, store, units in ((head, a, ua), (base, b, ub)):
                             units.append(w.ask(calibrate=True)["unit_ns"])
-                            store.append(w.ask(scene=scene, width=width, height=height, N=N, frames=frames)["ms"])
+                            extra = {"shadows": shadows} if shadows else {}
+                            store.append(w.ask(scene=scene, width=width, height=height, N=N, frames=frames, **extra)["ms"])
                     case = {"scene": scene, "N": N, "this_ms": float(np.median(a)), "rev_ms": float(np.median(b)),
                             "unit_ns": float(np.median(ua + ub))}
                     case["speedup"] = case["rev_ms"] / case["this_ms"]
