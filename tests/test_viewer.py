@@ -26,6 +26,8 @@ import tomllib
 import numpy as np
 import pytest
 
+import ltsd
+
 W, H = 96, 54
 
 
@@ -69,6 +71,34 @@ def test_display_tone_map_is_the_png_writers(ctx):
     finally:
         blit.release()
         scratch.release()
+
+
+@pytest.mark.parametrize("airlight_scale", [1, 4])
+def test_rest_refinement_in_one_row_bands_is_the_render_bit_for_bit(airlight_scale):
+    """Refinement (issue 24) with no time budget draws one band of one row per call; the
+    finished texture must be Renderer.render's image exactly, for the one-pass frame and for the
+    three passes of render.airlight_scale > 1 (coarse air-light, surface, upsample)."""
+    from ltsd.gpu.renderer import default_renderer
+    from ltsd.viewer.refine import Refinement
+
+    r = default_renderer()
+    scene = ltsd.load_scene("default").with_overrides(width=40, height=22, N=8, airlight_scale=airlight_scale)
+    ref = r.render(scene)
+    job = Refinement(r, scene, key=None)
+    try:
+        fractions, tops = [], []
+        while not job.done:
+            job.advance(0.0)
+            fractions.append(job.fraction)
+            tops.append(job.final_rows)
+        rows = 22 if airlight_scale == 1 else -(-22 // 4) + 2 * 22
+        assert job.bands == len(fractions) == rows  # one row per band, each pass in turn
+        assert np.all(np.diff(fractions) > 0) and fractions[-1] == 1.0
+        assert tops[-22:] == list(range(1, 23)) and not any(tops[:-22])  # the image fills from the top
+        img = r.read(job.fbo, 40, 22)
+        assert np.array_equal(img, ref)
+    finally:
+        job.release()
 
 
 # ====================================================================== headless: state logic
@@ -470,3 +500,76 @@ def test_viewer_renders_only_when_the_image_changes_and_toggles_help(xdisplay, t
     assert (tmp_path / "halo-001.png").is_file() and (tmp_path / "halo-001.toml").is_file()  # the P key
     lin = next(p for p in tmp_path.glob("halo-001.*") if p.suffix in (".exr", ".npy"))
     assert lin.stat().st_size > 0
+
+
+XK_R = 0x72
+
+
+def test_viewer_refines_at_rest_to_the_cli_render_and_answers_keys_while_refining(xdisplay, tmp_path):
+    """Issue 24. Auto scale (llvmpipe): after an orbit drag the frame is coarse, at half the
+    scene's N; at rest it refines, in bands, to the full-resolution frame at the scene's N,
+    which must be `ltsd render` of the saved state (<= 1/255 in the PNG). Then a second drag,
+    and while that refinement runs, a real key (XTest R: reset the view) must change the state
+    before the refinement ends. The time from the key to the changed state is printed (a
+    figure, not an assertion: this machine is shared)."""
+    try:
+        ctypes.CDLL("libXtst.so.6")
+    except OSError:
+        pytest.skip("libXtst.so.6 missing: the key during refinement needs XTest")
+    w, h = 480, 270
+    script = tmp_path / "script.txt"
+    script.write_text("""
+        watch on
+        drag left 200 150 260 130 6
+        frames 1
+        print
+        wait-refined 300
+        print
+        save s.toml
+        grab img.png image
+        drag left 260 130 200 150 6
+        wait-refining 300
+        print
+    """)
+    p = subprocess.Popen([sys.executable, "-m", "ltsd.cli", "view", "default", "--width", str(w), "--height", str(h), "--N", "32",
+                          "--size", f"{w}x{h}", "--no-panel", "--script", str(script)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=viewer_env(xdisplay))
+    lines = []
+    try:
+        line = p.stdout.readline()
+        assert "x11 window 0x" in line, line + p.stderr.read()
+        wid = int(line.rsplit("0x", 1)[1], 16)
+        while len(states("\n".join(lines))) < 3:
+            ln = p.stdout.readline()
+            assert ln, "".join(lines) + p.stderr.read()
+            lines.append(ln.rstrip("\n"))
+        sent = time.time()
+        x_keys(xdisplay, wid, [[XK_R]])
+        n_before = len(lines)
+        while not any(ln.startswith("ltsd view: changed") for ln in lines[n_before:]):
+            ln = p.stdout.readline()
+            assert ln, "\n".join(lines) + p.stderr.read()
+            lines.append(ln.rstrip("\n"))
+        x_keys(xdisplay, wid, [[XK_ESCAPE]])
+        out, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    r = subprocess.CompletedProcess(p.args, p.returncode, line + "\n".join(lines) + "\n" + out, err)
+    assert_clean_exit(r)
+    moving, rested, refining = states(r.stdout)
+    assert not moving["refined"] and moving["on_screen"]["size"] != [w, h] and moving["on_screen"]["N"] == 16
+    assert rested["refined"] and rested["on_screen"] == {"size": [w, h], "scale": 1.0, "N": 32, "airlight_scale": 1}
+    assert not refining["refined"] and 0 < refining["refine"] < 1
+
+    c = cli("render", "s.toml", "-o", "c.png", cwd=tmp_path)
+    assert c.returncode == 0, c.stderr
+    d = np.abs(png(tmp_path / "img.png") - png(tmp_path / "c.png"))
+    assert d.shape == (h, w, 3) and d.max() <= 1, d.max()
+
+    changed = [ln.split() for ln in lines[n_before:] if ln.startswith("ltsd view: changed")][0]
+    t_changed, was_refining, fraction = float(changed[3]), changed[7] == "True", float(changed[8])
+    assert was_refining and fraction < 1.0  # the key was taken while the refinement ran
+    print(f"key -> changed state during refinement: {1000 * (t_changed - sent):.0f} ms (frame budget "
+          f"250 ms, bands take half of it); refinement {100 * fraction:.0f}% done; full frame {rested['refine_ms']:.0f} ms")

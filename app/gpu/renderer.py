@@ -7,6 +7,8 @@ into a float32 target, drawn in tiles so that no single draw runs for long.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ltsd.gpu.context import create_context, describe
@@ -99,14 +101,17 @@ class Renderer:
         check_image_size(scene, *self._limits, width=width, height=height)
 
     # ------------------------------------------------------------------ drawing
-    def _bind(self, prog, scene: Scene, width: int, height: int, extra: dict):
+    def _bind(self, prog, scene: Scene, width: int, height: int, extra: dict, textures: dict | None = None):
+        """Bind the scene block, the tables, `textures` (sampler name -> texture, on the units after
+        the tables') and the uniforms. Done before every band: a caller may draw other things
+        (the viewer's display, its panel) between two bands."""
         self._ubo.write(pack_scene_block(scene))
         if "SceneBlock" in prog:
             prog["SceneBlock"].binding = 0
         self._ubo.bind_to_uniform_block(0)
-        textures, uniforms = self.table_textures(scene.form)
+        tables, uniforms = self.table_textures(scene.form)
         unit = 0
-        for name, tex in textures.items():
+        for name, tex in {**tables, **(textures or {})}.items():
             if name in prog:
                 tex.use(location=unit)
                 prog[name].value = unit
@@ -115,25 +120,40 @@ class Renderer:
             if name in prog:
                 prog[name].value = value
 
-    def draw(self, prog, scene: Scene, width: int, height: int, extra: dict, fbo=None):
+    def draw(self, prog, scene: Scene, width: int, height: int, extra: dict, fbo=None, textures: dict | None = None):
         """Draw the fullscreen pass into the float target (or `fbo`, e.g. the Monte Carlo
         accumulation target), tile by tile (no read-back)."""
         self.check_size(scene, width, height)  # issue 8: a clear error before allocating
-        self.make_current()
         fbo = self.target(width, height) if fbo is None else fbo
-        fbo.use()
-        self.ctx.viewport = (0, 0, width, height)
-        self._bind(prog, scene, width, height, extra)
-        if self._vao is None or self._vao.program is not prog:
-            self._vao = self.ctx.vertex_array(prog, [])
-        self.ctx.scissor = None
-        for y in range(0, height, TILE):
-            for x in range(0, width, TILE):
-                self.ctx.scissor = (x, y, min(TILE, width - x), min(TILE, height - y))
-                self._vao.render(vertices=3)
-                self.ctx.finish() if width * height > TILE * TILE else None
-        self.ctx.scissor = None
+        for _ in self.draw_bands(prog, scene, width, height, extra, fbo, textures):
+            pass
         return fbo
+
+    def draw_bands(self, prog, scene: Scene, width: int, height: int, extra: dict, fbo, textures: dict | None = None,
+                   first_rows: int = TILE):
+        """`draw`, one band of rows at a time from the top of the image: a generator that draws
+        `first_rows` rows, then TILE rows per step or as many as a caller passes to `send` (the
+        viewer's refinement fits bands into a frame budget). Yields the rows done. Each band is
+        drawn in tiles of at most TILE x TILE pixels, so that no single draw runs for long."""
+        self.check_size(scene, width, height)
+        done, rows = 0, first_rows
+        while done < height:
+            n = min(height - done, max(1, int(rows)))
+            self.make_current()
+            fbo.use()
+            self.ctx.viewport = (0, 0, width, height)
+            self._bind(prog, scene, width, height, extra, textures)
+            if self._vao is None or self._vao.program is not prog:
+                self._vao = self.ctx.vertex_array(prog, [])
+            y = height - done - n  # GL rows are bottom-up
+            for x in range(0, width, TILE):
+                for y0 in range(y, y + n, TILE):
+                    self.ctx.scissor = (x, y0, min(TILE, width - x), min(TILE, y + n - y0))
+                    self._vao.render(vertices=3)
+                    self.ctx.finish() if width * height > TILE * TILE else None
+            self.ctx.scissor = None
+            done += n
+            rows = (yield done) or TILE
 
     def make_current(self) -> None:
         """Make this renderer's GL context current: another context created in the process (a
@@ -185,30 +205,64 @@ class Renderer:
     def draw_ltsd(self, scene: Scene, **options):
         """The LTSD image of `scene` drawn into the float target (no read-back; the viewer
         displays it from there): one pass, or three with render.airlight_scale > 1."""
-        prog, uniforms = self.ltsd_program(scene, **options)
-        if scene.airlight_scale == 1 or scene.mode == "surface":
-            return self.draw(prog, scene, scene.width, scene.height, uniforms)
-        return self.draw_scaled_airlight(prog, scene, uniforms, scene.airlight_scale)
+        self.check_size(scene, scene.width, scene.height)  # before allocating
+        fbo = self.target(scene.width, scene.height)
+        for _ in self.ltsd_bands(scene, fbo, **options):
+            pass
+        return fbo
 
-    def draw_scaled_airlight(self, prog, scene: Scene, uniforms: dict, s: int):
-        """render.airlight_scale = s: the air-light at the centres of s x s pixel blocks, the
-        surface term and the guides at full resolution (with the air-light of the pixels whose
-        coarse neighbours see something else: AIRLIGHT_REFINE), joined by airlight_upsample.frag."""
+    def ltsd_bands(self, scene: Scene, fbo, purpose: str = "", first_rows: int = TILE, **options):
+        """`draw_ltsd` into `fbo` as a generator of row bands (draw_bands: each pass starts with a
+        band of `first_rows`, then `send` the rows of the next band). Yields BandProgress after each
+        band; the image is complete when the generator ends. `purpose` names the intermediate
+        targets of render.airlight_scale > 1, so that a refinement in progress keeps its own."""
+        prog, uniforms = self.ltsd_program(scene, **options)
         w, h = scene.width, scene.height
-        cw, ch = -(-w // s), -(-h // s)
-        coarse, (air, air_guide) = self.guided_target("airlight", cw, ch)
-        self.draw(prog, scene, cw, ch, {**uniforms, "u_mode": MODES.index("airlight"), "u_pixel_scale": float(s),
-                                         "u_resolution": (float(w), float(h))}, fbo=coarse)
-        full, (surface, guide) = self.guided_target("surface", w, h)
-        refine = self.program("ltsd_main.frag", {**self.ltsd_defines(scene), "AIRLIGHT_REFINE": 1})
-        air_guide.use(location=15)  # above the table textures' units (_bind)
-        self.draw(refine, scene, w, h, {**uniforms, "u_mode": 3 if scene.mode == "airlight" else MODES.index("surface"), "u_air_guide": 15,
-                                         "u_scale": float(s)}, fbo=full)
-        up = self.program("airlight_upsample.frag")
-        samplers = {"u_air": air, "u_air_guide": air_guide, "u_guide": guide, "u_surface": surface}
-        for unit, tex in enumerate(samplers.values()):
-            tex.use(location=unit)
-        return self.draw(up, scene, w, h, {**{k: i for i, k in enumerate(samplers)}, "u_scale": float(s)})
+        s = scene.airlight_scale
+        if s == 1 or scene.mode == "surface":
+            passes = [(prog, w, h, uniforms, fbo, None)]
+        else:
+            # render.airlight_scale = s: the air-light at the centres of s x s pixel blocks, the
+            # surface term and the guides at full resolution (with the air-light of the pixels whose
+            # coarse neighbours see something else: AIRLIGHT_REFINE), joined by airlight_upsample.frag
+            cw, ch = -(-w // s), -(-h // s)
+            coarse, (air, air_guide) = self.guided_target(purpose + "airlight", cw, ch)
+            full, (surface, guide) = self.guided_target(purpose + "surface", w, h)
+            refine = self.program("ltsd_main.frag", {**self.ltsd_defines(scene, **options), "AIRLIGHT_REFINE": 1})
+            passes = [(prog, cw, ch, {**uniforms, "u_mode": MODES.index("airlight"), "u_pixel_scale": float(s),
+                                      "u_resolution": (float(w), float(h))}, coarse, None),
+                      (refine, w, h, {**uniforms, "u_mode": 3 if scene.mode == "airlight" else MODES.index("surface"),
+                                      "u_scale": float(s)}, full, {"u_air_guide": air_guide}),
+                      (self.program("airlight_upsample.frag"), w, h, {"u_scale": float(s)}, fbo,
+                       {"u_air": air, "u_air_guide": air_guide, "u_guide": guide, "u_surface": surface})]
+        work = [pw * ph for _, pw, ph, _, _, _ in passes]
+        before = 0
+        for k, (p, pw, ph, extra, target, textures) in enumerate(passes):
+            bands = self.draw_bands(p, scene, pw, ph, extra, target, textures, first_rows)
+            done = next(bands)
+            while True:
+                rows = yield BandProgress(k, len(passes), done, ph, (before + done * pw) / sum(work))
+                try:
+                    done = bands.send(rows)
+                except StopIteration:
+                    break
+            before += work[k]
+
+
+@dataclass(frozen=True)
+class BandProgress:
+    """Where `Renderer.ltsd_bands` is: pass `index` of `passes` (the last one writes the image),
+    `rows` of its `height` done (from the top), `fraction` of all the passes' pixels done."""
+    index: int
+    passes: int
+    rows: int
+    height: int
+    fraction: float
+
+    @property
+    def final_rows(self) -> int:
+        """Rows of the finished image done (0 until the last pass)."""
+        return self.rows if self.index == self.passes - 1 else 0
 
 
 def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: str | None = None,

@@ -35,8 +35,12 @@ Script commands (one per line, # comments):
   scroll DY                mouse wheel at the current cursor position
   frames N                 let N frames pass
   wait-mc SPP              wait until the Monte Carlo mean has SPP samples per pixel
+  wait-refined [SECONDS]   wait until the full-resolution frame is on screen (default: at most 300 s)
+  wait-refining [SECONDS]  wait until a refinement is in progress (some bands drawn, not complete)
+  refine on|off            rest refinement to full resolution (on by default)
+  watch on|off             print each change of the state with its time (for latency figures)
   screenshot PATH [PATH2]  write what the screenshot key writes, to these paths (.png / .exr / .npy)
   save PATH                save the state as a TOML scene
   grab PATH [image]        the window's pixels as PNG (or only the image rectangle)
-  reload | print | quit
+  reload | print | quit    (print: the state as JSON, with the image on screen: size, scale, N, refined)
 """

@@ -31,12 +31,14 @@ class Blit:
         self._park_tex = ctx.texture((1, 1), 4)
         self._park = ctx.framebuffer(color_attachments=[self._park_tex])  # a framebuffer to leave bound
 
-    def draw(self, fbo, rect, left, right=None, split: float = 1.0, exposure: float = 0.0, curve: str = "aces"):
+    def draw(self, fbo, rect, left, right=None, split: float = 1.0, exposure: float = 0.0, curve: str = "aces",
+             scissor=None):
         """rect: (x, y, w, h) in fbo pixels (y from the bottom). left/right: RGBA32F textures
-        with rows bottom-up (as the renderer draws them); right shown for x > split * w."""
+        with rows bottom-up (as the renderer draws them); right shown for x > split * w.
+        scissor: only this part of the rect is drawn (the refinement's finished bands)."""
         x, y, w, h = (int(v) for v in rect)
         fbo.use()
-        self.ctx.scissor = None
+        self.ctx.scissor = scissor
         self.ctx.viewport = (x, y, w, h)
         left = left or self._black
         right = right or left
@@ -51,6 +53,7 @@ class Blit:
         p["u_exposure"].value = float(exposure)
         p["u_curve"].value = TONE_CURVES.index(curve)
         self.vao.render(vertices=3)
+        self.ctx.scissor = None
 
     def to_png8(self, img: np.ndarray, exposure: float = 0.0, curve: str = "aces") -> np.ndarray:
         """(H, W, 3) linear -> (H, W, 3) uint8 through the GPU blit (the twin of image.to_png8)."""

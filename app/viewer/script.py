@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import shlex
 import sys
+import time
 import tomllib
 from pathlib import Path
 
@@ -24,6 +25,8 @@ class Script:
         self.v = viewer
         self.wait_frames = 0
         self.wait_spp = 0
+        self.wait_refined = None  # deadline (perf_counter) of `wait-refined` / `wait-refining`
+        self.until_started = False  # `wait-refining`: until a refinement is in progress
         self.pending = []  # callables to run on later frames (key release, drag steps)
 
     def step(self):
@@ -40,13 +43,22 @@ class Script:
             if v.mc.spp < self.wait_spp:
                 return
             self.wait_spp = 0
-        while self.lines and not self.pending and not self.wait_frames and not self.wait_spp:
+        if self.wait_refined is not None:
+            if not v._needs_ltsd():
+                self.fail("wait-refined: the LTSD display is not on")
+            elif not (v._refine is not None and not v._refine.done and v._refine.bands > 0) if self.until_started else not v.refined:
+                if time.perf_counter() > self.wait_refined:
+                    self.fail("wait-refining: no refinement started in time" if self.until_started
+                              else "wait-refined: the full-resolution frame was not complete in time")
+                return
+            self.wait_refined = None
+        while self.lines and not self.pending and not self.wait_frames and not self.wait_spp and self.wait_refined is None:
             line = self.lines.pop(0)
             try:
                 self.run(shlex.split(line))
             except (UserError, ValueError, KeyError, IndexError, AttributeError) as exc:
                 self.fail(f"{line!r}: {exc}")
-        if not self.lines and not self.pending and not self.wait_frames and not self.wait_spp:
+        if not self.lines and not self.pending and not self.wait_frames and not self.wait_spp and self.wait_refined is None:
             v.script = None  # done: the window stays open for a person (or the test's Esc)
 
     def fail(self, msg):
@@ -110,6 +122,11 @@ class Script:
             self.wait_frames = int(args[0])
         elif cmd == "wait-mc":
             self.wait_spp = int(args[0])
+        elif cmd in ("wait-refined", "wait-refining"):
+            self.wait_refined = time.perf_counter() + (float(args[0]) if args else 300.0)
+            self.until_started = cmd == "wait-refining"
+        elif cmd in ("refine", "watch"):
+            setattr(v, "refine_on" if cmd == "refine" else "watch", args[0] in ("on", "1", "true"))
         elif cmd == "screenshot":
             v.screenshot(args)
         elif cmd == "save":
@@ -123,6 +140,9 @@ class Script:
             mc = v.mc.spp if v.mc else None
             info = {"frame": v.frame, "display": v.display, "scale": v.scale, "size": v.display_size(),
                     "mc_spp": mc, "renders": v.renders, "help": v.show_help, "panel": v.panel, "render_ms": round(v.render_ms, 2),
+                    "on_screen": v.on_screen(), "refined": v.refined,
+                    "refine": round(v._refine.fraction, 4) if v._refine else 0.0,
+                    "refine_ms": round(v._refine.ms, 1) if v._refine else 0.0,
                     "g": st.scene.g, "N": st.scene.N, "camera": [list(map(float, st.scene.camera.position)),
                                                                 list(map(float, st.scene.camera.look_at))],
                     "error": st.error, "mc_error": v.mc_error}

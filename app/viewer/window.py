@@ -1,11 +1,14 @@
 """`ltsd view [SCENE]`: an interactive window (glfw + Dear ImGui via imgui-bundle) over the same
 Renderer as the CLI.
 
-The scene is drawn by `Renderer.draw` (the LTSD pass) into the renderer's float target at
+The scene is drawn by `Renderer.draw_ltsd` (the LTSD pass) into the renderer's float target at
 `render scale` x the scene's resolution, copied to a display texture, and tone-mapped into the
 window by a small blit (glsl/viewer_blit.frag, whose tone curve is the GLSL twin of
 ltsd.image.to_png8). The scene is re-rendered only when something that changes the image
-changed; exposure and tone curve are display-only. The Monte Carlo mode accumulates batches of
+changed; exposure and tone curve are display-only. While the view changes, auto scale (on a
+software rasterizer) keeps that frame within `target_ms`, with N halved (never below 4) while the
+budget binds; once nothing has changed for `rest_s`, the full-resolution frame at the scene's N
+is drawn in bands within half the budget per frame (ltsd.viewer.refine), over the coarse one. The Monte Carlo mode accumulates batches of
 `ltsd.reference.mc.render_mc` while nothing changes. Screenshots render at the scene's full resolution
 through `Renderer.render` (or `render_mc` with the accumulated spp) and are written by
 `ltsd.image.save_image`, with the state as a TOML scene beside them — exactly what
@@ -56,6 +59,13 @@ class Viewer(ViewerInput, ViewerPanel):
         self.auto_airlight_scale = 1  # auto scale's air-light scale (render.airlight_scale is the floor)
         self.auto_scale = scale is None  # decided once the GL renderer is known
         self.target_ms = 250.0
+        self.refine_on = True  # rest refinement (issue 24)
+        self.rest_s = 0.25     # the view rests once nothing changed for this long
+        self.low_N = False     # N halved while the frame budget binds (auto scale only)
+        self.watch = False     # script `watch`: print each change of the state, timed
+        self._refine = None
+        self._changed_at = 0.0
+        self._watched_version = None
         self.display = display
         self.shadows = shadows  # "ratio": the progressive channel is the shadow ratio estimator (issue 9)
         self.split = 0.5
@@ -120,6 +130,7 @@ class Viewer(ViewerInput, ViewerPanel):
         if self.auto_scale:
             self.auto_scale = _software(self.ctx)
             self.scale = 0.2 if self.auto_scale else 1.0
+            self.low_N = self.auto_scale
         self.render_mc, self.mc_error = load_mc()
         self.mc = MCProgress(self.render_mc) if self.render_mc else None
         if self.mc is not None and self.shadows == "ratio":
@@ -154,6 +165,7 @@ class Viewer(ViewerInput, ViewerPanel):
         imgui.backends.opengl3_shutdown()
         imgui.backends.glfw_shutdown()
         imgui.destroy_context()
+        self._drop_refinement()
         for t in (self.ltsd_fbo, self.ltsd_tex, self.mc_tex):
             if t is not None:
                 t.release()
@@ -176,7 +188,7 @@ class Viewer(ViewerInput, ViewerPanel):
         try:
             last = time.perf_counter()
             while not glfw.window_should_close(self.window) and not self._should_close:
-                busy = (self._needs_render() or self._mc_active() or self.script is not None
+                busy = (self._needs_render() or self._mc_active() or self.script is not None or self._refine_wanted()
                         or self._pending_shot is not None or self._keys_held() or any(self._drag.values()))
                 if busy:
                     glfw.poll_events()
@@ -202,6 +214,11 @@ class Viewer(ViewerInput, ViewerPanel):
         imgui.backends.glfw_new_frame()
         imgui.new_frame()
         self._input(dt)
+        if self.watch and self.state.version != self._watched_version:
+            self._watched_version = self.state.version
+            r = self._refine
+            print(f"ltsd view: changed {time.time():.4f} frame {self.frame} refining "
+                  f"{r is not None and not r.done} {0.0 if r is None else r.fraction:.3f}", flush=True)
         if self.panel:
             self._panel()
         if self.show_help:
@@ -218,13 +235,19 @@ class Viewer(ViewerInput, ViewerPanel):
         ctx.viewport = (0, 0, fbw, fbh)
         ctx.clear(0.09, 0.09, 0.1, 1.0)
         rect = self.image_rect()
+        tone = dict(exposure=self.state.scene.exposure, curve=self.state.scene.tone)
+        refined = self._refine is not None and self._refine.done
         if self.display == "ltsd" or self.mc is None:
-            self.blit.draw(screen, rect, self.ltsd_tex, exposure=self.state.scene.exposure, curve=self.state.scene.tone)
+            self.blit.draw(screen, rect, self._refine.tex if refined else self.ltsd_tex, **tone)
+            rows = 0 if refined or self._refine is None else self._refine.final_rows
+            if rows:  # the finished bands (from the top) over the coarse frame
+                x, y, w, h = rect
+                top = round(h * rows / self._refine.size[1])
+                self.blit.draw(screen, rect, self._refine.tex, scissor=(x, y + h - top, w, top), **tone)
         elif self.display == "mc":
-            self.blit.draw(screen, rect, self.mc_tex, exposure=self.state.scene.exposure, curve=self.state.scene.tone)
+            self.blit.draw(screen, rect, self.mc_tex, **tone)
         else:
-            self.blit.draw(screen, rect, self.ltsd_tex, self.mc_tex, split=self.split,
-                           exposure=self.state.scene.exposure, curve=self.state.scene.tone)
+            self.blit.draw(screen, rect, self._refine.tex if refined else self.ltsd_tex, self.mc_tex, split=self.split, **tone)
         ctx.viewport = (0, 0, fbw, fbh)
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
         for path, only_image in self._grabs:
@@ -266,7 +289,62 @@ class Viewer(ViewerInput, ViewerPanel):
         raw = json.loads(json.dumps(self.state.scene.raw, default=float))
         r = raw.get("render", {})
         r.pop("exposure", None), r.pop("tone", None)  # display-only: no re-render
-        return json.dumps(raw, sort_keys=True), self.display_size(), self.airlight_scale()
+        return json.dumps(raw, sort_keys=True), self.display_size(), self.airlight_scale(), self.coarse_N()
+
+    def coarse_N(self) -> int:
+        """N of the frame drawn while the view changes: the scene's, halved (never below 4)
+        while auto scale's budget binds; the rested frame has the scene's N."""
+        N = self.state.scene.N
+        return max(4, N // 2) if self.auto_scale and self.low_N and N > 4 else N
+
+    # ------------------------------------------------------------------ rest refinement
+    def _coarse_is_full(self) -> bool:
+        s = self.state.scene
+        return (self.display_size() == (s.width, s.height) and self.airlight_scale() == s.airlight_scale
+                and self.coarse_N() == s.N)
+
+    def _refine_wanted(self) -> bool:
+        """Whether a full-resolution frame is still to be drawn (or to be started once at rest)."""
+        return (self.refine_on and self._needs_ltsd() and not self._coarse_is_full()
+                and not (self._refine is not None and self._refine.done))
+
+    @property
+    def refined(self) -> bool:
+        """The full-resolution frame at the scene's N is on screen (or the LTSD frame is it)."""
+        if not self._needs_ltsd():
+            return False
+        return self._coarse_is_full() or (self._refine is not None and self._refine.done)
+
+    def on_screen(self) -> dict:
+        """The LTSD image on screen: its size, scale, N and air-light scale."""
+        s = self.state.scene
+        if self.refined and self._refine is not None:
+            return {"size": [s.width, s.height], "scale": 1.0, "N": s.N, "airlight_scale": s.airlight_scale}
+        return {"size": list(self.display_size()), "scale": self.scale, "N": self.coarse_N(),
+                "airlight_scale": self.airlight_scale()}
+
+    def _moving(self) -> bool:
+        return any(self._drag.values()) or self._keys_held()
+
+    def _drop_refinement(self):
+        if self._refine is not None:
+            self._refine.release()
+            self._refine = None
+
+    def _refine_step(self):
+        """Start the full-resolution frame once the view has rested, and draw its next bands."""
+        if not self.refine_on:
+            self._drop_refinement()
+        if not self._refine_wanted():
+            return
+        if self._refine is None:
+            if self._moving() or time.perf_counter() - self._changed_at < self.rest_s:
+                return
+            from ltsd.viewer.refine import Refinement
+
+            self._refine = Refinement(self.renderer, self.state.scene, self._render_key()[0])
+        self._refine.advance(0.5 * self.target_ms)
+        self.ctx.screen.use()
 
     def airlight_scale(self) -> int:
         """The air-light's scale: the scene's render.airlight_scale, raised by auto scale."""
@@ -284,7 +362,8 @@ class Viewer(ViewerInput, ViewerPanel):
     def _update_images(self):
         key = self._render_key()
         dw, dh = key[1]
-        scene = dataclasses.replace(self.state.scene, width=dw, height=dh, airlight_scale=self.airlight_scale())
+        scene = dataclasses.replace(self.state.scene, width=dw, height=dh, airlight_scale=self.airlight_scale(),
+                                    N=self.coarse_N())
         if key != self._rendered_key and self._needs_ltsd():  # (MC-only display: LTSD waits)
             self._rendered_key = key
             r = self.renderer
@@ -301,7 +380,10 @@ class Viewer(ViewerInput, ViewerPanel):
             self.render_ms = 1000 * (time.perf_counter() - t)
             self.renders += 1
             self.ctx.screen.use()
+            self._changed_at = time.perf_counter()
+            self._drop_refinement()
             self._auto_scale()
+        self._refine_step()
         if self.mc is None or self.display == "ltsd":
             return
         if key != self._mc_key:
@@ -332,6 +414,11 @@ class Viewer(ViewerInput, ViewerPanel):
             self.scale = float(np.clip(self.scale * math.sqrt(t / max(ms, 1e-3)), 0.05, 1.0))
         elif ms < 0.4 * t and self.auto_airlight_scale > 1:
             self.auto_airlight_scale //= 2
+        N = self.state.scene.N
+        if self.scale < 1.0 or self.auto_airlight_scale > 1:
+            self.low_N = True  # the budget binds: the moving frame takes half of N
+        elif self.low_N and ms * N / self.coarse_N() < 0.4 * t:
+            self.low_N = False  # the scene's N fits the budget at full scale
 
     # ================================================================== screenshots / saving
     def next_shot_paths(self) -> list[Path]:

@@ -1,0 +1,69 @@
+"""Rest refinement (issue 24): once the view rests, the full-resolution frame is drawn a band of
+rows at a time, as many bands per viewer frame as fit a time budget, so that the window keeps
+answering input while it refines.
+
+The bands come from `Renderer.ltsd_bands`, the generator that `Renderer.draw_ltsd` (and so
+`ltsd render`) runs to the end in one go: the finished image is the CLI's, bit for bit. Each
+pass starts with a one-row band; its time sets how many rows the next bands of that pass get.
+No window is needed: tests/test_viewer.py runs it headless.
+"""
+
+from __future__ import annotations
+
+import time
+
+from ltsd.gpu.renderer import BandProgress, Renderer
+from ltsd.scene import Scene
+
+
+class Refinement:
+    """The full-resolution LTSD frame of `scene` in a float texture of its own (`tex`, rows
+    bottom-up as the renderer draws them), drawn by `advance` within a budget per call."""
+
+    def __init__(self, renderer: Renderer, scene: Scene, key):
+        self.key, self.renderer = key, renderer
+        ctx = renderer.ctx
+        renderer.check_size(scene, scene.width, scene.height)
+        self.size = (scene.width, scene.height)
+        self.tex = ctx.texture(self.size, 4, dtype="f4")
+        self.fbo = ctx.framebuffer(color_attachments=[self.tex])
+        self._bands = renderer.ltsd_bands(scene, self.fbo, purpose="refine ", first_rows=1)
+        self.progress: BandProgress | None = None
+        self.done = False
+        self.ms = 0.0        # drawing time so far (the full frame's time once done)
+        self.bands = 0
+        self._ms_per_row = None
+
+    @property
+    def fraction(self) -> float:
+        return 1.0 if self.done else (self.progress.fraction if self.progress else 0.0)
+
+    @property
+    def final_rows(self) -> int:
+        """Rows of the finished image done, from the top."""
+        return self.size[1] if self.done else (self.progress.final_rows if self.progress else 0)
+
+    def advance(self, budget_ms: float) -> None:
+        """Draw bands until `budget_ms` is spent (at least one band per call, so it always
+        progresses); the next band is sized from the last one's time per row."""
+        ctx = self.renderer.ctx
+        t0 = time.perf_counter()
+        first = True
+        while not self.done:
+            left = budget_ms - 1000.0 * (time.perf_counter() - t0)
+            if not first and left < (self._ms_per_row or 0.0) + 1e-3:
+                break
+            rows = max(1, int(left / self._ms_per_row)) if self._ms_per_row else 1
+            t = time.perf_counter()
+            p = next(self._bands) if self.progress is None else self._bands.send(rows)
+            ctx.finish()  # the band's real time (the GPU runs asynchronously otherwise)
+            ms = 1000.0 * (time.perf_counter() - t)
+            same_pass = self.progress is not None and p.index == self.progress.index
+            self._ms_per_row = ms / max(1, p.rows - (self.progress.rows if same_pass else 0))
+            self.progress, self.ms, self.bands, first = p, self.ms + ms, self.bands + 1, False
+            self.done = p.index == p.passes - 1 and p.rows == p.height
+
+    def release(self) -> None:
+        self._bands.close()
+        self.fbo.release()
+        self.tex.release()
