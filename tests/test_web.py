@@ -9,6 +9,8 @@ the CLI's image at that g). Both tone-map through glsl/tonemap.glsl / its numpy 
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 from PIL import Image
@@ -115,3 +117,64 @@ def test_without_webgl_the_page_says_so(site, browser):
     assert page.title() == "ltsd:error"
     assert "WebGL2 is not available" in page.locator("#error").inner_text()
     b.close()
+
+
+@pytest.mark.slow
+def test_after_a_drag_the_page_refines_to_the_cli_render(site, browser, tmp_path):
+    """Issue 24: while a drag is held the page shows the coarse frame (quarter size, half of N in
+    software WebGL); after it, the full frame is drawn in tiles and must be `ltsd render` of the
+    dragged camera (the embed tolerance above)."""
+    page, log = open_page(browser, f"{site}/default/index.html?embed=1&width={W}&height={H}", W, H)
+    assert page.evaluate("ltsdStatus()")["refined"]
+    page.mouse.move(80, 45)
+    page.mouse.down()
+    page.mouse.move(110, 35, steps=4)
+    page.wait_for_function(f"ltsdStatus().on_screen.size[0] < {W}", timeout=60_000)
+    moving = page.evaluate("ltsdStatus()")
+    page.mouse.up()
+    page.wait_for_function("ltsdStatus().refined", timeout=240_000)
+    rested = page.evaluate("ltsdStatus()")
+    cam = page.evaluate("ltsdCamera()")
+    img = screenshot(page, clip={"x": 0, "y": 0, "width": W, "height": H})
+    page.close()
+    assert moving["on_screen"] == {"size": [int(W / 4 + 0.5), int(H / 4 + 0.5)], "N": 16} and not moving["refined"]
+    assert rested["on_screen"] == {"size": [W, H], "N": 32} and rested["tiles"] >= 1
+    pos, at = (",".join(repr(float(x)) for x in cam[k]) for k in ("position", "look_at"))
+    ref = cli_png("default", tmp_path, "--set", f"camera.position=[{pos}]", "--set", f"camera.look_at=[{at}]")
+    d = np.abs(img.astype(int) - ref.astype(int))
+    print(f"\nafter a drag: browser vs ltsd render, mean |diff| {d.mean():.3f}/255, 99th pct {np.percentile(d, 99):.1f}/255; "
+          f"full frame {rested['full_ms']:.0f} ms in {rested['tiles']} tiles")
+    assert not webgl_errors(log), log
+    assert d.mean() <= 2.0 and np.percentile(d, 99) <= 10.0
+
+
+@pytest.mark.slow
+def test_the_page_answers_a_g_change_while_it_refines(site, browser):
+    """Issue 24: during the full frame's tiles, moving the g slider must cancel the refinement and
+    show a coarse frame at the new g. The time from the input to that frame is printed (a figure,
+    not an assertion: SwiftShader on a shared machine)."""
+    w, h = 320, 180
+    page, log = open_page(browser, f"{site}/default/index.html?width={w}&height={h}&N=16", 960, 400)
+    box = page.locator("#view").bounding_box()
+    page.mouse.move(box["x"] + 100, box["y"] + 80)
+    page.mouse.down()
+    page.mouse.move(box["x"] + 140, box["y"] + 70, steps=4)
+    page.mouse.up()
+    page.wait_for_function("ltsdStatus().refining && ltsdStatus().fraction > 0.1", timeout=240_000)
+    before = page.evaluate("ltsdStatus()")
+    t = time.perf_counter()
+    page.locator("#method input[type=range]").nth(1).fill("0.3")  # the g slider: input + change events
+    handled_ms = 1000 * (time.perf_counter() - t)  # the page's main thread took the events
+    page.wait_for_function("ltsdStatus().answer_ms !== null", timeout=240_000)
+    after = page.evaluate("ltsdStatus()")
+    page.wait_for_function("ltsdStatus().refined", timeout=240_000)
+    rested = page.evaluate("ltsdStatus()")
+    page.close()
+    assert not webgl_errors(log), log
+    assert before["g"] == 0.5 and after["g"] == 0.3 and not before["refined"]
+    assert after["frames"] > before["frames"] and after["fraction"] < before["fraction"] or not after["refining"]
+    assert rested["refined"] and rested["g"] == 0.3
+    print(f"\ng change during refinement ({100 * before['fraction']:.0f}% done): input handled in {handled_ms:.0f} ms "
+          f"(Playwright's fill, round trip); coarse frame at the new g "
+          f"after {after['answer_ms']:.0f} ms (tile budget {after['budget_ms']} ms); full frame {rested['full_ms']:.0f} ms "
+          f"in {rested['tiles']} tiles")

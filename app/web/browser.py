@@ -79,7 +79,8 @@ def screenshot(page, clip=None) -> np.ndarray:
 
 
 def frame_ms(page, frames: int = 3) -> float:
-    """Median wall time of `frames` full frames (the page's own measurement, to completion)."""
+    """Median time of `frames` full frames, the page's own measurement: the sum of the full
+    frame's tiles (GPU timer query where the browser has one, else wall time to completion)."""
     times = []
     for _ in range(frames):
         page.evaluate("""() => new Promise((done) => { const before = document.title;

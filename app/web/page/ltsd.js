@@ -7,8 +7,9 @@
 // One fullscreen pass renders linear radiance into an RGBA32F target; viewer_blit.frag tone-maps
 // it (glsl/tonemap.glsl, as the PNG writer) onto the canvas.
 // Test hooks: ?embed=1&width=W&height=H draws only the canvas, W x H, at the top-left corner with
-// the scene's camera; &N= &g= override; after the first complete frame document.title is
-// "ltsd:ready".
+// the scene's camera; &N= &g= override; after the first complete full-resolution frame
+// document.title is "ltsd:ready"; window.ltsdStatus() (on-screen size and N, refining, refined,
+// the answer time of the last change), ltsdCamera(), ltsdRedraw(), ltsdPending().
 
 const q = new URLSearchParams(location.search);
 const EMBED = q.get("embed") === "1";
@@ -197,115 +198,23 @@ async function main() {
     return programs.get(key);
   }
 
-  let target = null;
-  function renderTarget(w, h) {
-    if (target && target.w === w && target.h === h) return target;
-    const tex = floatTexture(gl, w, h, 4, null);
-    if (floatLinear) {
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
-      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
-    }
-    const fbo = gl.createFramebuffer();
-    gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
-    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
-    if (gl.checkFramebufferStatus(gl.FRAMEBUFFER) !== gl.FRAMEBUFFER_COMPLETE) fail("cannot render to an RGBA32F target");
-    target = { w, h, tex, fbo };
-    return target;
-  }
-
-  function cameraUniforms(w, h) {
-    const c = st.cam;
-    const f = norm(sub(c.look_at, c.position)), r = norm(cross(f, c.up)), u = cross(r, f);
-    return { u_cam_pos: c.position, u_cam_right: r, u_cam_up: u, u_cam_fwd: f,
-             u_tan_half_fov: Math.tan(c.fov * Math.PI / 360), u_resolution: [w, h] };
-  }
-
-  let dirty = true, reduced = false, readySent = false;
-  const redraw = () => { dirty = true; };
-  function frame() {
-    const s = reduced ? 0.25 : 1.0;
-    const w = Math.max(1, Math.round(W * s)), h = Math.max(1, Math.round(H * s));
-    st.lights.forEach((l, i) => packLight(block, S.layout, S, i, l));
-    packMedium(block, S.layout, st);
-    gl.bindBuffer(gl.UNIFORM_BUFFER, ubo);
-    gl.bufferSubData(gl.UNIFORM_BUFFER, 0, block);
-    const p = ltsdProgram();
-    const tgt = renderTarget(w, h);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, tgt.fbo);
-    gl.viewport(0, 0, w, h);
-    gl.useProgram(p);
-    for (const [name, t] of Object.entries(textures)) {
-      gl.activeTexture(gl.TEXTURE0 + t.unit);
-      gl.bindTexture(gl.TEXTURE_2D, t.tex);
-      setUniform(gl, p, name, { int: t.unit });
-    }
-    const uni = { ...S.uniforms, ...cameraUniforms(w, h), u_g: st.g, u_pixel_scale: 1.0 };
-    for (const [k, v] of Object.entries(uni)) setUniform(gl, p, k, v);
-    setUniform(gl, p, "u_N", { int: st.N });
-    setUniform(gl, p, "u_mode", { int: 0 });
-    gl.bindVertexArray(vao);
-    const t0 = performance.now();
-    let query = null;
-    if (timer) { query = gl.createQuery(); gl.beginQuery(timer.TIME_ELAPSED_EXT, query); }
-    gl.drawArrays(gl.TRIANGLES, 0, 3);
-    if (query) gl.endQuery(timer.TIME_ELAPSED_EXT);
-    // display: tone map onto the canvas
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    gl.viewport(0, 0, W, H);
-    gl.useProgram(blit);
-    gl.activeTexture(gl.TEXTURE0 + unit);
-    gl.bindTexture(gl.TEXTURE_2D, tgt.tex);
-    setUniform(gl, blit, "u_left", { int: unit });
-    setUniform(gl, blit, "u_right", { int: unit });
-    setUniform(gl, blit, "u_rect", [0, 0, W, H]);
-    setUniform(gl, blit, "u_split", 1.0);
-    setUniform(gl, blit, "u_exposure", st.exposure);
-    setUniform(gl, blit, "u_curve", { int: st.tone });
-    gl.drawArrays(gl.TRIANGLES, 0, 3);
-    const err = gl.getError();
-    if (err !== gl.NO_ERROR) console.error(`ltsd: WebGL error 0x${err.toString(16)}`);
-    // completion by a fence (no read-back stall): the frame's wall time, then the GPU timer's
-    const fence = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
-    gl.flush();
-    const full = !reduced;
-    pending = true;
-    const show = (ms, how) => {
-      const el = $("frame");
-      if (el) el.textContent = `frame: ${ms.toFixed(1)} ms (${how}), ${w}x${h}, N = ${st.N}`;
-    };
-    const poll = () => {
-      const s = gl.clientWaitSync(fence, 0, 0);
-      if (s === gl.TIMEOUT_EXPIRED) return requestAnimationFrame(poll);
-      gl.deleteSync(fence);
-      const wallMs = performance.now() - t0;
-      window.ltsdLastFrameMs = wallMs;
-      show(wallMs, "wall, to completion");
-      if (query) {
-        if (gl.getQueryParameter(query, gl.QUERY_RESULT_AVAILABLE) && !gl.getParameter(timer.GPU_DISJOINT_EXT))
-          show(gl.getQueryParameter(query, gl.QUERY_RESULT) / 1e6, "GPU timer query");
-        gl.deleteQuery(query);
-      }
-      pending = false;
-      if (full && !readySent) { readySent = true; document.title = "ltsd:ready"; }
-    };
-    poll();
-  }
-  let pending = false;
+  const gpu = { gl, S, st, W, H, ubo, block, vao, blit, textures, unit, floatLinear, timer, ltsdProgram };
+  const view = frames(gpu, software);
+  const redraw = view.changed;
   window.ltsdRedraw = redraw;            // test and benchmark hooks (ltsd.web.browser)
-  window.ltsdPending = () => pending || dirty;
-  function loop() {
-    if (dirty && !pending) { dirty = false; frame(); }
-    requestAnimationFrame(loop);
-  }
+  window.ltsdPending = view.pending;
+  window.ltsdStatus = view.status;
+  window.ltsdCamera = () => ({ position: [...st.cam.position], look_at: [...st.cam.look_at] });
+  const moving = (on) => { view.moving(on); };
 
   // ---------------------------------------------------------------- mouse: orbit, pan, dolly
   let drag = null;
   canvas.addEventListener("contextmenu", (e) => e.preventDefault());
   canvas.addEventListener("mousedown", (e) => {
     drag = { x: e.clientX, y: e.clientY, pan: e.button !== 0 || e.shiftKey };
-    reduced = true;
+    moving(true);
   });
-  window.addEventListener("mouseup", () => { if (drag) { drag = null; reduced = false; redraw(); } });
+  window.addEventListener("mouseup", () => { if (drag) { drag = null; moving(false); } });
   window.addEventListener("mousemove", (e) => {
     if (!drag) return;
     const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
@@ -332,14 +241,207 @@ async function main() {
     e.preventDefault();
     const c = st.cam, off = sub(c.position, c.look_at);
     c.position = add(c.look_at, scale(off, Math.exp(e.deltaY * 0.001)));
-    reduced = true; redraw();
+    moving(true); redraw();
     clearTimeout(canvas._wheel);
-    canvas._wheel = setTimeout(() => { reduced = false; redraw(); }, 200);
+    canvas._wheel = setTimeout(() => moving(false), 200);
   }, { passive: false });
 
   // ---------------------------------------------------------------- panel
-  if (!EMBED) buildPanel(S, st, redraw, () => { reduced = true; redraw(); }, () => { reduced = false; redraw(); });
-  loop();
+  if (!EMBED) buildPanel(S, st, redraw, () => { moving(true); redraw(); }, () => { moving(false); redraw(); });
+  requestAnimationFrame(view.tick);
+}
+
+// ------------------------------------------------------------------ frames (issue 24)
+// Every change draws a coarse frame (quarter resolution; in software WebGL also half of N, never
+// below 4), shown at once. Once nothing has changed for REST_MS and no drag is held, the full
+// frame is drawn in tiles into a target of its own: one tile in flight at a time, each sized
+// from the last one's time per pixel to take about BUDGET_MS, so that the page answers input
+// between them; finished tiles are shown over the coarse frame. Tiles are strips of whole
+// columns, left to right: SwiftShader shares a draw's rows among its threads, so a band of a
+// few rows ran on one core (measured: 160x90 in 1-2 row bands took 2.1x the one-draw GPU time;
+// the viewer's llvmpipe bins 64x64 tiles and takes bands of rows). The frame time shown
+// is the full frame's: the sum of its tiles' times (GPU timer query when the browser has one,
+// else wall time to a fence).
+const MOVE_SCALE = 0.25, REST_MS = 150, BUDGET_MS = 100, MIN_COLS = 8;
+
+function renderTarget(gl, old, w, h, floatLinear) {
+  if (old && old.w === w && old.h === h) return old;
+  const tex = floatTexture(gl, w, h, 4, null);
+  if (floatLinear) {
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+  }
+  const fbo = gl.createFramebuffer();
+  gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+  gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+  if (gl.checkFramebufferStatus(gl.FRAMEBUFFER) !== gl.FRAMEBUFFER_COMPLETE) fail("cannot render to an RGBA32F target");
+  if (old) { gl.deleteFramebuffer(old.fbo); gl.deleteTexture(old.tex); }
+  return { w, h, tex, fbo };
+}
+
+function cameraUniforms(c, w, h) {
+  const f = norm(sub(c.look_at, c.position)), r = norm(cross(f, c.up)), u = cross(r, f);
+  return { u_cam_pos: c.position, u_cam_right: r, u_cam_up: u, u_cam_fwd: f,
+           u_tan_half_fov: Math.tan(c.fov * Math.PI / 360), u_resolution: [w, h] };
+}
+
+// The LTSD pass of the page's state at w x h and N into `tgt`, only inside `rect` (x, y, w, h; GL rows).
+function drawPass(g, tgt, N, rect) {
+  const { gl, S, st } = g;
+  st.lights.forEach((l, i) => packLight(g.block, S.layout, S, i, l));
+  packMedium(g.block, S.layout, st);
+  gl.bindBuffer(gl.UNIFORM_BUFFER, g.ubo);
+  gl.bufferSubData(gl.UNIFORM_BUFFER, 0, g.block);
+  const p = g.ltsdProgram();
+  gl.bindFramebuffer(gl.FRAMEBUFFER, tgt.fbo);
+  gl.viewport(0, 0, tgt.w, tgt.h);
+  gl.enable(gl.SCISSOR_TEST);
+  gl.scissor(...rect);
+  gl.useProgram(p);
+  for (const [name, t] of Object.entries(g.textures)) {
+    gl.activeTexture(gl.TEXTURE0 + t.unit);
+    gl.bindTexture(gl.TEXTURE_2D, t.tex);
+    setUniform(gl, p, name, { int: t.unit });
+  }
+  const uni = { ...S.uniforms, ...cameraUniforms(st.cam, tgt.w, tgt.h), u_g: st.g, u_pixel_scale: 1.0 };
+  for (const [k, v] of Object.entries(uni)) setUniform(gl, p, k, v);
+  setUniform(gl, p, "u_N", { int: N });
+  setUniform(gl, p, "u_mode", { int: 0 });
+  gl.bindVertexArray(g.vao);
+  gl.drawArrays(gl.TRIANGLES, 0, 3);
+  gl.disable(gl.SCISSOR_TEST);
+}
+
+// Tone-map `tgt` onto the canvas, only inside `rect` (canvas pixels, GL rows) when given.
+function show(g, tgt, rect) {
+  const { gl, st, W, H, blit } = g;
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  gl.viewport(0, 0, W, H);
+  if (rect) { gl.enable(gl.SCISSOR_TEST); gl.scissor(...rect); }
+  gl.useProgram(blit);
+  gl.activeTexture(gl.TEXTURE0 + g.unit);
+  gl.bindTexture(gl.TEXTURE_2D, tgt.tex);
+  setUniform(gl, blit, "u_left", { int: g.unit });
+  setUniform(gl, blit, "u_right", { int: g.unit });
+  setUniform(gl, blit, "u_rect", [0, 0, W, H]);
+  setUniform(gl, blit, "u_split", 1.0);
+  setUniform(gl, blit, "u_exposure", st.exposure);
+  setUniform(gl, blit, "u_curve", { int: st.tone });
+  gl.drawArrays(gl.TRIANGLES, 0, 3);
+  gl.disable(gl.SCISSOR_TEST);
+}
+
+function frames(g, software) {
+  const { gl, st, W, H, timer } = g;
+  let coarse = null, full = null;
+  let dirty = true, held = false, changeAt = performance.now(), restAt = changeAt;
+  let inflight = null;  // { kind: "coarse" | "tile", fence, t0, query, tile }
+  let job = null;       // the full frame: { cols, msPerPx, px, ms, gpuMs, tiles, done }
+  let readySent = false;
+  const status = { frames: 0, refining: false, refined: false, fraction: 0, answer_ms: null, full_ms: null,
+                   tiles: 0, on_screen: { size: [0, 0], N: st.N } };
+  const moveN = () => (software && st.N > 4 ? Math.max(4, Math.floor(st.N / 2)) : st.N);
+
+  function submit(kind, tgt, N, rect, tile) {
+    const t0 = performance.now();
+    let query = null;
+    if (timer) { query = gl.createQuery(); gl.beginQuery(timer.TIME_ELAPSED_EXT, query); }
+    drawPass(g, tgt, N, rect);
+    if (query) gl.endQuery(timer.TIME_ELAPSED_EXT);
+    const fence = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
+    gl.flush();
+    inflight = { kind, fence, t0, query, tile };
+  }
+
+  function nextTile() {  // the next strip of whole columns (at least MIN_COLS: SIMD lanes), sized to the budget
+    const px = job.msPerPx ? Math.min(8 * job.px, BUDGET_MS / job.msPerPx) : 0;
+    return { x: job.cols, y: 0, w: Math.min(W - job.cols, Math.max(MIN_COLS, Math.floor(px / H))), h: H };
+  }
+
+  function display() {
+    if (coarse) show(g, coarse);
+    if (job && job.cols) show(g, full, [0, 0, job.cols, H]);
+    const err = gl.getError();
+    if (err !== gl.NO_ERROR) console.error(`ltsd: WebGL error 0x${err.toString(16)}`);
+    const el = document.getElementById("frame");
+    if (!el) return;
+    const o = status.on_screen;
+    const on = `on screen: ${o.size[0]}x${o.size[1]}, N = ${o.N}`;
+    if (status.refined) el.textContent = `frame: ${status.full_ms.toFixed(1)} ms (${status.full_how}), ${on}`;
+    else el.textContent = `${on}; ${job ? `refining ${(100 * status.fraction).toFixed(0)}%` : "moving"}`;
+  }
+
+  function finished(now) {  // the draw in flight has completed
+    const f = inflight;
+    inflight = null;
+    gl.deleteSync(f.fence);
+    const wallMs = now - f.t0;
+    let gpuMs = null;
+    if (f.query) {
+      if (gl.getQueryParameter(f.query, gl.QUERY_RESULT_AVAILABLE) && !gl.getParameter(timer.GPU_DISJOINT_EXT))
+        gpuMs = gl.getQueryParameter(f.query, gl.QUERY_RESULT) / 1e6;
+      gl.deleteQuery(f.query);
+    }
+    if (f.kind === "coarse") {
+      status.frames += 1;
+      if (status.answer_ms === null) status.answer_ms = now - changeAt;
+      status.on_screen = { size: [coarse.w, coarse.h], N: moveN() };
+      return;
+    }
+    if (!job) return;  // cancelled while in flight
+    const t = f.tile, px = t.w * t.h;
+    job.msPerPx = wallMs / px; job.px = px; job.ms += wallMs; job.tiles += 1;
+    job.gpuMs = gpuMs === null || job.gpuMs === null ? null : job.gpuMs + gpuMs;
+    job.cols += t.w;
+    status.fraction = job.cols / W;
+    status.tiles = job.tiles;
+    if (job.cols === W) {
+      job.done = true;
+      status.refining = false; status.refined = true;
+      status.full_ms = job.gpuMs !== null ? job.gpuMs : job.ms;
+      status.full_how = `${job.tiles} tiles, ${job.gpuMs !== null ? "GPU timer query" : "wall, to completion"}`;
+      status.on_screen = { size: [W, H], N: st.N };
+      window.ltsdLastFrameMs = status.full_ms;
+      if (!readySent) { readySent = true; document.title = "ltsd:ready"; }
+    }
+  }
+
+  function tick() {
+    const now = performance.now();
+    if (inflight && gl.clientWaitSync(inflight.fence, 0, 0) !== gl.TIMEOUT_EXPIRED) {
+      finished(now);
+      display();
+    }
+    if (!inflight) {
+      if (dirty) {  // a change: cancel the full frame, draw the coarse one
+        dirty = false;
+        job = null; status.refining = status.refined = false; status.fraction = 0;
+        restAt = now;
+        coarse = renderTarget(gl, coarse, Math.max(1, Math.round(W * MOVE_SCALE)), Math.max(1, Math.round(H * MOVE_SCALE)), g.floatLinear);
+        submit("coarse", coarse, moveN(), [0, 0, coarse.w, coarse.h]);
+      } else if (!held && !status.refined && now - restAt >= REST_MS) {
+        if (!job) {
+          full = renderTarget(gl, full, W, H, g.floatLinear);
+          job = { cols: 0, msPerPx: 0, px: 1, ms: 0, gpuMs: 0, tiles: 0, done: false };
+          status.refining = true;
+        }
+        const t = nextTile();
+        submit("tile", full, st.N, [t.x, t.y, t.w, t.h], t);
+      }
+    }
+    requestAnimationFrame(tick);
+  }
+
+  return {
+    tick,
+    changed: () => {
+      if (!dirty && status.answer_ms !== null) { changeAt = performance.now(); status.answer_ms = null; }
+      dirty = true;
+    },
+    moving: (on) => { held = on; restAt = performance.now(); },
+    pending: () => dirty || !!inflight || !status.refined,
+    status: () => ({ ...status, on_screen: { ...status.on_screen }, g: st.g, N: st.N, budget_ms: BUDGET_MS }),
+  };
 }
 
 function slider(parent, label, value, min, max, step, onInput, fmt = (v) => v.toFixed(3)) {
