@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 from ltsd.gpu.renderer import default_renderer
-from ltsd.scene import shipped_scenes
-from ltsd.studies.ground_truth import errors_at
+from ltsd.scene import load_scene, shipped_scenes
+from ltsd.studies.ground_truth import errors_at, smallest_N
 
 ROOT = Path(__file__).resolve().parent.parent
 REFS = ROOT / "docs" / "accuracy_refs" / "deterministic"
@@ -55,3 +55,10 @@ def test_recorded_figures_reproduce(renderer, name):
         for key in ("air", "total"):
             tol = 0.05 * rec[key] + 1e-4
             assert abs(got[key] - rec[key]) <= tol, f"{name} N={N} {key}: {got[key]:.5f} vs recorded {rec[key]:.5f}; {HOW}"
+
+
+@pytest.mark.parametrize("name", shipped_scenes())
+def test_scene_files_set_the_smallest_N_within_1_percent(name):
+    """Issue 24: each shipped scene's render.N is the smallest recorded N whose whole image and
+    air-light are within 1% of the reference (the figures the pins above re-measure)."""
+    assert load_scene(name).N == smallest_N(DOC["scenes"][name]["after"]["N"])

@@ -193,7 +193,7 @@ def test_reload_rereads_the_file_and_drops_edits(tmp_path):
     f.write_text(f.read_text().replace("g = 0.9", "g = 0.45"))
     v = st.version
     st.reload()
-    assert st.scene.g == 0.45 and st.scene.N == 32 and st.version > v
+    assert st.scene.g == 0.45 and st.scene.N == ltsd.load_scene("halo").N != 5 and st.version > v
     assert st.raw == st.file_raw and st.scene.camera.position.tolist() == [0.0, 1.2, 5.0]
 
 
@@ -496,7 +496,7 @@ def test_viewer_renders_only_when_the_image_changes_and_toggles_help(xdisplay, t
     assert g_changed["renders"] == 2 and g_changed["g"] == 0.3
     assert help_on["help"] and not help_off["help"] and not idle["help"]
     assert keys["panel"] is False and keys["scale"] == pytest.approx(0.625) and keys["renders"] == 3
-    assert (reloaded["N"], reloaded["g"]) == (32, 0.9) and reloaded["renders"] == 5  # N=5 drawn, then F5: the file's values
+    assert (reloaded["N"], reloaded["g"]) == (ltsd.load_scene("halo").N, 0.9) and reloaded["renders"] == 5  # N=5 drawn, then F5: the file's values
     assert (tmp_path / "halo-001.png").is_file() and (tmp_path / "halo-001.toml").is_file()  # the P key
     lin = next(p for p in tmp_path.glob("halo-001.*") if p.suffix in (".exr", ".npy"))
     assert lin.stat().st_size > 0

@@ -137,8 +137,9 @@ def test_after_a_drag_the_page_refines_to_the_cli_render(site, browser, tmp_path
     cam = page.evaluate("ltsdCamera()")
     img = screenshot(page, clip={"x": 0, "y": 0, "width": W, "height": H})
     page.close()
-    assert moving["on_screen"] == {"size": [int(W / 4 + 0.5), int(H / 4 + 0.5)], "N": 16} and not moving["refined"]
-    assert rested["on_screen"] == {"size": [W, H], "N": 32} and rested["tiles"] >= 1
+    N = load_scene("default").N
+    assert moving["on_screen"] == {"size": [int(W / 4 + 0.5), int(H / 4 + 0.5)], "N": max(4, N // 2)} and not moving["refined"]
+    assert rested["on_screen"] == {"size": [W, H], "N": N} and rested["tiles"] >= 1
     pos, at = (",".join(repr(float(x)) for x in cam[k]) for k in ("position", "look_at"))
     ref = cli_png("default", tmp_path, "--set", f"camera.position=[{pos}]", "--set", f"camera.look_at=[{at}]")
     d = np.abs(img.astype(int) - ref.astype(int))

@@ -238,6 +238,15 @@ def measure(renderer, name: str, ref_dir, Ns=NS, **switches) -> dict:
 BEFORE = {"nodes": "equiangular"}  # the node rule the table compares the default with
 
 
+def smallest_N(by_N: dict, bound: float = 0.01) -> int | None:
+    """The smallest N of `by_N` ({N: {'air', 'total'}}, as docs/accuracy.json records them) whose
+    whole image and air-light alone are both within `bound` (rel. RMSE): a shipped scene's
+    render.N (issue 24). The air-light counts on its own because on scenes whose surfaces are
+    bright a whole-image figure within 1% hides a 3-7% air-light error at N = 4."""
+    ok = [int(n) for n, f in by_N.items() if max(f["air"], f["total"]) <= bound]
+    return min(ok, default=None)
+
+
 def errors_at(renderer, name: str, ref_dir, Ns, **switches) -> dict:
     """{N: {'air', 'total'}}: LTSD's rel. RMSE at each N with the given switches."""
     from ltsd.reference.deterministic import load_reference

@@ -55,11 +55,11 @@ class ViewerPanel:
         imgui.text_disabled("F1 or ? : keys and mouse")
         dw, dh = self.display_size()
         imgui.text(f"LTSD render {self.render_ms:7.1f} ms   loop {self.ui_ms:6.1f} ms")
-        imgui.text(f"moving: {dw}x{dh} = {self.scale:.2f} x {s.width}x{s.height}, N {self.coarse_N()}, air-light 1/{self.airlight_scale()}")
+        imgui.text(f"moving: {dw}x{dh} ({self.scale:.2f} x), N {self.coarse_N()}, air-light 1/{self.airlight_scale()}")
         sc = self.on_screen()
         r = self._refine
         if self.refined:
-            imgui.text(f"on screen: {sc['size'][0]}x{sc['size'][1]}, N {sc['N']} (full resolution"
+            imgui.text(f"on screen: {sc['size'][0]}x{sc['size'][1]}, N {sc['N']} (full"
                        + (f", {r.ms:.0f} ms)" if r is not None else ")"))
         elif r is not None:
             imgui.progress_bar(r.fraction, imgui.ImVec2(185, 0), f"refining {100 * r.fraction:.0f}%")
@@ -67,7 +67,7 @@ class ViewerPanel:
             imgui.text(f"{sc['size'][0]}x{sc['size'][1]}, N {sc['N']}")
         else:
             imgui.text(f"on screen: {sc['size'][0]}x{sc['size'][1]}, N {sc['N']}"
-                       + (" (refines when the view rests)" if self.refine_on and self._needs_ltsd() else ""))
+                       + (" (refines at rest)" if self.refine_on and self._needs_ltsd() else ""))
         _, self.refine_on = imgui.checkbox("refine to full resolution at rest", self.refine_on)
         ch, v = imgui.slider_float("render scale", self.scale, 0.05, 1.0, "%.2f", imgui.SliderFlags_.logarithmic)
         if ch:
