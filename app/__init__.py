@@ -9,6 +9,8 @@ __version__ = "0.1.0"
 
 def load_scene(path=None):
     """Read and validate a scene file (path or shipped scene name; None = the default scene)."""
+    # lazy, as in render: `import ltsd` loads no subpackage (ltsd.scene imports ltsd.errors, and
+    # every subpackage imports ltsd, so a module-level import here would be a cycle)
     from ltsd.scene import load_scene as _load
 
     return _load(path)
@@ -20,8 +22,8 @@ def render(scene=None, method="ltsd", spp=None, **overrides):
     method: "ltsd" (Algorithm 1) or "mc" (the Monte Carlo reference, `spp` samples per pixel).
     overrides: width, height, N, g, exposure, tone, form, mode, or dotted TOML keys as in
     `ltsd render --set` (e.g. **{"medium.sigma_s": 0.2})."""
-    from ltsd.reference.methods import render_with_method
-    from ltsd.scene import Scene
+    from ltsd.reference.methods import render_with_method  # lazy: see load_scene
+    from ltsd.scene import Scene  # lazy: see load_scene
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ltsd import __version__
+from ltsd.errors import UserError
 from ltsd.maths import brdf as B
 from ltsd.maths import ltc as L
 from ltsd.reference import ggx_cubature as C
@@ -281,8 +282,6 @@ def run(args) -> int:
     settings = dict(QUICK if args.quick else FULL)
     size = args.size if args.size is not None else settings["size"]
     if size < 2:
-        from ltsd.errors import UserError
-
         raise UserError(f"--size must be at least 2, got {size}")
     settings["size"] = size
     out = Path(args.output) if args.output else (Path("ltc_ggx_quick.npz") if args.quick else T.ltc_table_path())

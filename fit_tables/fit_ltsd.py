@@ -31,10 +31,11 @@ from pathlib import Path
 import numpy as np
 
 from ltsd import __version__
-from ..errors import UserError
 from ltsd.maths.tables import LTSD_KIND, ltsd_table_path, save_table
+from ..errors import UserError
 from . import ltsd_model as M
 from .ltsd_fit import G_MAX, K_FULL, K_QUICK, TAIL_DECISION, decide_tail_scale, fit_table, per_g_errors  # noqa: F401  (the fitter)
+from . import ltsd_report
 
 GENERATOR = "ltsd.fit_tables.fit_ltsd"
 GENERATOR_VERSION = 1
@@ -133,8 +134,6 @@ def run_fit(args) -> int:
 
 
 def run_report(args) -> int:
-    from . import ltsd_report
-
     return ltsd_report.write_report(tables_dir=args.tables, out_dir=args.report_dir, count=args.report_quads,
                                     progress=not args.no_progress)
 

@@ -22,6 +22,7 @@ import numpy as np
 from ltsd.reference import ggx_cubature as C
 from ltsd.maths import tables as T
 from . import ltc_validate as V
+from ltsd.maths.tables import read_table
 
 REPORT_DIR = Path(__file__).parent / "reports"
 
@@ -273,8 +274,6 @@ need more than one lobe, or another base distribution near the horizon.
 
 
 def _fit_error(table):
-    from ltsd.maths.tables import read_table
-
     arrays, _ = read_table(table.path, T.LTC_KIND, ("fit_error",), T.HINT)
     return arrays["fit_error"]
 

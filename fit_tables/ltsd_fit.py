@@ -8,6 +8,7 @@ import numpy as np
 from tqdm import tqdm
 
 from . import ltsd_model as M
+from . import ltsd_validate as V
 
 G_MAX = 0.99
 
@@ -62,8 +63,6 @@ def decide_tail_scale(progress: bool = True) -> tuple[str, dict]:
     """Fit the paper form's tail with c = 1, c = pi and a fitted c at TAIL_DECISION['g'] and
     measure the relative error of the polygon integral on a fixed quad family (brute-force
     reference); return the winner by TAIL_DECISION['rule'] and the measurements."""
-    from . import ltsd_validate as V
-
     quads, kinds = V.quad_family(TAIL_DECISION["seed"], TAIL_DECISION["count"])
     prep = V.Prepared(quads)
     ref = V.references(quads, TAIL_DECISION["g"], progress=progress, desc="tail-scale reference")

@@ -18,14 +18,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ltsd.maths.phase import analytic_in_scatter, hg
-from ltsd.reference.polar_rule import hg_integral_reference
+from ltsd.maths.phase import analytic_in_scatter, hg, ltc_eval
 from ltsd.maths.polygon import solid_angle
-from ltsd.maths.tables import load_ltsd
+from ltsd.maths.tables import load_ltsd, load_peak
+from ltsd.reference.polar_rule import hg_integral_reference
 from ltsd.scene.limits import FORMS
 from . import ltsd_model as M
 from . import ltsd_validate as V
 from .ltsd_validate import default_report_dir
+from . import ltsd_fit as F
+from .ltsd_peak import markdown as peak_markdown
 
 REPORT_G = [-0.95, -0.9, -0.7, -0.5, -0.3, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 0.99]
 CURVE_G = [-0.9, -0.5, 0.0, 0.3, 0.7, 0.9, 0.95]
@@ -154,7 +156,6 @@ def write_report(tables_dir=None, out_dir=None, count: int = 1200, progress: boo
                          abs(e1["upper"]["rel_rms"] - e4["upper"]["rel_rms"]) / e4["upper"]["rel_rms"]))
 
     # ---------------------------------------------------------------- re-run of the full fit
-    from . import ltsd_fit as F
 
     refit = {}
     for f, t in tabs.items():
@@ -392,9 +393,6 @@ def add_peak_section(add, out_dir) -> None:
     written by `python -m ltsd.fit_tables.ltsd_peak --report`)."""
     import json
 
-    from ltsd.maths.tables import load_peak
-    from .ltsd_peak import markdown as peak_markdown
-
     pk = load_peak()
     add("## Two-lobe peak table (`ltsd_hg_peak2.npz`, the default)")
     add("")
@@ -429,6 +427,4 @@ def add_peak_section(add, out_dir) -> None:
 
 
 def _lobe(w, alpha):
-    from ltsd.maths.phase import ltc_eval
-
     return ltc_eval(w, alpha)

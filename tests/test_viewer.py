@@ -197,14 +197,6 @@ def test_reload_rereads_the_file_and_drops_edits(tmp_path):
     assert st.raw == st.file_raw and st.scene.camera.position.tolist() == [0.0, 1.2, 5.0]
 
 
-def test_mc_mode_degrades_with_a_message_when_ltsd_mc_is_missing(monkeypatch):
-    import ltsd.viewer.display as vd
-
-    monkeypatch.setitem(sys.modules, "ltsd.reference.mc", None)  # import now raises ImportError
-    fn, msg = vd.load_mc()
-    assert fn is None and "ltsd.reference.mc" in msg and "unavailable" in msg
-
-
 def test_progressive_mc_is_the_spp_weighted_mean_of_independent_batches():
     from ltsd.viewer.display import MCProgress
 
@@ -329,11 +321,6 @@ def test_viewer_screenshot_equals_cli_render_and_saved_toml_reproduces_it(xdispl
 
 
 def test_viewer_monte_carlo_screenshot_equals_cli_mc_render(xdisplay, tmp_path):
-    from ltsd.viewer.display import load_mc
-
-    fn, why = load_mc()
-    if fn is None:
-        pytest.skip(why)
     script = """
         expand
         display mc

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ltsd.cli.options import check_output_folder
+from ltsd.errors import UserError
 from ltsd.web.export import export_tables
 
 
 def cmd_export_tables(args) -> int:
-    from ltsd.cli.options import check_output_folder
-    from ltsd.errors import UserError
-
     check_output_folder(args.output)
     try:
         paths = export_tables(Path(args.output))

@@ -12,14 +12,17 @@ import sys
 
 
 from ltsd.errors import UserError  # noqa: F401  (re-exported: subcommand modules raise it)
+from ltsd.gpu.context import GLContextError
+from ltsd.maths.tables import TableError
+from ltsd.scene import SceneError
+from ltsd import __version__
+from ltsd.gpu.context import create_context, describe
+from ltsd.scene import GClampWarning
 
 
 def cmd_info(args) -> int:
     import moderngl
     import numpy
-
-    from ltsd import __version__
-    from ltsd.gpu.context import create_context, describe
 
     print(f"ltsd {__version__}")
     print(f"python {platform.python_version()} ({sys.executable})")
@@ -65,8 +68,6 @@ def _registrars():
 
 def _show_warning(message, category, filename, lineno, file=None, line=None, _default=None):
     """Warnings about the user's input (ltsd.scene.GClampWarning, ...) as one plain line."""
-    from ltsd.scene import GClampWarning
-
     if issubclass(category, GClampWarning):
         print(f"ltsd: warning: {message}", file=sys.stderr if file is None else file)
     else:
@@ -89,10 +90,6 @@ def main(argv=None) -> int:
     except Exception as exc:
         if args.debug:
             raise
-        from ltsd.gpu.context import GLContextError
-        from ltsd.scene import SceneError
-        from ltsd.maths.tables import TableError
-
         if isinstance(exc, (UserError, SceneError, TableError)):  # bad input: exit 2
             print(f"ltsd: error: {exc}", file=sys.stderr)
             return 2

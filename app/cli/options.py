@@ -6,7 +6,7 @@ import tomllib
 from pathlib import Path
 
 from ltsd.errors import UserError
-from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
+from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES, load_scene, SceneError
 
 # scene keys that have their own command-line option (add_scene_options)
 SCENE_OPTIONS = ("width", "height", "N", "g", "exposure", "tone", "form", "mode", "nodes", "light_T", "peak",
@@ -29,8 +29,6 @@ def parse_set(items) -> dict:
 
 
 def scene_from_args(args):
-    from ltsd.scene import SceneError, load_scene
-
     overrides = parse_set(getattr(args, "set", None))
     for name in SCENE_OPTIONS:
         value = getattr(args, name, None)

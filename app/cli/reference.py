@@ -9,13 +9,24 @@ import time
 from pathlib import Path
 
 
+from ltsd.cli.options import add_scene_options, scene_from_args
+from ltsd.gpu.context import describe
+from ltsd.gpu.renderer import default_renderer
+from ltsd.image import atomic_write, save_image
+from ltsd.reference.converged import converged_reference
+from ltsd.reference.deterministic import Orders
 from ltsd.reference.mc import MCSettings
+from ltsd.reference.mitsuba_export import export_scene
 from ltsd.reference.shadows import RatioEstimator
 from ltsd.scene import shipped_scenes
 from ltsd.studies.accuracy import COMPARE_SIZE, _table_meta, compare_scene
-from ltsd.studies.ground_truth import DEFAULT_MC_DIR, DEFAULT_REF_DIR, DEFAULT_SHADOWED_MC_DIR, DEFAULT_SHADOWED_REF_DIR
 from ltsd.studies.equal_time import equal_time_study, plot_equal_time
-from ltsd.studies.metrics import relative_error_map, save_comparison_png
+from ltsd.studies.ground_truth import (
+    DEFAULT_MC_DIR, DEFAULT_REF_DIR, DEFAULT_SHADOWED_MC_DIR, DEFAULT_SHADOWED_REF_DIR, MC,
+    SHADOWED_SCENES, SIZE, accuracy_markdown, accuracy_table, refinement_error, write_mc_reference,
+    write_reference
+)
+from ltsd.studies.metrics import error_metrics, relative_error_map, save_comparison_png
 
 
 def cmd_compare_shadows(args) -> int:
@@ -23,11 +34,6 @@ def cmd_compare_shadows(args) -> int:
     the unshadowed LTSD against the converged shadowed MC reference (cached like `ltsd compare`)."""
     import json
     from pathlib import Path
-
-    from ltsd.gpu.renderer import default_renderer
-    from ltsd.image import atomic_write, save_image
-    from ltsd.reference.converged import converged_reference
-    from ltsd.studies.metrics import error_metrics, relative_error_map, save_comparison_png
 
     scene = _sized_scene(args)
     r = default_renderer()
@@ -62,8 +68,6 @@ def cmd_compare_shadows(args) -> int:
 
 
 def _sized_scene(args, default=COMPARE_SIZE):
-    from ltsd.cli.options import scene_from_args
-
     scene = scene_from_args(args)
     w = args.width or default[0]
     h = args.height or (default[1] if not args.width else max(1, round(w * scene.height / scene.width)))
@@ -71,8 +75,6 @@ def _sized_scene(args, default=COMPARE_SIZE):
 
 
 def cmd_compare(args) -> int:
-    from ltsd.gpu.renderer import default_renderer
-
     if getattr(args, "shadows", "none") == "ratio":  # issue 9: the ratio estimator vs shadowed MC
         return cmd_compare_shadows(args)
 
@@ -96,7 +98,6 @@ def cmd_compare(args) -> int:
         print(f"{'T(A)-attributable (exact-T minus T(A) MC)':38s} {d['rel_rmse']:9.2%} {d['rel_rmse_debiased']:9.2%}")
     out = Path(args.out or f"compare_{Path(scene.source).stem}")
     out.mkdir(parents=True, exist_ok=True)
-    from ltsd.image import atomic_write, save_image
 
     main_ref = imgs["plus_centroid_transmittance"]
     panels = [(f"LTSD N={scene.N}", imgs["ltsd"]), (f"MC unshadowed, exact T ({args.spp} spp)", main_ref)]
@@ -120,18 +121,12 @@ def cmd_ground_truth(args) -> int:
     the shadowed ones (of SHADOWED_SCENES by default, in their own folders)."""
     from tqdm import tqdm
 
-    from ltsd.image import atomic_write
-    from ltsd.studies.ground_truth import SHADOWED_SCENES, SIZE, refinement_error, write_reference
-
     shadows = bool(args.shadows)
     refs = args.refs or str(DEFAULT_SHADOWED_REF_DIR if shadows else DEFAULT_REF_DIR)
     mc_dir = args.mc_dir or str(DEFAULT_SHADOWED_MC_DIR if shadows else DEFAULT_MC_DIR)
     names = args.scenes or (list(SHADOWED_SCENES) if shadows else shipped_scenes())
     label = " (shadowed)" if shadows else ""
     if args.mc:
-        from ltsd.gpu.renderer import default_renderer
-        from ltsd.studies.ground_truth import MC, write_mc_reference
-
         for name in names:
             t = time.perf_counter()
             write_mc_reference(default_renderer(), name, mc_dir, shadows=shadows)
@@ -139,8 +134,6 @@ def cmd_ground_truth(args) -> int:
                   f"-> {Path(mc_dir) / (name + '.npz')}", flush=True)
         return 0
     if args.check:
-        from ltsd.reference.deterministic import Orders
-
         doc = {"generated_by": "ltsd ground-truth --check" + (" --shadows" if shadows else "")
                + (" --orders default" if args.orders == "default" else ""),
                "pixels_per_scene": args.pixels, "scenes": {}}
@@ -173,10 +166,6 @@ def cmd_ground_truth(args) -> int:
 
 
 def cmd_accuracy(args) -> int:
-    from ltsd.gpu.renderer import default_renderer
-    from ltsd.image import atomic_write
-    from ltsd.studies.ground_truth import accuracy_markdown, accuracy_table
-
     doc = accuracy_table(default_renderer(), args.scenes or shipped_scenes(), args.refs)
     doc.update(_table_meta())
     print()
@@ -188,9 +177,6 @@ def cmd_accuracy(args) -> int:
 
 
 def cmd_bench_equal_time(args) -> int:
-    from ltsd.gpu.context import describe
-    from ltsd.gpu.renderer import default_renderer
-
     scene = _sized_scene(args)
     r = default_renderer()
     Ns = args.Ns if args.Ns != [1, 4, 16, 64] else [4, 8, 16, 32, 64]
@@ -204,7 +190,6 @@ def cmd_bench_equal_time(args) -> int:
         print(f"{row['N']:3d} {1000 * row['ltsd_seconds']:9.1f} {row['ltsd']['rel_rmse_debiased']:9.2%} {row['mc_spp']:7d} "
               f"{1000 * row['mc_seconds']:8.1f} {row['mc']['rel_rmse_debiased']:8.2%} {row['error_ratio_mc_over_ltsd']:6.2f} "
               f"{row['mc_seconds_to_ltsd_error']:17.3g}")
-    from ltsd.image import atomic_write
 
     stem = Path(args.json).with_suffix("") if args.json and args.json != "bench.json" else Path(f"equal_time_{Path(scene.source).stem}")
     atomic_write(f"{stem}.json", lambda p: Path(p).write_text(json.dumps(res, indent=1)))
@@ -214,9 +199,6 @@ def cmd_bench_equal_time(args) -> int:
 
 
 def cmd_export_mitsuba(args) -> int:
-    from ltsd.cli.options import scene_from_args
-    from ltsd.reference.mitsuba_export import export_scene
-
     scene = scene_from_args(args)
     out = Path(args.output or f"mitsuba_{Path(scene.source).stem}")
     xml = export_scene(scene, out, spp=args.spp or 256, diffuse_only=True)
@@ -225,8 +207,6 @@ def cmd_export_mitsuba(args) -> int:
 
 
 def register(sub):
-    from ltsd.cli.options import add_scene_options
-
     c = sub.add_parser("compare", help="LTSD against the converged Monte Carlo reference: error figures, "
                                        "error decomposition, side-by-side PNG with an error map")
     add_scene_options(c)

@@ -7,8 +7,19 @@ import time
 from pathlib import Path
 
 from ltsd.cli.options import add_scene_options, scene_from_args
+from ltsd.cli.reference import cmd_bench_equal_time
 from ltsd.errors import UserError
+from ltsd.gpu.context import describe
+from ltsd.gpu.renderer import default_renderer
+from ltsd.image import atomic_write, save_image
+from ltsd.maths.tables import load_ltsd
 from ltsd.reference.methods import render_with_method
+from ltsd.reference.shadows import render_shadowed
+from ltsd.scene import shipped_scenes
+from ltsd.studies.performance import (
+    against, airlight_scale_study, cost_model, node_rule_study, objects_scene, pass_ms, shadow_cost_study
+)
+import ltsd
 
 
 def check_output_path(p) -> None:
@@ -32,8 +43,6 @@ def check_output_path(p) -> None:
 
 
 def cmd_render(args) -> int:
-    from ltsd.image import save_image
-
     scene = scene_from_args(args)
     outs = [p for p in (args.output, args.exr) if p]
     if not outs:
@@ -43,7 +52,6 @@ def cmd_render(args) -> int:
             raise UserError(f"{p}: output must end in .png (tone-mapped), .exr or .npy (linear)")
         check_output_path(p)  # issue 8: fail before rendering, not after
     if args.method == "ltsd":  # issue 8: a missing or broken table fails here, before any GL work
-        from ltsd.maths.tables import load_ltsd
 
         load_ltsd(scene.form)
     t = time.perf_counter()
@@ -54,8 +62,6 @@ def cmd_render(args) -> int:
         raise UserError("--shadows rays works with --method mc; for LTSD use --shadows analytic (or ratio)")
     scene = scene.with_overrides(shadows=shadows) if shadows in ("none", "analytic", "ratio") else scene
     if shadows == "ratio":  # issue 9: LTSD x (MC shadowed / MC unshadowed), see ltsd.reference.shadows
-        from ltsd.gpu.renderer import default_renderer
-        from ltsd.reference.shadows import render_shadowed
 
         default_renderer().check_size(scene, scene.width, scene.height)
         img = render_shadowed(default_renderer(), scene, spp=args.spp or 16, denoise=not args.no_denoise)
@@ -79,8 +85,6 @@ def checkout_of_package(rev: str) -> Path:
     it (issue 22: an unknown revision was a CalledProcessError)."""
     import subprocess
 
-    import ltsd
-
     def toplevel(d: Path):
         r = subprocess.run(["git", "-C", str(d), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
         return Path(r.stdout.strip()) if r.returncode == 0 else None
@@ -99,34 +103,21 @@ def checkout_of_package(rev: str) -> Path:
 
 def cmd_bench(args) -> int:
     if getattr(args, "equal_time", None):
-        from ltsd.cli.reference import cmd_bench_equal_time
-
         return cmd_bench_equal_time(args)
-    from ltsd.gpu.context import describe
-    from ltsd.gpu.renderer import default_renderer
-    from ltsd.studies.performance import against, cost_model, pass_ms
 
     w, h = args.width or 640, args.height or 360
     if args.airlight_study:
-        from ltsd.scene import shipped_scenes
-        from ltsd.studies.performance import airlight_scale_study
-
         names = args.scenes or shipped_scenes()
         print(f"render.airlight_scale 2 and 4 vs 1: {w}x{h}, N = {args.Ns[0]}, each scene's own accuracy switches")
         results = {"width": w, "height": h, "N": args.Ns[0],
                    "scenes": airlight_scale_study(default_renderer(), names, w, h, args.Ns[0], args.frames)}
     elif args.node_rules:
-        from ltsd.scene import shipped_scenes
-        from ltsd.studies.performance import node_rule_study
-
         names = args.scenes or shipped_scenes()
         Ns = (min(args.Ns), max(args.Ns)) if len(args.Ns) > 1 else (8, 32)
         print(f"node rules, air-light pass: {w}x{h}, cost per node = slope of the frame time between N = {Ns[0]} and {Ns[1]}")
         results = {"width": w, "height": h, "N": list(Ns),
                    "scenes": node_rule_study(default_renderer(), names, w, h, Ns, frames=args.frames)}
     elif args.shadow_study:
-        from ltsd.studies.performance import objects_scene, shadow_cost_study
-
         Ns = (min(args.Ns), max(args.Ns)) if len(args.Ns) > 1 else (8, 16)
         names = args.scenes or ["shafts", "default"]
         print(f"analytic shadows against none, interleaved: {w}x{h}, frame at N = {Ns[1]}, cost per node x light x "
@@ -164,8 +155,6 @@ def cmd_bench(args) -> int:
             print(f"frame vs lights (N = {c['N']}): {fl['intercept_ms']:.1f} ms + {fl['slope_ms']:.1f} ms per light (R^2 {fl['r2']:.4f}); "
                   + ", ".join(f"{k}: {v:.0f} ms" for k, v in c["lights_scaling"]["frame_ms_by_lights"].items()))
     if args.json:
-        from ltsd.image import atomic_write
-
         atomic_write(args.json, lambda p: Path(p).write_text(json.dumps(results, indent=1)))
         print(f"wrote {args.json}")
     return 0

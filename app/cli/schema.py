@@ -12,11 +12,10 @@ import sys
 from pathlib import Path
 
 from ltsd.errors import UserError
+from ltsd.scene.schema import scene_json_schema
 
 
 def cmd_schema(args) -> int:
-    from ltsd.scene.schema import scene_json_schema
-
     text = json.dumps(scene_json_schema(), indent=2) + "\n"
     if args.output is None:
         sys.stdout.write(text)

@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
+from ltsd.cli.options import SCENE_OPTIONS, add_scene_options, parse_set
 from ltsd.errors import UserError
+from ltsd.scene import SceneError
 from ltsd.viewer.controls import CONTROLS, DISPLAY_MODES, SCRIPT_HELP
 from ltsd.viewer.window import Viewer
 
 
 # ====================================================================== CLI
 def cmd_view(args) -> int:
-    from ltsd.cli.options import SCENE_OPTIONS, parse_set
-
     overrides = parse_set(args.set)
     for name in SCENE_OPTIONS:
         value = getattr(args, name, None)
@@ -28,7 +28,6 @@ def cmd_view(args) -> int:
         import imgui_bundle  # noqa: F401
     except ImportError as exc:
         raise UserError(f"ltsd view needs the viewer extra ({exc.name} is missing): pip install 'ltsd[viewer]'") from None
-    from ltsd.scene import SceneError
 
     try:
         v = Viewer(args.scene, overrides=overrides, size=size, scale=args.scale, panel=not args.no_panel,
@@ -40,8 +39,6 @@ def cmd_view(args) -> int:
 
 
 def register(sub):
-    from ltsd.cli.options import add_scene_options
-
     p = sub.add_parser("view", help="interactive viewer window (glfw + imgui): tweak N, g and the scene live",
                        description="Interactive viewer. Keys: " + "; ".join(f"{k}: {w}" for k, w in CONTROLS),
                        epilog=SCRIPT_HELP, formatter_class=__import__("argparse").RawDescriptionHelpFormatter)

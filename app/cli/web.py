@@ -4,13 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ltsd.cli.options import add_scene_options, check_output_folder, scene_from_args
+from ltsd.errors import UserError
 from ltsd.web import serve, write_site
 
 
 def cmd_web(args) -> int:
-    from ltsd.cli.options import check_output_folder, scene_from_args
-    from ltsd.errors import UserError
-
     scene = scene_from_args(args)
     check_output_folder(args.output)
     try:
@@ -25,8 +24,6 @@ def cmd_web(args) -> int:
 
 
 def register(sub):
-    from ltsd.cli.options import add_scene_options
-
     p = sub.add_parser("web", help="write a self-contained WebGL2 page of the LTSD pass (and optionally serve it)")
     add_scene_options(p)
     p.add_argument("-o", "--output", required=True, help="folder to write the page into")

@@ -12,15 +12,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ltsd.gpu.context import create_context, describe
-from ltsd.gpu.shaders import Source, build_program, compose, read_glsl
+from ltsd.gpu.shaders import build_program, compose, read_glsl, Source
 from ltsd.maths.airlight import fan_fine
-from ltsd.maths.tables import load_ltc, load_ltsd
+from ltsd.maths.tables import load_ltc, load_ltsd, load_peak
 from ltsd.scene import (
-    LIGHT_TRANSMITTANCE, MAX_LIGHTS, MAX_OBJECTS, MODES, NODES, OBJECT_TYPES, PEAK_LOBES, Scene,
-    accuracy_options, check_g_range, check_image_size, uses_peak_table
+    LIGHT_TRANSMITTANCE, MAX_LIGHTS, MAX_OBJECTS, MODES, NODES, OBJECT_TYPES, PEAK_LOBES,
+    accuracy_options, check_g_range, check_image_size, Scene, uses_peak_table
 )
-from ltsd.scene.pack import camera_uniforms, pack_scene_block
 from ltsd.scene.checks import check_analytic_shadows
+from ltsd.scene.pack import LAYOUT, camera_uniforms, pack_scene_block
 
 TILE = 512
 
@@ -52,8 +52,6 @@ class Renderer:
     def table_textures(self, form: str) -> tuple[dict, dict]:
         """(sampler name -> texture, other uniforms) for the LTSD table of `form` and the LTC tables."""
         if form not in self._textures:
-            from ltsd.maths.tables import load_peak
-
             t, ltc, pk = load_ltsd(form), load_ltc(), load_peak()  # pk: the two-lobe peak table (issue 10)
             self._textures[form] = ({**t.textures(self.ctx), **ltc.textures(self.ctx), "u_ltsd_peak": pk.texture(self.ctx)},
                                     {**t.uniforms(), **ltc.uniforms(), "u_ltsd_peak_grid": (float(pk.g[0]), float(pk.g[-1]))}, pk)
@@ -304,8 +302,6 @@ def occluder_kinds(scene: Scene) -> int:
 
 
 def pack_scene_block_dummy() -> bytes:
-    from ltsd.scene.pack import LAYOUT
-
     return bytes(16 * sum(c for _, c in LAYOUT))
 
 

@@ -8,10 +8,12 @@ import numpy as np
 
 from ltsd.maths import node_rules as nr
 from ltsd.maths import raycast as rc
+from ltsd.maths.ltc import ltc_shade
 from ltsd.maths.ltsd import ltsd_integral
+from ltsd.maths.ltsd_peak import ltsd_integral_peak_local
 from ltsd.maths.polygon import local_frame, polygon_closest_point, vector_form_factor
-from ltsd.maths.tables import load_ltsd
-from ltsd.scene import Scene, accuracy_options, uses_peak_table
+from ltsd.maths.tables import load_ltsd, load_peak
+from ltsd.scene import accuracy_options, Scene, uses_peak_table
 from ltsd.scene.pack import camera_ray
 
 
@@ -174,9 +176,6 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=Non
     if iv[1] <= iv[0] or N < 1:
         return np.zeros(3)
     if uses_peak_table(scene, peak):
-        from ltsd.maths.ltsd_peak import ltsd_integral_peak_local
-        from ltsd.maths.tables import load_peak
-
         pk = load_peak()
         rows, lobe2 = pk.params(g)
         integral = lambda P: ltsd_integral_peak_local(P, rows, lobe2)  # noqa: E731
@@ -209,8 +208,6 @@ def airlight(scene: Scene, o, d, iv, N: int, g: float, params=None, *, nodes=Non
 def surface_radiance(scene: Scene, x, n, v, obj_id: int, light_T=None) -> np.ndarray:
     """Surface term of Algorithm 1: sum_l Le T(A) ltc_shade (diffuse + GGX LTC), surface.glsl's twin
     (T(A) by the rule light_T, the fan rule cosine-weighted about the normal n)."""
-    from ltsd.maths.ltc import ltc_shade
-
     light_T = scene.light_T if light_T is None else light_T
     m = scene.objects[obj_id].material
     L = np.zeros(3)

@@ -37,7 +37,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ltsd.maths.polygon import clip_to_upper, faces_origin, form_factor, polygon_normal, vector_form_factor
+from ltsd.maths.polygon import (
+    clip_to_upper, faces_origin, form_factor, local_frame, polygon_normal, vector_form_factor
+)
 from ltsd.maths.tables import load_ltc
 from ltsd.maths.visibility import visible_form_factor
 
@@ -118,8 +120,6 @@ def shading_frame(N, V) -> np.ndarray:
     if lt > 1e-6:
         T = T / lt
     else:
-        from ltsd.maths.polygon import local_frame
-
         T = local_frame(N)[0]
     return np.stack([T, np.cross(N, T), N])
 

@@ -11,7 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from ltsd.maths.ltsd import ltsd_integral
-from ltsd.maths.polygon import vector_form_factor
+from ltsd.maths.ltsd_peak import ltsd_integral_peak_local
+from ltsd.maths.polygon import to_local, vector_form_factor
+from ltsd.maths.tables import load_ltsd, load_peak
+from ltsd.scene import ACCURACY_DEFAULTS, PEAK_LOBES
 
 
 def hg(mu, g):
@@ -51,19 +54,12 @@ def analytic_in_scatter(P_world, wo, g, form: str = "affine", peak: str | None =
     with peak="two" and the affine form of analytic_in_scatter_peak (ltsd_peak.glsl).
     peak=None: the renderer's default (render.peak). With explicit parameters in the wo-frame:
     ltsd.maths.ltsd.ltsd_integral."""
-    from ltsd.maths.polygon import to_local
-    from ltsd.scene import ACCURACY_DEFAULTS, PEAK_LOBES
-
     peak = ACCURACY_DEFAULTS["peak"] if peak is None else peak
     if peak not in PEAK_LOBES:
         raise ValueError(f"peak must be one of {PEAK_LOBES}, got {peak!r}")
     if peak == "two" and form == "affine":
-        from ltsd.maths.ltsd_peak import ltsd_integral_peak_local
-        from ltsd.maths.tables import load_peak
-
         rows, lobe2 = load_peak().params(g)
         return ltsd_integral_peak_local(to_local(P_world, wo), rows, lobe2)
-    from ltsd.maths.tables import load_ltsd
 
     params = load_ltsd(form).params(g)
     # table rows are affine (paper-form tables store their affine equivalents), as in the shader

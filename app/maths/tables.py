@@ -174,8 +174,6 @@ HINT = "ltsd fit-ltc"
 
 
 def ltc_table_path() -> Path:
-    from ltsd.maths.tables import data_dir
-
     return data_dir() / "ltc_ggx.npz"
 
 

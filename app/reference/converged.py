@@ -13,6 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from ltsd.image import LUMA  # noqa: F401  (re-exported: the studies read it from here)
+from ltsd.gpu.shaders import compose, read_glsl
+from ltsd.image import atomic_write
+from ltsd.reference.mc import render_mc_batches
 
 REF_SEED = 1_000  # references use seeds far from the ones the baselines use
 
@@ -22,8 +25,6 @@ def cache_dir() -> Path:
 
 
 def shader_digest() -> str:
-    from ltsd.gpu.shaders import compose, read_glsl
-
     return hashlib.sha256(compose(read_glsl("mc_main.frag"), main_name="mc_main.frag").text.encode()).hexdigest()[:16]
 
 
@@ -50,8 +51,6 @@ def converged_reference(renderer, scene, settings, spp: int = 1024, batches: int
                         use_cache: bool = True, progress: bool = False):
     """(mean image, per-pixel luminance standard error, info) of the MC estimate, from the cache
     when an identical one was rendered before."""
-    from ltsd.reference.mc import render_mc_batches
-
     key = reference_key(scene, settings, spp, batches, seed)
     path = cache_dir() / f"{key}.npz"
     if use_cache and path.is_file():
@@ -63,7 +62,5 @@ def converged_reference(renderer, scene, settings, spp: int = 1024, batches: int
     Y = B @ LUMA
     se_y = (Y.std(axis=0, ddof=1) / np.sqrt(batches)).astype(np.float32)
     if use_cache:
-        from ltsd.image import atomic_write
-
         atomic_write(path, lambda p: np.savez_compressed(open(p, "wb"), mean=mean, se_y=se_y, seconds=secs))
     return mean, se_y, {"cached": False, "path": str(path) if use_cache else None, "seconds": secs}

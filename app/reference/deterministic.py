@@ -45,6 +45,8 @@ import numpy as np
 from numpy.polynomial.legendre import leggauss
 
 from ltsd.maths import raycast as rc
+from ltsd.errors import UserError
+from ltsd.image import atomic_write
 from ltsd.maths.brdf import brdf_cos, ggx_alpha
 from ltsd.maths.phase import hg
 from ltsd.maths.polygon import local_frame
@@ -390,8 +392,6 @@ def reference_hash(scene: Scene, shadows: bool = False) -> str:
 
 def save_reference(path, scene: Scene, images: dict, orders: Orders, seconds: float, shadows: bool = False,
                    workers: int | None = None) -> None:
-    from ltsd.image import atomic_write
-
     arrays = {k: np.asarray(v, np.float32) for k, v in images.items()}
     meta = {"scene_hash": reference_hash(scene, shadows), "orders": asdict(orders), "seconds": seconds}
     if shadows:
@@ -407,8 +407,6 @@ def load_reference(path, scene: Scene, shadows: bool = False) -> dict:
     """The committed reference images of `scene` (as save_reference wrote them); a UserError if
     they were rendered for another version of the scene or size (or with the other shadows
     switch)."""
-    from ltsd.errors import UserError
-
     if not Path(path).is_file():
         raise UserError(f"{path}: no deterministic reference; render it with `ltsd ground-truth`")
     with np.load(path) as z:

@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ltsd.gpu.renderer import RenderError
 from ltsd.scene import MODES, Scene
 
 TECHNIQUES = {"equiangular": 1, "transmittance": 2, "direction": 4}
@@ -118,8 +119,6 @@ class Accumulator:
             raise ValueError("no samples accumulated")
         count = np.frombuffer(self.fbo.read(components=4, dtype="f4"), np.float32)[3::4]
         if not np.all(count == self.spp):
-            from ltsd.gpu.renderer import RenderError
-
             raise RenderError(f"Monte Carlo accumulation lost samples: counts {count.min():g}..{count.max():g}, "
                               f"expected {self.spp} per pixel")
         return self.r.read(self.fbo, self.w, self.h) / np.float32(self.spp)

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.polynomial.legendre import leggauss
 
 from ltsd.maths.phase import hg
+from ltsd.maths.polygon import to_local
 
 
 def polar_grade(levels: int = 8, panels: int = 2) -> np.ndarray:
@@ -97,8 +98,6 @@ def hg_integral_reference(P_world, wo, g, *, n_phi: int = 16, n_theta: int = 64)
     g in {0, 0.5, 0.9, 0.99, -0.999}; at g = 0 it equals the exact S/4pi to ~1e-9. Stated
     bound: 1e-8 relative for non-degenerate polygons and |g| <= 0.999.
     """
-    from ltsd.maths.polygon import to_local
-
     P = to_local(P_world, wo)
     gs = np.atleast_1d(np.asarray(g, dtype=np.float64))
     if gs.ndim != 1 or np.any(np.abs(gs) >= 1.0):

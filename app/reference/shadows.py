@@ -31,6 +31,8 @@ import numpy as np
 
 from ltsd.image import LUMA
 from ltsd.reference.mc import MCSettings, render_mc_timed
+from ltsd.scene.pack import camera_ray
+from ltsd.maths import raycast as rc
 
 TERMS = ("airlight", "surface")
 
@@ -47,9 +49,6 @@ def safe_ratio(num: np.ndarray, den: np.ndarray) -> np.ndarray:
 def depth_guide(scene) -> np.ndarray:
     """(H, W) camera-ray hit distance (max_distance where the ray escapes), via the numpy ray
     caster; a cheap G-buffer for the denoiser."""
-    from ltsd.maths import raycast as rc
-    from ltsd.scene.pack import camera_ray
-
     W, H = scene.width, scene.height
     t = np.empty((H, W))
     for py in range(H):

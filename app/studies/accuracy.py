@@ -8,7 +8,11 @@ import hashlib
 import time
 from pathlib import Path
 
+from ltsd.gpu.shaders import read_glsl
+from ltsd.maths.tables import PEAK_FILE, load_ltsd
 from ltsd.reference.converged import converged_reference
+from ltsd.reference.mc import MCSettings
+from ltsd.scene import ACCURACY_DEFAULTS
 from ltsd.studies.metrics import error_metrics
 
 COMPARE_SIZE = (160, 90)
@@ -24,8 +28,6 @@ DECOMPOSITION = [
 def compare_scene(renderer, scene, *, spp: int = 1024, batches: int = 8, use_cache: bool = True,
                   decomposition: bool = True, progress: bool = False) -> dict:
     """LTSD (scene.N) against the MC references; returns figures and images."""
-    from ltsd.reference.mc import MCSettings
-
     t = time.perf_counter()
     ltsd_img = renderer.render(scene)
     t_ltsd = time.perf_counter() - t
@@ -43,14 +45,9 @@ def compare_scene(renderer, scene, *, spp: int = 1024, batches: int = 8, use_cac
 
 
 def _table_meta() -> dict:
-    from ltsd.maths.tables import PEAK_FILE, load_ltsd
-    from ltsd.scene import ACCURACY_DEFAULTS
-
     t = load_ltsd("affine")
     raw = t.path.read_bytes() if t.path else b""
     import subprocess
-
-    from ltsd.gpu.shaders import read_glsl
 
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10,

@@ -33,7 +33,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ltsd.gpu.context import describe
+from ltsd.gpu.renderer import default_renderer
+from ltsd.reference.converged import converged_reference
+from ltsd.reference.mc import MCSettings
+from ltsd.scene import load_scene, shipped_scenes
 from ltsd.scene.limits import PAPER
+from ltsd.studies.accuracy import DECOMPOSITION
+from ltsd.studies.metrics import error_metrics
 
 BASELINE = {"N": 32, **PAPER}  # Algorithm 1 as published, at N = 32
 SWITCHES = dict(nodes="equiangular", light_T="fan-rule", peak="two")  # every improvement on
@@ -75,12 +82,6 @@ def _frame_times(r, scenes: dict, frames: int) -> dict:
 
 def study_scene(r, name: str, width: int, height: int, spp: int, batches: int, frames: int,
                 variants=VARIANTS, progress=False, time_size=None) -> dict:
-    from ltsd.reference.mc import MCSettings
-    from ltsd.studies.accuracy import DECOMPOSITION
-    from ltsd.reference.converged import converged_reference
-    from ltsd.studies.metrics import error_metrics
-    from ltsd.scene import load_scene
-
     base = load_scene(name).with_overrides(width=width, height=height)
     refs = {}
     for key, label, kw in DECOMPOSITION:
@@ -179,10 +180,6 @@ def markdown(doc: dict) -> str:
 
 def bench(args) -> int:
     """Frame CPU time ratios to the first listed variant, interleaved frame by frame."""
-    from ltsd.scene import shipped_scenes
-    from ltsd.gpu.renderer import default_renderer
-    from ltsd.scene import load_scene
-
     r = default_renderer()
     names = args.scenes or shipped_scenes()
     wanted = [v.strip() for v in args.bench.split(",")]
@@ -206,10 +203,6 @@ def bench(args) -> int:
 
 
 def main(argv=None) -> int:
-    from ltsd.gpu.context import describe
-    from ltsd.scene import shipped_scenes
-    from ltsd.gpu.renderer import default_renderer
-
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("scenes", nargs="*")
     ap.add_argument("--width", type=int, default=96)

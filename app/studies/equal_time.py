@@ -8,7 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ltsd.image import atomic_write
 from ltsd.reference.converged import converged_reference
+from ltsd.reference.mc import MCSettings, render_mc_timed
 from ltsd.studies.metrics import error_metrics
 
 
@@ -27,8 +29,6 @@ def _time_ltsd(r, scene, frames: int) -> float:
 
 def equal_time_study(r, scene, *, Ns=(4, 8, 16, 32, 64), ref_spp=2048, batches=8, frames=5, mc_spp_max=256,
                      use_cache=True, progress=False) -> dict:
-    from ltsd.reference.mc import MCSettings, render_mc_timed
-
     s = MCSettings()
     ref, se_y, info = converged_reference(r, scene, s, ref_spp, batches, use_cache=use_cache, progress=progress)
     r.program("mc_main.frag")
@@ -71,8 +71,6 @@ def plot_equal_time(res, path):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from ltsd.image import atomic_write
 
     fig, ax = plt.subplots(figsize=(5.5, 4), dpi=140)
     c = res["mc_curve"]

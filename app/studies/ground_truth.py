@@ -29,7 +29,18 @@ from pathlib import Path
 
 import numpy as np
 
+from ltsd.errors import UserError
+from ltsd.image import atomic_write
+from ltsd.reference.converged import LUMA, converged_reference
+from ltsd.reference.deterministic import (
+    SHADOW_ORDERS, load_reference, Orders, reference_hash, reference_image, reference_pixels,
+    save_reference
+)
+from ltsd.reference.mc import MCSettings
+from ltsd.scene import ACCURACY_DEFAULTS, load_scene
 from ltsd.scene.limits import PAPER
+from ltsd.scene.pack import camera_ray
+from ltsd.maths import raycast as rc
 
 SIZE = (96, 54)               # the committed references' size
 NS = (4, 8, 16, 32)           # the table's node counts
@@ -62,22 +73,16 @@ def reference_path(ref_dir, name: str) -> Path:
 
 def reference_scene(name: str, **overrides):
     """The shipped scene `name` at the references' size (LTSD's switches may be overridden)."""
-    from ltsd.scene import load_scene
-
     return load_scene(name).with_overrides(width=SIZE[0], height=SIZE[1], mode="full", **overrides)
 
 
 def default_orders(shadows: bool = False):
-    from ltsd.reference.deterministic import SHADOW_ORDERS, Orders
-
     return SHADOW_ORDERS if shadows else Orders()
 
 
 def write_reference(name: str, ref_dir, orders=None, workers=None, progress=None, shadows: bool = False) -> float:
     """Render and save the deterministic reference of `name` (shadowed with `shadows`, at
     SHADOW_ORDERS unless orders are given); returns the seconds it took."""
-    from ltsd.reference.deterministic import reference_image, save_reference
-
     orders = default_orders(shadows) if orders is None else orders
     scene = reference_scene(name)
     t = time.perf_counter()
@@ -90,9 +95,6 @@ def write_reference(name: str, ref_dir, orders=None, workers=None, progress=None
 def light_seen(scene) -> np.ndarray:
     """(H, W) bool: the pixel's camera ray first hits a light (its surface term is that light's Le
     times T(0, t), exact: no quadrature, and far brighter than any lit surface)."""
-    from ltsd.maths import raycast as rc
-    from ltsd.scene.pack import camera_ray
-
     H, W = scene.height, scene.width
     out = np.zeros((H, W), bool)
     for py in range(H):
@@ -107,8 +109,6 @@ def shadow_edges(images, bare, lit) -> np.ndarray:
     unshadowed luminance is >= 1 % of its RMS and that see no light directly (lit); 0 elsewhere.
     High at penumbrae on surfaces and at the edges of shafts in the fog, where the light is partly
     hidden: the integrand's step inside the light."""
-    from ltsd.reference.converged import LUMA
-
     Y, U = ((im["air"] + im["surface"]) @ LUMA for im in (images, bare))
     ok = (U > 0.01 * np.sqrt(np.mean(U[~lit] ** 2))) & ~lit
     q = np.where(ok, Y / np.where(ok, U, 1.0), 1.0)
@@ -160,8 +160,6 @@ def refinement_error(name: str, ref_dir, count: int = 64, workers=None, shadows:
     group of pixels ('groups') and the seconds the refined run took. base_orders: instead of the
     committed images, those orders rendered afresh at the same pixels against their own refinement
     (e.g. Orders() for a shadowed reference: how far the unshadowed orders are from converged there)."""
-    from ltsd.reference.deterministic import Orders, load_reference, reference_pixels
-
     scene = reference_scene(name)
     images = load_reference(reference_path(ref_dir, name), scene, shadows)
     if shadows:
@@ -209,8 +207,6 @@ def air_and_full(renderer, scene, N: int, **switches):
 def measure(renderer, name: str, ref_dir, Ns=NS, **switches) -> dict:
     """LTSD on `name` at each N against the committed reference, with the error split (see the
     module's docstring); switches: render.nodes / .light_T / .peak overrides (default: the scene's)."""
-    from ltsd.reference.deterministic import load_reference
-
     scene = reference_scene(name, **switches)
     ref = load_reference(reference_path(ref_dir, name), scene)
     ref_total, ref_total_c = ref["air"] + ref["surface"], ref["air_centroid"] + ref["surface_centroid"]
@@ -249,8 +245,6 @@ def smallest_N(by_N: dict, bound: float = 0.01) -> int | None:
 
 def errors_at(renderer, name: str, ref_dir, Ns, **switches) -> dict:
     """{N: {'air', 'total'}}: LTSD's rel. RMSE at each N with the given switches."""
-    from ltsd.reference.deterministic import load_reference
-
     scene = reference_scene(name, **switches)
     ref = load_reference(reference_path(ref_dir, name), scene)
     out = {}
@@ -262,8 +256,6 @@ def errors_at(renderer, name: str, ref_dir, Ns, **switches) -> dict:
 
 def accuracy_table(renderer, names, ref_dir, Ns=NS, progress=print) -> dict:
     """Every scene's figures (measure) with the default switches and with BEFORE's node rule."""
-    from ltsd.scene import ACCURACY_DEFAULTS
-
     doc = {"generated_by": "ltsd accuracy --write", "metric": __doc__.split("\n\n")[1], "size": list(SIZE),
            "N_converged": N_CONVERGED, "defaults": dict(ACCURACY_DEFAULTS), "before": BEFORE, "paper": PAPER,
            "scenes": {}}
@@ -315,11 +307,6 @@ def accuracy_markdown(doc) -> str:
 def write_mc_reference(renderer, name: str, mc_dir, spp=MC["spp"], batches=MC["batches"], shadows: bool = False) -> None:
     """The converged MC image of the references' quantity (exact transmittance; shadow rays with
     `shadows`) with its per-pixel luminance standard error, for mc_block_z."""
-    from ltsd.image import atomic_write
-    from ltsd.reference.converged import converged_reference
-    from ltsd.reference.deterministic import reference_hash
-    from ltsd.reference.mc import MCSettings
-
     scene = reference_scene(name)
     mean, se_y, _ = converged_reference(renderer, scene, MCSettings(shadows=shadows), spp, batches, use_cache=False)
     path = Path(mc_dir) / f"{name}.npz"
@@ -331,10 +318,6 @@ def write_mc_reference(renderer, name: str, mc_dir, spp=MC["spp"], batches=MC["b
 def mc_block_z(name: str, ref_dir, mc_dir, block=(6, 8), shadows: bool = False) -> np.ndarray:
     """z-scores of the deterministic reference against the converged MC image (write_mc_reference)
     per block of pixels: (mean difference) / (its standard error), luminance."""
-    from ltsd.errors import UserError
-    from ltsd.reference.converged import LUMA
-    from ltsd.reference.deterministic import load_reference, reference_hash
-
     scene = reference_scene(name)
     ref = load_reference(reference_path(ref_dir, name), scene, shadows)
     with np.load(Path(mc_dir) / f"{name}.npz") as z:

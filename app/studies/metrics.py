@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ltsd.errors import UserError
+from ltsd.image import atomic_write, srgb_encode, tone_map
 from ltsd.reference.converged import LUMA
 
 
@@ -39,8 +40,6 @@ def save_comparison_png(path, panels, err, *, exposure, tone, title, err_max=0.5
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from ltsd.image import atomic_write, srgb_encode, tone_map
 
     h, w = err.shape
     n = len(panels) + 1

@@ -21,6 +21,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from ltsd.maths.node_rules import lit_segment
+from ltsd.maths.raycast import medium_interval, ray_cast
+from ltsd.maths.shadows import shadow_candidates
+from ltsd.scene import parse_scene
+from ltsd.scene.pack import camera_ray
+import ltsd
 
 # SPEC §9, verbatim in its shape: straight-line solid angle of the unit quad, two
 # Van Oosterom-Strackee triangles, four plain vec3 variables.
@@ -116,9 +122,6 @@ def _fit(x, y) -> dict:
 def hit_counts(scene, stride: int = 8) -> dict:
     """Pixels whose camera ray hits a surface / a light / nothing, estimated from the numpy
     ray cast of every `stride`-th pixel in x and y."""
-    from ltsd.maths.raycast import ray_cast
-    from ltsd.scene.pack import camera_ray
-
     kinds = [ray_cast(scene, *camera_ray(scene, scene.width, scene.height, x, y)).kind
              for y in range(stride // 2, scene.height, stride) for x in range(stride // 2, scene.width, stride)]
     share = np.bincount(kinds, minlength=3) / len(kinds)
@@ -164,8 +167,6 @@ def worker() -> int:
     """Timing worker: one JSON request per stdin line, one JSON answer per stdout line.
     {"calibrate": true} -> {"unit_ns"}; {"scene", "width", "height", "N", "frames"[, "shadows"]} -> {"ms"}."""
     import importlib
-
-    import ltsd
 
     # the renderer of the revision this worker runs: ltsd.gpu.renderer since the package has
     # subpackages (issue 15), ltsd.renderer before; chosen by what that tree holds, since an
@@ -273,8 +274,6 @@ def airlight_scale_study(renderer, scenes, width: int, height: int, N: int, fram
     (median frame of Renderer.draw_ltsd, interleaved)."""
     from dataclasses import replace
 
-    import ltsd
-
     out = []
     for name in scenes:
         base = ltsd.load_scene(name).with_overrides(width=width, height=height, N=N)
@@ -309,8 +308,6 @@ def node_rule_study(renderer, scenes, width: int, height: int, Ns=(8, 32), rules
     """Per scene: the air-light pass's median frame with each node rule (interleaved), and the cost
     per node, the slope between the first and the last N, in ms and in kernel units (SPEC §9) per
     pixel, per light; the ratio of each rule's cost per node to the first rule's."""
-    import ltsd
-
     unit = calibration_ns(renderer.ctx)
     out = []
     for name in scenes:
@@ -337,11 +334,6 @@ def node_rule_study(renderer, scenes, width: int, height: int, Ns=(8, 32), rules
 def candidate_counts(scene, stride: int = 8) -> float:
     """Mean over pixels (every `stride`-th in x and y) of the sum over lights of the shadow
     candidates of the camera ray's lit segment (ltsd.maths.shadows, the pass's per-pixel culling)."""
-    from ltsd.maths.node_rules import lit_segment
-    from ltsd.maths.raycast import medium_interval, ray_cast
-    from ltsd.maths.shadows import shadow_candidates
-    from ltsd.scene.pack import camera_ray
-
     counts = []
     for y in range(stride // 2, scene.height, stride):
         for x in range(stride // 2, scene.width, stride):
@@ -363,8 +355,6 @@ def shadow_cost_study(renderer, scenes, width: int, height: int, Ns=(8, 16), fra
     last N, interleaved (ratio of medians), and the air-light pass's extra cost per node x light x
     candidate occluder: the slope in N of (shadowed - unshadowed) per pixel, divided by the mean
     candidates per pixel summed over the lights (candidate_counts), in ns and kernel units."""
-    import ltsd
-
     unit = calibration_ns(renderer.ctx)
     out = []
     for name in scenes:
@@ -393,9 +383,6 @@ def shadow_cost_study(renderer, scenes, width: int, height: int, Ns=(8, 16), fra
 def objects_scene(k: int, width: int, height: int):
     """The default scene's main light and camera with k small boxes on a grid under the light and
     nothing else (the shadow-cost growth study): every box can shadow some of the fog."""
-    import ltsd
-    from ltsd.scene import parse_scene
-
     base = ltsd.load_scene("default")
     raw = dict(base.raw)
     side = int(np.ceil(np.sqrt(k)))

@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ltsd.gpu.renderer import default_renderer
 from ltsd.reference.deterministic import load_reference
-from ltsd.studies.ground_truth import (DEFAULT_REF_DIR, DEFAULT_SHADOWED_REF_DIR, air_and_full, reference_path,
-                                       reference_scene, rel_rmse)
+from ltsd.studies.ground_truth import (
+    DEFAULT_REF_DIR, DEFAULT_SHADOWED_REF_DIR, SHADOWED_SCENES, air_and_full, reference_path,
+    reference_scene, rel_rmse
+)
 
 
 def shadow_accuracy(renderer, name: str, Ns=(8, 16, 32), ref_dir=DEFAULT_SHADOWED_REF_DIR,
@@ -59,9 +62,6 @@ def main(argv=None) -> int:
     """python -m ltsd.studies.shadow_accuracy [SCENE ...]: the table for the scenes (default: every
     scene with a shadowed reference) whose shadowed references have been written."""
     import sys
-
-    from ltsd.gpu.renderer import default_renderer
-    from ltsd.studies.ground_truth import SHADOWED_SCENES
 
     names = (sys.argv[1:] if argv is None else argv) or list(SHADOWED_SCENES)
     rows = [shadow_accuracy(default_renderer(), n) for n in names

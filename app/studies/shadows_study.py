@@ -10,8 +10,13 @@ import time
 
 import numpy as np
 
-from ltsd.reference.mc import MCSettings, render_mc_timed
+from ltsd.gpu.renderer import default_renderer
+from ltsd.image import srgb_encode, tone_map
+from ltsd.reference.mc import MCSettings, render_mc_batches, render_mc_timed
 from ltsd.reference.shadows import TERMS, RatioEstimator, safe_ratio
+from ltsd.scene import load_scene
+from ltsd.studies.metrics import error_metrics
+from ltsd.reference.converged import LUMA as _L, REF_SEED
 
 
 def _mc_timed(r, scene, spp, seed, shadows):
@@ -27,10 +32,6 @@ def shadow_study(r, scene, *, ref_spp=1024, ref_batches=8, limit_spp=512, mc_spp
     MC reference of: plain shadowed MC at several spp, and the ratio estimator (raw and denoised)
     accumulated progressively; each with its wall time. Also the ratio estimator's limit
     LTSD_air x q_air + LTSD_surf x q_surf with q from converged independent MC of each term."""
-    from ltsd.reference.converged import LUMA as _L, REF_SEED
-    from ltsd.reference.mc import render_mc_batches
-    from ltsd.studies.metrics import error_metrics
-
     ref, se, _ = render_mc_batches(r, scene, ref_spp, ref_batches, seed=REF_SEED, shadows=True)
     se_y = np.sqrt(np.tensordot(se.astype(np.float64) ** 2, _L ** 2, axes=([2], [0])))
     progress(f"reference {ref_spp} spp done")
@@ -92,8 +93,6 @@ def write_figures(res, imgs, scene, outdir, pic_spp=8):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ltsd.image import srgb_encode, tone_map
-
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(5.5, 3.8), dpi=130)
@@ -138,9 +137,6 @@ def write_figures(res, imgs, scene, outdir, pic_spp=8):
 def main(argv=None):
     """python -m ltsd.studies.shadows_study [--width W --height H --out docs]: the issue-9 figures."""
     import argparse
-
-    from ltsd.gpu.renderer import default_renderer
-    from ltsd.scene import load_scene
 
     p = argparse.ArgumentParser(prog="python -m ltsd.studies.shadows_study")
     p.add_argument("scene", nargs="?", default="shafts")

@@ -6,7 +6,6 @@ Both work on any moderngl context, so tests check them headless (EGL) as well as
 
 from __future__ import annotations
 
-import inspect
 import time
 
 import numpy as np
@@ -93,21 +92,6 @@ def upload(ctx, tex, img: np.ndarray):
     rgba[..., 3] = 1.0
     tex.write(rgba.tobytes())
     return tex
-
-
-def load_mc():
-    """(render_mc, None) or (None, a message saying why the Monte Carlo mode is unavailable)."""
-    try:
-        from ltsd.reference.mc import render_mc
-    except Exception as exc:  # ImportError, or a half-written module
-        return None, f"Monte Carlo reference unavailable: ltsd.reference.mc could not be imported ({type(exc).__name__}: {exc})"
-    try:
-        params = inspect.signature(render_mc).parameters
-    except (TypeError, ValueError):
-        params = {}
-    if "seed" not in params and not any(p.kind == p.VAR_KEYWORD for p in params.values()):
-        return None, "Monte Carlo reference unavailable: ltsd.reference.mc.render_mc takes no seed, so batches cannot be accumulated"
-    return render_mc, None
 
 
 class MCProgress:

@@ -3,7 +3,10 @@ Viewer (ltsd.viewer.window), which it is mixed into."""
 
 from __future__ import annotations
 
+from ltsd.image import TONE_CURVES
+from ltsd.scene import FORMS, LIGHT_TRANSMITTANCE, MODES, NODES, PEAK_LOBES
 from ltsd.viewer.controls import CONTROLS, DISPLAY_LABELS, DISPLAY_MODES, PANEL_W
+from ltsd.viewer.state import as_rgb
 
 
 class ViewerPanel:
@@ -97,7 +100,6 @@ class ViewerPanel:
             ch, g = imgui.slider_float("g (HG)", s.g, -0.99, 0.99, "%.3f")
             if ch:
                 st.set("g", round(g, 4))
-            from ltsd.scene import FORMS, MODES
 
             ch, i = imgui.combo("model form", FORMS.index(s.form), list(FORMS))
             if ch:
@@ -110,7 +112,6 @@ class ViewerPanel:
             if ch:
                 st.set("shadows", "analytic" if on else "none")
             # the accuracy switches (docs/accuracy.md); the first entry of each is the paper's rule
-            from ltsd.scene import LIGHT_TRANSMITTANCE, NODES, PEAK_LOBES
 
             for key, label, choices in (("nodes", "nodes along the ray", NODES), ("light_T", "light transmittance", LIGHT_TRANSMITTANCE),
                                         ("peak", "lobes on the peak side", PEAK_LOBES)):
@@ -162,7 +163,6 @@ class ViewerPanel:
                         ch, v = imgui.drag_float("scale", float(e.size[0]), 0.01, 1e-3, 1e4)
                         if ch:
                             st.light_transform(i, size=[max(1e-3, v)])
-                    from ltsd.viewer.state import as_rgb
 
                     ch, col = imgui.color_edit3("colour", as_rgb(raw.get("color")), imgui.ColorEditFlags_.float)
                     if ch:
@@ -209,8 +209,6 @@ class ViewerPanel:
 
         self._open_next()
         if imgui.collapsing_header("Image and files", imgui.TreeNodeFlags_.default_open):
-            from ltsd.image import TONE_CURVES
-
             ch, v = imgui.slider_float("exposure (stops)", float(s.exposure), -10.0, 10.0, "%.2f")
             if ch:
                 st.set("exposure", round(v, 3))

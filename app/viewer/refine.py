@@ -67,3 +67,61 @@ class Refinement:
         self._bands.close()
         self.fbo.release()
         self.tex.release()
+
+
+class ViewerRefinement:
+    """The viewer's side of it (mixed into ltsd.viewer.window.Viewer, as its input and panel
+    are): which N the moving frame has, when the view rests, what is on screen."""
+
+    def coarse_N(self) -> int:
+        """N of the frame drawn while the view changes: the scene's, halved (never below 4)
+        while auto scale's budget binds; the rested frame has the scene's N."""
+        N = self.state.scene.N
+        return max(4, N // 2) if self.auto_scale and self.low_N and N > 4 else N
+
+    def _coarse_is_full(self) -> bool:
+        s = self.state.scene
+        return (self.display_size() == (s.width, s.height) and self.airlight_scale() == s.airlight_scale
+                and self.coarse_N() == s.N)
+
+    def _refine_wanted(self) -> bool:
+        """Whether a full-resolution frame is still to be drawn (or to be started once at rest)."""
+        return (self.refine_on and self._needs_ltsd() and not self._coarse_is_full()
+                and not (self._refine is not None and self._refine.done))
+
+    @property
+    def refined(self) -> bool:
+        """The full-resolution frame at the scene's N is on screen (or the LTSD frame is it)."""
+        if not self._needs_ltsd():
+            return False
+        return self._coarse_is_full() or (self._refine is not None and self._refine.done)
+
+    def on_screen(self) -> dict:
+        """The LTSD image on screen: its size, scale, N and air-light scale."""
+        s = self.state.scene
+        if self.refined and self._refine is not None:
+            return {"size": [s.width, s.height], "scale": 1.0, "N": s.N, "airlight_scale": s.airlight_scale}
+        return {"size": list(self.display_size()), "scale": self.scale, "N": self.coarse_N(),
+                "airlight_scale": self.airlight_scale()}
+
+    def _moving(self) -> bool:
+        return any(self._drag.values()) or self._keys_held()
+
+    def _drop_refinement(self):
+        if self._refine is not None:
+            self._refine.release()
+            self._refine = None
+
+    def _refine_step(self):
+        """Start the full-resolution frame once the view has rested, and draw its next bands."""
+        if not self.refine_on:
+            self._drop_refinement()
+        if not self._refine_wanted():
+            return
+        if self._refine is None:
+            if self._moving() or time.perf_counter() - self._changed_at < self.rest_s:
+                return
+
+            self._refine = Refinement(self.renderer, self.state.scene, self._render_key()[0])
+        self._refine.advance(0.5 * self.target_ms)
+        self.ctx.screen.use()

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ltsd.scene import SHORTHANDS, Scene, SceneError, parse_scene, resolve_scene_path, set_dotted, load_scene
+from ltsd.image import atomic_write
+from ltsd.scene import SHORTHANDS, load_scene, parse_scene, resolve_scene_path, Scene, SceneError, set_dotted
 from ltsd.scene.geometry import euler_matrix
 
 
@@ -171,8 +172,6 @@ class ViewerState:
 
     def save(self, path) -> Path:
         """Write the current (valid) scene as TOML; `ltsd render PATH` renders what is on screen."""
-        from ltsd.image import atomic_write
-
         text = self.toml_text()
         return atomic_write(path, lambda p: Path(p).write_text(text, encoding="utf-8"))
 

@@ -31,10 +31,17 @@ from pathlib import Path
 import numpy as np
 
 from ltsd.errors import UserError
+from ltsd.gpu.renderer import Renderer
+from ltsd.image import atomic_write, save_image
+from ltsd.reference.mc import render_mc
+from ltsd.reference.shadows import render_shadowed, ShadowProgress
 from ltsd.viewer.controls import PANEL_W
+from ltsd.viewer.display import Blit, MCProgress, upload
 from ltsd.viewer.input import ViewerInput
 from ltsd.viewer.panel import ViewerPanel
+from ltsd.viewer.refine import ViewerRefinement
 from ltsd.viewer.script import Script
+from ltsd.viewer.state import ViewerState
 
 
 def _software(ctx) -> bool:
@@ -42,11 +49,9 @@ def _software(ctx) -> bool:
     return any(k in r for k in ("llvmpipe", "softpipe", "swrast", "software"))
 
 
-class Viewer(ViewerInput, ViewerPanel):
+class Viewer(ViewerInput, ViewerPanel, ViewerRefinement):
     def __init__(self, scene=None, *, overrides=None, size=None, scale=None, panel=True, display="ltsd",
                  script=None, out_dir=".", save_path=None, title="ltsd view", shadows="none"):
-        from ltsd.viewer.state import ViewerState
-
         self.state = ViewerState(scene)
         if shadows == "analytic":  # the LTSD display's own shadows: render.shadows, toggled in the panel
             overrides = {"shadows": "analytic", **(overrides or {})}
@@ -98,9 +103,6 @@ class Viewer(ViewerInput, ViewerPanel):
         import moderngl
         from imgui_bundle import imgui
 
-        from ltsd.gpu.renderer import Renderer
-        from ltsd.viewer.display import Blit, MCProgress, load_mc
-
         self.imgui, self.glfw = imgui, glfw
         glfw.set_error_callback(lambda code, msg: print(f"ltsd view: GLFW error {code}: {msg.decode(errors='replace') if isinstance(msg, bytes) else msg}", file=sys.stderr))
         if not glfw.init():
@@ -131,15 +133,8 @@ class Viewer(ViewerInput, ViewerPanel):
             self.auto_scale = _software(self.ctx)
             self.scale = 0.2 if self.auto_scale else 1.0
             self.low_N = self.auto_scale
-        self.render_mc, self.mc_error = load_mc()
-        self.mc = MCProgress(self.render_mc) if self.render_mc else None
-        if self.mc is not None and self.shadows == "ratio":
-            from ltsd.reference.shadows import ShadowProgress
-
-            self.mc = ShadowProgress()
-        if self.mc is None and self.display != "ltsd":
-            print(f"ltsd view: {self.mc_error}; showing LTSD", file=sys.stderr)
-            self.display = "ltsd"
+        self.render_mc, self.mc_error = render_mc, None  # mc: None once a Monte Carlo step has failed
+        self.mc = ShadowProgress() if self.shadows == "ratio" else MCProgress(render_mc)
         self.ltsd_tex = self.ltsd_fbo = self.mc_tex = None
 
         imgui.create_context()
@@ -291,61 +286,6 @@ class Viewer(ViewerInput, ViewerPanel):
         r.pop("exposure", None), r.pop("tone", None)  # display-only: no re-render
         return json.dumps(raw, sort_keys=True), self.display_size(), self.airlight_scale(), self.coarse_N()
 
-    def coarse_N(self) -> int:
-        """N of the frame drawn while the view changes: the scene's, halved (never below 4)
-        while auto scale's budget binds; the rested frame has the scene's N."""
-        N = self.state.scene.N
-        return max(4, N // 2) if self.auto_scale and self.low_N and N > 4 else N
-
-    # ------------------------------------------------------------------ rest refinement
-    def _coarse_is_full(self) -> bool:
-        s = self.state.scene
-        return (self.display_size() == (s.width, s.height) and self.airlight_scale() == s.airlight_scale
-                and self.coarse_N() == s.N)
-
-    def _refine_wanted(self) -> bool:
-        """Whether a full-resolution frame is still to be drawn (or to be started once at rest)."""
-        return (self.refine_on and self._needs_ltsd() and not self._coarse_is_full()
-                and not (self._refine is not None and self._refine.done))
-
-    @property
-    def refined(self) -> bool:
-        """The full-resolution frame at the scene's N is on screen (or the LTSD frame is it)."""
-        if not self._needs_ltsd():
-            return False
-        return self._coarse_is_full() or (self._refine is not None and self._refine.done)
-
-    def on_screen(self) -> dict:
-        """The LTSD image on screen: its size, scale, N and air-light scale."""
-        s = self.state.scene
-        if self.refined and self._refine is not None:
-            return {"size": [s.width, s.height], "scale": 1.0, "N": s.N, "airlight_scale": s.airlight_scale}
-        return {"size": list(self.display_size()), "scale": self.scale, "N": self.coarse_N(),
-                "airlight_scale": self.airlight_scale()}
-
-    def _moving(self) -> bool:
-        return any(self._drag.values()) or self._keys_held()
-
-    def _drop_refinement(self):
-        if self._refine is not None:
-            self._refine.release()
-            self._refine = None
-
-    def _refine_step(self):
-        """Start the full-resolution frame once the view has rested, and draw its next bands."""
-        if not self.refine_on:
-            self._drop_refinement()
-        if not self._refine_wanted():
-            return
-        if self._refine is None:
-            if self._moving() or time.perf_counter() - self._changed_at < self.rest_s:
-                return
-            from ltsd.viewer.refine import Refinement
-
-            self._refine = Refinement(self.renderer, self.state.scene, self._render_key()[0])
-        self._refine.advance(0.5 * self.target_ms)
-        self.ctx.screen.use()
-
     def airlight_scale(self) -> int:
         """The air-light's scale: the scene's render.airlight_scale, raised by auto scale."""
         return max(self.state.scene.airlight_scale, self.auto_airlight_scale)
@@ -399,7 +339,6 @@ class Viewer(ViewerInput, ViewerPanel):
                 self.ctx.screen.use()
                 return
             self.ctx.screen.use()
-            from ltsd.viewer.display import upload
 
             self.mc_tex = upload(self.ctx, self.mc_tex, img)
 
@@ -442,14 +381,10 @@ class Viewer(ViewerInput, ViewerPanel):
         """Render the current state at the scene's resolution, as `ltsd render` does, and write
         it: .png (tone-mapped), .exr/.npy (linear), .toml (the state). In MC display the image
         is `render_mc` with the accumulated spp (as `ltsd render --method mc --spp S`)."""
-        from ltsd.image import save_image
-
         scene = self.state.scene
         paths = [Path(p) for p in paths]
         t = time.perf_counter()
         if self.display == "mc" and self.mc is not None and self.shadows == "ratio":
-            from ltsd.reference.shadows import render_shadowed
-
             spp = max(1, self.mc.spp)
             img = render_shadowed(self.renderer, scene, spp=spp, denoise=True)
             how = f"--shadows ratio --spp {spp}"
@@ -498,8 +433,6 @@ class Viewer(ViewerInput, ViewerPanel):
 
     def _grab(self, path, only_image=False):
         from PIL import Image
-
-        from ltsd.image import atomic_write
 
         fbw, fbh = self.glfw.get_framebuffer_size(self.window)
         vp = self.image_rect() if only_image else (0, 0, fbw, fbh)

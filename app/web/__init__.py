@@ -16,11 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ltsd.scene import LIGHT_TRANSMITTANCE, MAX_LIGHT_VERTS, MAX_LIGHTS, MAX_OBJECTS, NODES, PEAK_LOBES, TONE_CURVES, Scene
-from ltsd.scene import SceneError
+from ltsd.gpu.renderer import pass_defines
+from ltsd.gpu.shaders import compose, read_glsl
+from ltsd.maths.tables import load_ltc, load_ltsd, load_peak
+from ltsd.scene import (
+    LIGHT_TRANSMITTANCE, MAX_LIGHT_VERTS, MAX_LIGHTS, MAX_OBJECTS, NODES, PEAK_LOBES, TONE_CURVES, Scene,
+    SceneError
+)
 from ltsd.scene.checks import check_analytic_shadows
 from ltsd.scene.pack import LAYOUT, pack_scene_block
-from ltsd.gpu.shaders import compose, read_glsl
 
 SHADERS = ("ltsd_main.frag", "fullscreen.vert", "viewer_blit.frag")
 # defines the page computes itself from its state (ltsd.js: defines)
@@ -35,10 +39,6 @@ def es_shader(name: str, defines: dict | None = None) -> str:
 def table_arrays(form: str) -> dict:
     """{sampler name: (float32 array (height, width, channels), uniforms)} of every table the
     LTSD pass samples, exactly as the renderer uploads them."""
-    from ltsd.maths.tables import load_ltc
-    from ltsd.maths.tables import load_peak
-    from ltsd.maths.tables import load_ltsd
-
     t, pk, ltc = load_ltsd(form), load_peak(), load_ltc()
     out = {"u_ltsd_table": t.texture_data(), "u_ltsd_peak": pk.texture_data()}
     out.update(ltc.texture_arrays())
@@ -46,18 +46,11 @@ def table_arrays(form: str) -> dict:
 
 
 def table_uniforms(form: str) -> dict:
-    from ltsd.maths.tables import load_ltc
-    from ltsd.maths.tables import load_peak
-    from ltsd.maths.tables import load_ltsd
-
     pk = load_peak()
     return {**load_ltsd(form).uniforms(), **load_ltc().uniforms(), "u_ltsd_peak_grid": (float(pk.g[0]), float(pk.g[-1]))}
 
 
 def scene_json(scene: Scene) -> dict:
-    from ltsd.maths.tables import load_peak
-    from ltsd.gpu.renderer import pass_defines
-
     pk = load_peak()
     offsets, at = {}, 0
     for name, count in LAYOUT:

@@ -16,6 +16,8 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
+from ltsd.scene import load_scene
+from ltsd.web import write_site
 
 CHROMIUM_ARGS = ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox", "--disable-gpu-sandbox",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run"]
@@ -102,9 +104,6 @@ def main(argv=None) -> int:
     import tempfile
 
     from PIL import Image
-
-    from ltsd.scene import load_scene
-    from ltsd.web import write_site
 
     with tempfile.TemporaryDirectory() as tmp:
         site = write_site(load_scene(args.scene), Path(tmp) / "site")

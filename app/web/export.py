@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from ltsd.gpu.shaders import compose
+from ltsd.image import _write_exr
+from ltsd.maths.tables import load_ltc, load_ltsd, load_peak
 
 LTSD_INTERP = ("texel-centre linear in g along the width, from two texelFetch reads: u = clamp((g - g0) / (g1 - g0), 0, 1) "
                "* (width - 1), i0 = min(floor(u), width - 2), value = mix(texel[i0], texel[i0 + 1], u - i0) "
@@ -51,10 +53,6 @@ def inscatter_glsl() -> str:
 
 def table_manifest() -> dict:
     """{name: (array (height, width, channels) float32, manifest entry)} of every shipped table."""
-    from ltsd.maths.tables import load_ltc
-    from ltsd.maths.tables import load_peak
-    from ltsd.maths.tables import load_ltsd
-
     out = {}
     for form in ("affine", "paper"):
         t = load_ltsd(form)
@@ -117,8 +115,6 @@ def export_tables(out: Path, exr: bool | None = None) -> list[Path]:
                  "layout": "row-major: height rows x width texels x channels (GL texture upload order, row 0 first)", **meta}
         written.append(out / f"{name}.bin")
         if exr:
-            from ltsd.image import _write_exr
-
             rgba = np.zeros(arr.shape[:2] + (4,), np.float32)
             rgba[..., :arr.shape[2]] = arr
             _write_exr(out / f"{name}.exr", rgba)
