@@ -121,8 +121,8 @@ def test_without_webgl_the_page_says_so(site, browser):
 
 @pytest.mark.slow
 def test_after_a_drag_the_page_refines_to_the_cli_render(site, browser, tmp_path):
-    """Issue 24: while a drag is held the page shows the coarse frame (quarter size, half of N in
-    software WebGL); after it, the full frame is drawn in tiles and must be `ltsd render` of the
+    """Issue 24: while a drag is held the page shows the coarse frame (at most half size, half of N
+    in software WebGL); after it, the full frame is drawn in tiles and must be `ltsd render` of the
     dragged camera (the embed tolerance above)."""
     page, log = open_page(browser, f"{site}/default/index.html?embed=1&width={W}&height={H}", W, H)
     assert page.evaluate("ltsdStatus()")["refined"]
@@ -138,7 +138,7 @@ def test_after_a_drag_the_page_refines_to_the_cli_render(site, browser, tmp_path
     img = screenshot(page, clip={"x": 0, "y": 0, "width": W, "height": H})
     page.close()
     N = load_scene("default").N
-    assert moving["on_screen"] == {"size": [int(W / 4 + 0.5), int(H / 4 + 0.5)], "N": max(4, N // 2)} and not moving["refined"]
+    assert moving["on_screen"]["size"][0] <= W // 2 and moving["on_screen"]["N"] == max(4, N // 2) and not moving["refined"]
     assert rested["on_screen"] == {"size": [W, H], "N": N} and rested["tiles"] >= 1
     pos, at = (",".join(repr(float(x)) for x in cam[k]) for k in ("position", "look_at"))
     ref = cli_png("default", tmp_path, "--set", f"camera.position=[{pos}]", "--set", f"camera.look_at=[{at}]")

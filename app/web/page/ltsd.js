@@ -252,17 +252,19 @@ async function main() {
 }
 
 // ------------------------------------------------------------------ frames (issue 24)
-// Every change draws a coarse frame (quarter resolution; in software WebGL also half of N, never
-// below 4), shown at once. Once nothing has changed for REST_MS and no drag is held, the full
-// frame is drawn in tiles into a target of its own: one tile in flight at a time, each sized
-// from the last one's time per pixel to take about BUDGET_MS, so that the page answers input
-// between them; finished tiles are shown over the coarse frame. Tiles are strips of whole
-// columns, left to right: SwiftShader shares a draw's rows among its threads, so a band of a
-// few rows ran on one core (measured: 160x90 in 1-2 row bands took 2.1x the one-draw GPU time;
-// the viewer's llvmpipe bins 64x64 tiles and takes bands of rows). The frame time shown
+// Every change draws a coarse frame at once: in software WebGL at half of N (never below 4), at a
+// scale that adapts so that it takes about BUDGET_MS (at most half size). Once nothing has
+// changed for REST_MS and no drag is held, the full frame is drawn in tiles into a target of its
+// own: one tile in flight at a time, each sized from the last one's time per pixel to take about
+// BUDGET_MS, so that the page answers input between them; finished tiles are shown over the
+// coarse frame. Tiles are strips of columns, left to right, cut into chunks of at least MIN_ROWS
+// rows when a strip of MIN_COLS columns is over budget: SwiftShader shares a draw's rows among
+// its threads, so a band of a few rows ran on one core (measured: 160x90 in 1-2 row bands took
+// 2.1x the one-draw GPU time; the viewer's llvmpipe bins 64x64 tiles and takes bands of rows),
+// and fewer than 8 columns waste SIMD lanes. The frame time shown
 // is the full frame's: the sum of its tiles' times (GPU timer query when the browser has one,
 // else wall time to a fence).
-const MOVE_SCALE = 0.25, REST_MS = 150, BUDGET_MS = 100, MIN_COLS = 8;
+const REST_MS = 150, BUDGET_MS = 100, MIN_COLS = 8, MIN_ROWS = 32, MAX_MOVE_SCALE = 0.5;
 
 function renderTarget(gl, old, w, h, floatLinear) {
   if (old && old.w === w && old.h === h) return old;
@@ -336,7 +338,8 @@ function frames(g, software) {
   let coarse = null, full = null;
   let dirty = true, held = false, changeAt = performance.now(), restAt = changeAt;
   let inflight = null;  // { kind: "coarse" | "tile", fence, t0, query, tile }
-  let job = null;       // the full frame: { cols, msPerPx, px, ms, gpuMs, tiles, done }
+  let job = null;       // the full frame: { cols, strip, rows, msPerPx, px, ms, gpuMs, tiles, done }
+  let moveScale = 0.25;  // the coarse frame's scale, fitted to BUDGET_MS
   let readySent = false;
   const status = { frames: 0, refining: false, refined: false, fraction: 0, answer_ms: null, full_ms: null,
                    tiles: 0, on_screen: { size: [0, 0], N: st.N } };
@@ -353,14 +356,18 @@ function frames(g, software) {
     inflight = { kind, fence, t0, query, tile };
   }
 
-  function nextTile() {  // the next strip of whole columns (at least MIN_COLS: SIMD lanes), sized to the budget
+  function nextTile() {  // the next tile, sized to the budget: a strip of columns, or its next chunk of rows
     const px = job.msPerPx ? Math.min(8 * job.px, BUDGET_MS / job.msPerPx) : 0;
-    return { x: job.cols, y: 0, w: Math.min(W - job.cols, Math.max(MIN_COLS, Math.floor(px / H))), h: H };
+    if (job.rows === 0) job.strip = Math.min(W - job.cols, Math.max(MIN_COLS, Math.floor(px / H)));
+    const w = job.strip;
+    const h = Math.min(H - job.rows, job.rows === 0 && px >= w * H ? H : Math.max(MIN_ROWS, Math.floor(px / w)));
+    return { x: job.cols, y: H - job.rows - h, w, h };
   }
 
   function display() {
     if (coarse) show(g, coarse);
     if (job && job.cols) show(g, full, [0, 0, job.cols, H]);
+    if (job && job.rows) show(g, full, [job.cols, H - job.rows, job.strip, job.rows]);
     const err = gl.getError();
     if (err !== gl.NO_ERROR) console.error(`ltsd: WebGL error 0x${err.toString(16)}`);
     const el = document.getElementById("frame");
@@ -384,6 +391,8 @@ function frames(g, software) {
     }
     if (f.kind === "coarse") {
       status.frames += 1;
+      const k = Math.sqrt(BUDGET_MS / Math.max(wallMs, 1));  // fit the next coarse frame to the budget
+      if (k < 1 || k > 1.6) moveScale = Math.min(MAX_MOVE_SCALE, Math.max(0.05, moveScale * Math.min(k, 2)));
       if (status.answer_ms === null) status.answer_ms = now - changeAt;
       status.on_screen = { size: [coarse.w, coarse.h], N: moveN() };
       return;
@@ -392,8 +401,9 @@ function frames(g, software) {
     const t = f.tile, px = t.w * t.h;
     job.msPerPx = wallMs / px; job.px = px; job.ms += wallMs; job.tiles += 1;
     job.gpuMs = gpuMs === null || job.gpuMs === null ? null : job.gpuMs + gpuMs;
-    job.cols += t.w;
-    status.fraction = job.cols / W;
+    job.rows += t.h;
+    if (job.rows === H) { job.cols += t.w; job.rows = 0; }
+    status.fraction = (job.cols * H + job.rows * job.strip) / (W * H);
     status.tiles = job.tiles;
     if (job.cols === W) {
       job.done = true;
@@ -417,12 +427,12 @@ function frames(g, software) {
         dirty = false;
         job = null; status.refining = status.refined = false; status.fraction = 0;
         restAt = now;
-        coarse = renderTarget(gl, coarse, Math.max(1, Math.round(W * MOVE_SCALE)), Math.max(1, Math.round(H * MOVE_SCALE)), g.floatLinear);
+        coarse = renderTarget(gl, coarse, Math.max(1, Math.round(W * moveScale)), Math.max(1, Math.round(H * moveScale)), g.floatLinear);
         submit("coarse", coarse, moveN(), [0, 0, coarse.w, coarse.h]);
       } else if (!held && !status.refined && now - restAt >= REST_MS) {
         if (!job) {
           full = renderTarget(gl, full, W, H, g.floatLinear);
-          job = { cols: 0, msPerPx: 0, px: 1, ms: 0, gpuMs: 0, tiles: 0, done: false };
+          job = { cols: 0, strip: 0, rows: 0, msPerPx: 0, px: 1, ms: 0, gpuMs: 0, tiles: 0, done: false };
           status.refining = true;
         }
         const t = nextTile();
