@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ltsd.maths.phase import analytic_in_scatter, hg, ltc_eval
+from ltsd.maths.ltsd_table import analytic_in_scatter
+from ltsd.maths.phase import hg, ltc_eval
 from ltsd.maths.polygon import solid_angle
 from ltsd.maths.tables import load_ltsd, load_peak
 from ltsd.reference.polar_rule import hg_integral_reference
@@ -369,7 +370,7 @@ def write_report(tables_dir=None, out_dir=None, count: int = 1200, progress: boo
         f"{len(sub)} quads of the family: max relative difference "
         + ", ".join(f"{v:.1e} at g = {g}" for g, v in zip(acc_g, ref_acc)) + ".")
     add(f"- At g = 0 it equals S/4pi (exact solid angle, ltsd.maths.polygon) to {g0_acc:.1e} (max relative, all {count} quads).")
-    add(f"- Batched closed form used here vs the shipped `ltsd.maths.phase.analytic_in_scatter`: max relative difference {cons:.1e}.")
+    add(f"- Batched closed form used here vs the shipped `ltsd.maths.ltsd_table.analytic_in_scatter`: max relative difference {cons:.1e}.")
     add("")
     add("## Timings")
     add("")

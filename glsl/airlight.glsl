@@ -2,6 +2,7 @@
 // analyticInScatter) of the paper's supplement, unshadowed:
 //   A = sigma_s * quadrature_N [ T(0,t) * sum_lights Le T(A) integral_A p(wo, wi) dwi ]
 // with the LTSD closed form for the phase integral.
+// numpy twin: app/maths/airlight.py (airlight, quadrature_nodes).
 //
 // Quadrature (LTSD_NODES): 0 = the paper's trapezoid over N equal intervals (N + 1 evaluations);
 // else N nodes per light (the integrand is a sum over lights) by node_rules.glsl: 1 = equiangular

@@ -1,4 +1,5 @@
 // camera.glsl — pinhole camera rays through pixel centres.
+// numpy twin: app/maths/camera.py (camera_ray, same name and arguments).
 // World space; right-handed camera basis (right, up, forward); u_tan_half_fov = tan(vfov/2).
 // gl_FragCoord has its origin at the bottom-left; the renderer flips rows on read-back so the
 // image is stored top to bottom (SPEC §2).

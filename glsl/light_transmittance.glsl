@@ -1,6 +1,6 @@
 // light_transmittance.glsl — T(A), the one transmittance per light that multiplies the analytic
 // in-scatter (airlight.glsl) and the LTC surface term (surface.glsl); numpy twin:
-// app/maths/airlight.py (light_transmittance_T and its helpers, same names).
+// app/maths/light_transmittance.py (light_transmittance_T and its helpers, same names).
 //
 // LTSD_LIGHT_T, a compile-time constant (Renderer.ltsd_defines), selects the rule (issue 10):
 //   0 "centroid":       exp(-sigma_t |x - centroid|), the paper's;

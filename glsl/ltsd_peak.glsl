@@ -31,7 +31,7 @@ float ltsd_integral_peak(vec3 P[POLY_MAX], int n, vec3 upper, vec3 lower, vec3 u
 }
 
 // analytic_in_scatter (ltsd_table.glsl) with the two-lobe peak table; numpy twin:
-// analytic_in_scatter(P_world, wo, g, peak="two") in app/maths/phase.py. World-oriented polygon, wo -> +z.
+// analytic_in_scatter(P_world, wo, g, peak="two") in app/maths/ltsd_table.py. World-oriented polygon, wo -> +z.
 float analytic_in_scatter_peak(vec3 P_world[POLY_MAX], int n, vec3 wo, float g) {
     mat3 F = local_frame(wo);
     vec3 P[POLY_MAX];

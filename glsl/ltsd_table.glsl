@@ -1,6 +1,6 @@
 // ltsd_table.glsl — LTSD table lookup and the analytic in-scatter of Algorithm 1
 // (analyticInScatter, without the transmittance factor); numpy twins: LTSDTable.params in
-// app/maths/tables.py and analytic_in_scatter(P_world, wo, g) in app/maths/phase.py.
+// app/maths/tables.py and analytic_in_scatter(P_world, wo, g) in app/maths/ltsd_table.py.
 //
 // Table texture: width n (a uniform g grid over [u_ltsd_grid.x, u_ltsd_grid.y]), height 2
 // (row 0 upper hemisphere z > 0, row 1 mirrored lower), texels (alpha, a, b) of the affine

@@ -1,6 +1,7 @@
 // surface.glsl — direct lighting of an opaque surface point by every polygonal light
 // (analyticSurface of Algorithm 1), times the light transmittance T(A) (u_light_T).
 // World space in; the BRDF integral itself is done by ltc.glsl in the tangent frame.
+// numpy twin: app/maths/surface.py (surface_radiance).
 
 #include "medium.glsl"
 #include "light_transmittance.glsl"

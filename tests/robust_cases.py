@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ltsd.maths import airlight as al
+from ltsd.maths.light_transmittance import light_transmittance_T
 from ltsd.maths import phase as ph
 from ltsd.maths import raycast as rc
 from ltsd.maths.tables import LTSD_KIND, load_ltsd, save_table
@@ -238,6 +239,6 @@ def airlight_magnitude(scene, o, d, params) -> np.ndarray:
             x = o + t * d
             if rc.light_reaches(L, x):
                 acc += w * phase_integral_magnitude((L.vertices - x) @ F.T, params) \
-                    * rc.transmittance_ray(scene, iv, t) * al.light_transmittance_T(scene, L, x, d, scene.g, rule=scene.light_T)
+                    * rc.transmittance_ray(scene, iv, t) * light_transmittance_T(scene, L, x, d, scene.g, rule=scene.light_T)
         total += L.radiance * acc
     return scene.medium.sigma_s * total

@@ -4,7 +4,7 @@
   and a closed-form polar antiderivative (HG's CDF) — none of them share its code;
 - pointwise errors of the affine table *between* grid points, with scipy quad in theta;
 - median relative error of integral_A p over a random quad family, through the public
-  ltsd.maths.phase.analytic_in_scatter(P_world, wo, g) against hg_integral_reference;
+  ltsd.maths.ltsd_table.analytic_in_scatter(P_world, wo, g) against hg_integral_reference;
 - g = 0 reproduces S/4pi; mirror symmetry g <-> -g; energy shares; metadata;
 - GLSL ltsd_fetch and analytic_in_scatter against their numpy twins (LTSDTable.params and
   ltsd_integral) on >= 10,000 random (polygon, wo, g), through a compute shader with the table
@@ -26,6 +26,7 @@ import pytest
 from scipy import integrate
 
 from ltsd.maths import ltsd as lt
+from ltsd.maths import ltsd_table as lt_table
 from ltsd.maths import phase as ph
 from ltsd.maths import polygon as pg
 from ltsd.reference.polar_rule import hg_integral_reference
@@ -287,9 +288,9 @@ def quad_errors():
         ref = hg_integral_reference(Pw, wo, np.array(QUAD_G))
         for f in FORMS:
             for g, r in zip(QUAD_G, ref):
-                errs[f][g].append(abs(ph.analytic_in_scatter(Pw, wo, g, form=f, peak="one") / r - 1))
+                errs[f][g].append(abs(lt_table.analytic_in_scatter(Pw, wo, g, form=f, peak="one") / r - 1))
         for g, r in zip(QUAD_G, ref):
-            errs["affine, two-lobe peak"][g].append(abs(ph.analytic_in_scatter(Pw, wo, g, peak="two") / r - 1))
+            errs["affine, two-lobe peak"][g].append(abs(lt_table.analytic_in_scatter(Pw, wo, g, peak="two") / r - 1))
     return {f: {g: np.array(v) for g, v in d.items()} for f, d in errs.items()}
 
 
@@ -314,7 +315,7 @@ def test_isotropic_g0(tables):
     worst = 0.0
     for p in P:
         R = _random_rotation(rng)
-        v = ph.analytic_in_scatter(p @ R.T, R[:, 2], 0.0)
+        v = lt_table.analytic_in_scatter(p @ R.T, R[:, 2], 0.0)
         worst = max(worst, abs(v / (pg.solid_angle(p) / (4 * np.pi)) - 1))
     print(f"\naffine at g = 0 vs S/4pi: max rel diff {worst:.1e}")
     assert worst <= 1e-3
@@ -334,7 +335,7 @@ def test_mirror_symmetry(tables, form, peak):
     for p, g in zip(P, gs):
         wo = _unit(rng, 1)[0]
         mirrored = (p - 2 * np.outer(p @ wo, wo))[::-1]  # through the plane perpendicular to wo
-        a, b = ph.analytic_in_scatter(p, wo, g, form=form, peak=peak), ph.analytic_in_scatter(mirrored, wo, -g, form=form, peak=peak)
+        a, b = lt_table.analytic_in_scatter(p, wo, g, form=form, peak=peak), lt_table.analytic_in_scatter(mirrored, wo, -g, form=form, peak=peak)
         worst = max(worst, abs(a - b) / max(abs(a), 1e-300))
         assert a == pytest.approx(b, rel=1e-9, abs=1e-15)
     print(f"\n{form} (peak {peak}): ltsd_integral(P, wo, g) vs ltsd_integral(mirror(P), wo, -g): max rel diff {worst:.1e}")
@@ -448,7 +449,7 @@ def test_glsl_fetch_and_in_scatter(ctx, tables, form, source):
           f"(g = {x64[k[0], 3]!r}, column {k[1]}, {r['par'][k]!r} vs {par_ref[k]!r}); "
           f"max rel diff {np.max(d / np.maximum(np.abs(par_ref), 1e-3)):.1e}")
     assert np.all(d <= tol)
-    ref = np.array([ph.analytic_in_scatter(p, xi[:3], xi[3], form=form, peak="one") for p, xi in zip(P, x64)])
+    ref = np.array([lt_table.analytic_in_scatter(p, xi[:3], xi[3], form=form, peak="one") for p, xi in zip(P, x64)])
     gl = r["y"][:, 0].astype(np.float64)
     well = _well_conditioned(P)
     assert np.all(np.isfinite(gl))
@@ -492,7 +493,7 @@ def test_glsl_in_scatter_two_lobe_peak(ctx, tables, source):
     }"""
     r = _run_with_table(ctx, body, {"poly": packed, "x": x}, {"y": 1}, tables["affine"], peak=pk, source=source)
     x64 = x.astype(np.float64)
-    ref = np.array([ph.analytic_in_scatter(p, xi[:3], xi[3], peak="two") for p, xi in zip(P, x64)])
+    ref = np.array([lt_table.analytic_in_scatter(p, xi[:3], xi[3], peak="two") for p, xi in zip(P, x64)])
     gl = r["y"][:, 0].astype(np.float64)
     well = _well_conditioned(P)
     assert np.all(np.isfinite(gl)) and np.all(gl[well] >= -2e-6)
@@ -592,4 +593,4 @@ def test_table_loading_errors(tmp_path, tables):
 def test_missing_table_dir_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setenv("LTSD_TABLE_DIR", str(tmp_path))
     with pytest.raises(TableError, match="missing"):
-        ph.analytic_in_scatter(np.array([[0, 0, 1.0], [1, 0, 1], [0, 1, 1]]), np.array([0, 0, 1.0]), 0.5)
+        lt_table.analytic_in_scatter(np.array([[0, 0, 1.0], [1, 0, 1], [0, 1, 1]]), np.array([0, 0, 1.0]), 0.5)

@@ -20,7 +20,8 @@ import pytest
 from scipy.integrate import quad
 
 from ltsd.maths import node_rules as nr
-from ltsd.maths.airlight import light_transmittance_T, quadrature_nodes
+from ltsd.maths.airlight import quadrature_nodes
+from ltsd.maths.light_transmittance import light_transmittance_T
 from ltsd.maths.phase import hg
 from ltsd.scene import parse_scene
 

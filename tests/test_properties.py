@@ -43,7 +43,7 @@ from ltsd.maths import polygon as pg
 from ltsd.gpu.compute import run_kernel
 from ltsd.gpu.renderer import Renderer
 from ltsd.scene import CAMERA_CLEARANCE, NODES, PEAK_LOBES, GClampWarning, SceneError, parse_scene
-from ltsd.scene.pack import camera_ray
+from ltsd.maths.camera import camera_ray
 from ltsd.maths.tables import TABLE_DIR_ENV, load_ltsd
 from polygon_cases import GLSL_READ_POLY, pack, unpack_row
 from robust_cases import (POLY_KINDS, SYNTH_G_MAX, airlight_for_ray, airlight_magnitude, make_polygon,

@@ -16,10 +16,11 @@ import pytest
 
 import ltsd
 from ltsd.maths import airlight as al
+from ltsd.maths.light_transmittance import light_transmittance_T
 from ltsd.maths import raycast as rc
 from ltsd.maths.polygon import solid_angle
 from ltsd.scene import parse_scene
-from ltsd.scene.pack import camera_ray
+from ltsd.maths.camera import camera_ray
 
 W, H = 48, 27
 SCENES = ["default", "halo", "backscatter", "coloured_lights", "glossy_floor"]  # the showcase scenes
@@ -42,7 +43,7 @@ def _isotropic_airlight(scene, px, py):
         for t, w in al.quadrature_nodes(o, d, iv, L, scene.N, scene.nodes):
             x = o + t * d
             if rc.light_reaches(L, x):
-                acc += w * L.radiance * al.light_transmittance_T(scene, L, x, d, 0.0, rule=scene.light_T) \
+                acc += w * L.radiance * light_transmittance_T(scene, L, x, d, 0.0, rule=scene.light_T) \
                     * solid_angle(L.vertices - x) / (4 * np.pi) * rc.transmittance_ray(scene, iv, t)
     return scene.medium.sigma_s * acc
 

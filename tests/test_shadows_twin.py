@@ -9,7 +9,7 @@ import pytest
 
 import ltsd
 from ltsd.gpu.compute import run_kernel
-from ltsd.gpu.renderer import pass_defines
+from ltsd.gpu.defines import pass_defines
 from ltsd.maths import shadows as sh
 from ltsd.maths.polygon import polygon_normal
 from ltsd.maths.tables import load_peak

@@ -1,7 +1,7 @@
-"""Henyey-Greenstein phase function, the LTC lobe and the samplers (numpy twin of glsl/phase.glsl),
-the LTSD integral of a world-oriented polygon with the table lookup (twin of ltsd_table.glsl's and
-ltsd_peak.glsl's analytic_in_scatter; the closed form itself is ltsd.maths.ltsd; the
-brute-force HG reference over polygons is ltsd.reference.polar_rule). Conventions (SPEC §2): local frame z = wo;
+"""Henyey-Greenstein phase function, the LTC lobe and the samplers (numpy twin of glsl/phase.glsl;
+the LTSD integral with the table lookup is ltsd.maths.ltsd_table, the closed form
+ltsd.maths.ltsd, the brute-force HG reference over polygons ltsd.reference.polar_rule).
+Conventions (SPEC §2): local frame z = wo;
 scattering cosine mu = dot(-wi, wo) = -wi.z, so for g > 0 the HG peak is in the lower
 hemisphere (z < 0).
 """
@@ -10,11 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ltsd.maths.ltsd import ltsd_integral
-from ltsd.maths.ltsd_peak import ltsd_integral_peak_local
-from ltsd.maths.polygon import to_local, vector_form_factor
-from ltsd.maths.tables import load_ltsd, load_peak
-from ltsd.scene import ACCURACY_DEFAULTS, PEAK_LOBES
+from ltsd.maths.polygon import vector_form_factor
 
 
 def hg(mu, g):
@@ -45,25 +41,6 @@ def ltc_form_factor(P_upper, alpha) -> float:
     if len(P_upper) < 3:
         return 0.0
     return abs(vector_form_factor(transform_inv(P_upper, alpha))[2])
-
-
-def analytic_in_scatter(P_world, wo, g, form: str = "affine", peak: str | None = None) -> float:
-    """Closed-form integral_A p over a light polygon (relative to the medium point, world
-    orientation; wo the unit direction toward the camera), the parameters looked up in the shipped
-    table exactly as the shader does: the twin of glsl analytic_in_scatter (ltsd_table.glsl), or
-    with peak="two" and the affine form of analytic_in_scatter_peak (ltsd_peak.glsl).
-    peak=None: the renderer's default (render.peak). With explicit parameters in the wo-frame:
-    ltsd.maths.ltsd.ltsd_integral."""
-    peak = ACCURACY_DEFAULTS["peak"] if peak is None else peak
-    if peak not in PEAK_LOBES:
-        raise ValueError(f"peak must be one of {PEAK_LOBES}, got {peak!r}")
-    if peak == "two" and form == "affine":
-        rows, lobe2 = load_peak().params(g)
-        return ltsd_integral_peak_local(to_local(P_world, wo), rows, lobe2)
-
-    params = load_ltsd(form).params(g)
-    # table rows are affine (paper-form tables store their affine equivalents), as in the shader
-    return ltsd_integral(to_local(P_world, wo), params)
 
 
 def _spherical(phi, cos_theta):

@@ -203,3 +203,10 @@ def polygon_normal(P) -> np.ndarray:
     P = _as_poly(P)
     E = P[1:] - P[0]
     return 0.5 * np.sum(np.cross(E[:-1], E[1:]), axis=0)
+
+
+def triangle_solid_angle(a, b, c, la, lb, lc) -> float:
+    """Signed solid angle of the triangle (a, b, c) seen from the origin (Van Oosterom-Strackee)."""
+    num = np.dot(a, np.cross(b - a, c - a))
+    den = la * lb * lc + np.dot(a, b) * lc + np.dot(a, c) * lb + np.dot(b, c) * la
+    return 0.0 if num == 0.0 and den == 0.0 else 2.0 * float(np.arctan2(num, den))

@@ -5,7 +5,7 @@
 
 the quantity LTSD approximates, without Monte Carlo noise. Vectorised over each pixel's ray nodes;
 pixels in parallel processes. Independent of the GLSL code and of its numpy twins: only the
-scene, the camera ray (ltsd.scene.pack.camera_ray), the ray cast (ltsd.maths.raycast), the HG
+scene, the camera ray (ltsd.maths.camera.camera_ray), the ray cast (ltsd.maths.raycast), the HG
 formula and the BRDF (ltsd.maths.brdf, itself checked against MC) are shared.
 
 - Along the ray, per light: composite Gauss-Legendre in the equiangular angle about the ray's
@@ -53,7 +53,7 @@ from ltsd.maths.polygon import local_frame
 from ltsd.reference.polar_rule import polar_grade, polar_rule
 from ltsd.reference.quadrature import distance_to_polygon, medium_lengths, visible
 from ltsd.scene import Scene
-from ltsd.scene.pack import camera_ray
+from ltsd.maths.camera import camera_ray
 
 
 @dataclass(frozen=True)

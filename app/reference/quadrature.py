@@ -14,7 +14,7 @@ of the Monte Carlo estimator (SPEC §6). Slow and deterministic; a few pixels at
 - surfaces: the same light rule (finer) with the BRDF of ltsd.maths.brdf (SPEC §5).
 
 Everything here is independent of the GLSL code: only the scene, the camera twin
-(ltsd.scene.pack.camera_ray), the ray-cast twin (ltsd.maths.raycast) and the HG formula are shared.
+(ltsd.maths.camera.camera_ray), the ray-cast twin (ltsd.maths.raycast) and the HG formula are shared.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from ltsd.maths.brdf import brdf_cos
 from ltsd.maths.phase import hg
 from ltsd.maths.polygon import local_frame
 from ltsd.scene import Scene
-from ltsd.scene.pack import camera_ray
+from ltsd.maths.camera import camera_ray
 
 RAY_EPS = 1e-4  # shadow rays start and end this far from their ends (as glsl/mc_main.frag)
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from ltsd.image import LUMA
 from ltsd.reference.mc import MCSettings, render_mc_timed
-from ltsd.scene.pack import camera_ray
+from ltsd.maths.camera import camera_ray
 from ltsd.maths import raycast as rc
 
 TERMS = ("airlight", "surface")

@@ -39,7 +39,7 @@ from ltsd.reference.deterministic import (
 from ltsd.reference.mc import MCSettings
 from ltsd.scene import ACCURACY_DEFAULTS, load_scene
 from ltsd.scene.limits import PAPER
-from ltsd.scene.pack import camera_ray
+from ltsd.maths.camera import camera_ray
 from ltsd.maths import raycast as rc
 
 SIZE = (96, 54)               # the committed references' size

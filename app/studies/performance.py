@@ -25,7 +25,7 @@ from ltsd.maths.node_rules import lit_segment
 from ltsd.maths.raycast import medium_interval, ray_cast
 from ltsd.maths.shadows import shadow_candidates
 from ltsd.scene import parse_scene
-from ltsd.scene.pack import camera_ray
+from ltsd.maths.camera import camera_ray
 import ltsd
 
 # SPEC §9, verbatim in its shape: straight-line solid angle of the unit quad, two

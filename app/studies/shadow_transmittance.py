@@ -24,7 +24,7 @@ from ltsd.maths.polygon import local_frame
 from ltsd.reference.deterministic import (Orders, ray_nodes, transmittance_toward_light,
                                           visibility_toward_light)
 from ltsd.reference.polar_rule import polar_grade, polar_rule
-from ltsd.scene.pack import camera_ray
+from ltsd.maths.camera import camera_ray
 from ltsd.studies.ground_truth import SHADOWED_SCENES, reference_scene
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ltsd.gpu.renderer import pass_defines
+from ltsd.gpu.defines import pass_defines
 from ltsd.gpu.shaders import compose, read_glsl
 from ltsd.maths.tables import load_ltc, load_ltsd, load_peak
 from ltsd.scene import (
