@@ -1,7 +1,7 @@
 // airlight_upsample.frag — the reduced-resolution air-light (render.airlight_scale = s): the
 // air-light rendered at 1/s resolution (ltsd_main.frag at the centres of s x s pixel blocks) is
 // upsampled to full resolution by a joint bilateral filter and added to the full-resolution
-// surface term (surfaces, lights seen directly; none for mode airlight). numpy twin: ltsd/upsample.py (upsample_airlight).
+// surface term (surfaces, lights seen directly; none for mode airlight). numpy twin: app/maths/airlight_upsample.py (upsample_airlight).
 //
 // Guides (ltsd_main.frag's second output): z = end of the ray's medium interval (the air-light
 // integrates over it), and the hit (kind, id). Weights of the 2 x 2 coarse samples around the

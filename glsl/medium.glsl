@@ -1,4 +1,5 @@
 // medium.glsl — the homogeneous medium: its extent along a ray and transmittances.
+// numpy twin: app/maths/raycast.py (medium_interval, medium_length, transmittance, transmittance_ray).
 // World space. sigma_t = sigma_s + sigma_a (RGB, 1/units). The medium fills the scene or the
 // axis-aligned box u_box_min..u_box_max (u_box_min.w = 1). An unbounded medium reaches
 // u_box_max.w (max_distance) along camera rays: air-light and camera-side attenuation stop

@@ -3,7 +3,7 @@
 // o + t d with d unit; a rule returns (t, weight) with sum_k weight_k f(t_k) ~ the integral of f
 // over the ray segment iv. The light is given by its centre c, radius R (largest centre-vertex
 // distance), plane (xyz unit normal toward the emitting side, w = dot(normal, vertex)) and sidedness.
-// numpy twin: ltsd.maths.node_rules (same names and argument order).
+// numpy twin: app/maths/node_rules.py (same names and argument order).
 //
 // equiangular: midpoints in the angle theta subtended at c, t = tc + D tan(theta) (Kulla &
 //   Fajardo 2012, made deterministic): density ~ 1 / distance^2, the in-scatter's falloff.

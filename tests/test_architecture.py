@@ -130,7 +130,62 @@ def test_every_path_a_glsl_header_names_exists():
     path (app/maths/polygon.py, tests/..., docs/...): each must exist in this checkout."""
     root = Path(__file__).resolve().parent.parent
     path = re.compile(r"[A-Za-z0-9_./-]+/[A-Za-z0-9_.-]+\.(?:py|glsl|js|json|npz|md|toml)\b")
-    files = sorted((root / "glsl").glob("*.glsl")) + [root / "app" / "web" / "page" / "ltsd.js"]
+    files = sorted((root / "glsl").glob("*.glsl")) + sorted((root / "glsl").glob("*.frag")) + [root / "app" / "web" / "page" / "ltsd.js"]
     assert len(files) > 20 and files[-1].is_file()
     missing = [(f.name, m) for f in files for m in path.findall(f.read_text()) if not (root / m).exists()]
     assert not missing, missing
+
+
+# GLSL files whose numpy twin is not maths/<same name>.py: where it lives instead, or why there is none
+TWIN_ELSEWHERE = {
+    "scene.glsl": "app/maths/raycast.py",     # the ray cast against the scene's primitives
+    "medium.glsl": "app/maths/raycast.py",    # the medium interval and transmittances along a ray
+    "tonemap.glsl": "app/image.py",           # the tone curves beside the PNG writer
+    "mc_light.glsl": None,                    # the MC's samplers: checked against Mitsuba 3 and the
+    "mc_phase.glsl": None,                    #   deterministic references, and each sampler against its
+    "mc_rng.glsl": None,                      #   own pdf (tests/test_mc_samplers.py)
+    "ltsd_main.frag": "app/maths/airlight.py",  # the whole pixel (airlight.pixel)
+    "mc_main.frag": None, "viewer_blit.frag": "app/image.py", "fullscreen.vert": None,
+}
+# maths modules that twin no GLSL file of their own name
+NOT_A_TWIN = {"tables": "the table files behind one cache (the GLSL samples their textures)",
+              "raycast": "the twin of scene.glsl and medium.glsl (TWIN_ELSEWHERE)"}
+
+
+def test_every_maths_twin_has_its_glsl_file_and_the_reverse():
+    """SPEC §7: maths/X.py is the twin of glsl/X.glsl (or X.frag), name for name; a GLSL file
+    without maths/<name>.py says in TWIN_ELSEWHERE where its twin is (and its header names it)."""
+    root = Path(__file__).resolve().parent.parent
+    glsl = {p.name: p for p in (root / "glsl").iterdir() if p.suffix in (".glsl", ".frag", ".vert")}
+    stems = {Path(n).stem for n in glsl}
+    maths = {p.stem for p in (root / "app" / "maths").glob("*.py") if p.stem != "__init__"}
+    assert not {m for m in maths - stems if m not in NOT_A_TWIN}, "maths modules without a GLSL file"
+    unpaired = {n for n, p in glsl.items() if p.stem not in maths and n not in TWIN_ELSEWHERE}
+    assert not unpaired, f"GLSL files with no maths twin and no entry in TWIN_ELSEWHERE: {sorted(unpaired)}"
+    for n, twin in TWIN_ELSEWHERE.items():
+        assert n in glsl, f"TWIN_ELSEWHERE names {n}, which does not exist"
+        if twin is not None and n.endswith(".glsl"):
+            assert (root / twin).is_file() and (twin in glsl[n].read_text() or Path(twin).name in glsl[n].read_text()), (n, twin)
+    for m in maths & stems:  # the twin's header names its GLSL file, the GLSL file's header its twin
+        src = next(p for n, p in glsl.items() if Path(n).stem == m)
+        assert f"{m}." in (root / "app" / "maths" / f"{m}.py").read_text().split('"""')[1], m
+        assert f"app/maths/{m}.py" in src.read_text(), f"{src.name}'s header does not name app/maths/{m}.py"
+
+
+# the same name at module level in two modules, each its own fact (not one fact written twice)
+OWN_PER_MODULE = {"GENERATOR", "GENERATOR_VERSION"}  # each fitter's name and version in its table's metadata
+
+
+def test_no_module_defines_a_constant_another_module_defines():
+    """One owner per fact (issue 22): an UPPER_CASE module-level name is assigned in one module
+    only (the others import it)."""
+    owners: dict[str, set[str]] = {}
+    for m, p in modules().items():
+        for node in ast.parse(p.read_text(encoding="utf-8")).body:
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []
+            for t in targets:
+                for x in ast.walk(t):
+                    if isinstance(x, ast.Name) and x.id.lstrip("_").isupper() and len(x.id.lstrip("_")) > 1:
+                        owners.setdefault(x.id, set()).add(m)
+    twice = {k: sorted(v) for k, v in owners.items() if len(v) > 1 and k not in OWN_PER_MODULE}
+    assert not twice, twice
