@@ -119,18 +119,9 @@ class LTSDTable:
         """Non-sampler uniforms of glsl/ltsd_table.glsl."""
         return {"u_ltsd_grid": (float(self.g[0]), float(self.g[-1]))}
 
-    def textures(self, ctx) -> dict:
-        """Sampler uniform name -> texture, for glsl/ltsd_table.glsl."""
-        return {"u_ltsd_table": self.texture(ctx)}
-
-    def texture(self, ctx):
-        """An RGB32F texture of width n, height 2, nearest filtering (the shader lerps itself)."""
-        import moderngl
-
-        tex = ctx.texture((len(self.g), 2), 3, self.texture_data().tobytes(), dtype="f4")
-        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        tex.repeat_x = tex.repeat_y = False
-        return tex
+    def texture_arrays(self) -> dict:
+        """Sampler uniform name -> texels (height 2, width n, RGB) of glsl/ltsd_table.glsl."""
+        return {"u_ltsd_table": self.texture_data()}
 
 
 _cache: dict = {}
@@ -219,18 +210,6 @@ class LTCTable:
         return {name: np.ascontiguousarray(np.transpose(data, (1, 0, 2)).astype(np.float32))  # rows = s
                 for name, data in (("u_ltc_minv", self.minv), ("u_ltc_amp", self.amp))}
 
-    def textures(self, ctx) -> dict:
-        """Sampler uniform name -> texture, for glsl/ltc.glsl (nearest filtering; the shader
-        reads texels with texelFetch and interpolates in float)."""
-        import moderngl
-
-        out = {}
-        for name, texels in self.texture_arrays().items():
-            tex = ctx.texture((texels.shape[1], texels.shape[0]), texels.shape[2], texels.tobytes(), dtype="f4")
-            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-            tex.repeat_x = tex.repeat_y = False
-            out[name] = tex
-        return out
 
 
 def load_ltc(path=None) -> LTCTable:
@@ -288,13 +267,9 @@ class PeakTable:
         d = np.concatenate([np.transpose(self.rows, (1, 0, 2)), np.transpose(self.lobe2, (1, 0, 2))])
         return np.ascontiguousarray(d.astype(np.float32))
 
-    def texture(self, ctx):
-        import moderngl
-
-        tex = ctx.texture((len(self.g), 4), 3, self.texture_data().tobytes(), dtype="f4")
-        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        tex.repeat_x = tex.repeat_y = False
-        return tex
+    def texture_arrays(self) -> dict:
+        """Sampler uniform name -> texels (height 4, width n, RGB) of glsl/ltsd_peak.glsl."""
+        return {"u_ltsd_peak": self.texture_data()}
 
 
 def load_peak(path=None) -> PeakTable:
