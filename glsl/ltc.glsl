@@ -8,7 +8,7 @@
 // on the tangent plane, B = N x T). roughness is perceptual (GGX alpha = roughness^2); GGX with
 // Smith height-correlated masking-shadowing; Fresnel is Schlick, split into the table's A and B.
 //
-// Tables (LTCTable.textures / .uniforms in app/maths/tables.py):
+// Tables (LTCTable.texture_arrays / .uniforms in app/maths/tables.py, uploaded by app/gpu/tables.py):
 //   u_ltc_minv  RGBA32F, width n_r (roughness), height n_s (s = sqrt(1 - cos theta_v)):
 //               (a, b, c, d) of M^-1 = [[a, 0, b], [0, 1, 0], [c, 0, d]]
 //   u_ltc_amp   RG32F, same grid: (A, B), A = integral_H f_r cos (F = 1) = directional albedo,
