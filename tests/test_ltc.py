@@ -395,6 +395,22 @@ def test_fit_is_deterministic():
     b, _ = F.fit_table(size=2, progress=False)
     for k in a:
         assert np.array_equal(a[k], b[k]), k
+    # and independently of the fitter: its amplitudes A = integral f_r cos (F = 1) on the rough row
+    # (roughness 1) against a plain midpoint rule over the hemisphere (measured: 4e-6 and 1e-5 rel.),
+    # and a mirror at normal incidence reflects everything (A = 1)
+    r_axis, c_axis = F.grid_axes(2)
+    n = 1500
+    mu, phi = np.meshgrid((np.arange(n) + 0.5) / n, (np.arange(2 * n) + 0.5) * np.pi / n, indexing="ij")
+    sin = np.sqrt(1.0 - mu * mu)
+    l = np.stack([sin * np.cos(phi), sin * np.sin(phi), mu], -1)
+    i = int(np.argmax(r_axis))
+    assert r_axis[i] == 1.0
+    for j, c in enumerate(c_axis):
+        v = B.view_vector(max(float(c), B.COS_MIN))
+        brute = float(B.ggx_brdf_cos(l, v, float(B.ggx_alpha(1.0))).sum()) * (1.0 / n) * (np.pi / n)
+        assert abs(a["amp"][i, j, 0] / brute - 1.0) < 1e-4, (c, a["amp"][i, j, 0], brute)
+    k = int(np.argmin(r_axis))
+    assert abs(a["amp"][k, int(np.argmax(c_axis)), 0] - 1.0) < 1e-6
 
 
 def test_loader_errors(tmp_path, table):

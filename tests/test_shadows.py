@@ -133,7 +133,7 @@ def test_cli_compare_shadows_ratio(tmp_path):
 
 
 def test_viewer_progress_channel_accumulates(r):
-    from ltsd.reference.shadows import ShadowProgress
+    from ltsd.reference.progress import ShadowProgress
 
     s = load_scene("shafts").with_overrides(width=32, height=18)
     p = ShadowProgress(denoise=False)
@@ -142,6 +142,10 @@ def test_viewer_progress_channel_accumulates(r):
     img = p.step(r, s)
     assert p.spp == p.est.spp >= 2 and p.steps == 2
     assert np.array_equal(img, p.est.image()) and np.array_equal(p.mean(), img)
+    # independently of the estimator: shadows only remove light (each ratio is a sample subset over
+    # the full set), and shafts is mostly shadow, so much of the image is darker than the LTSD's
+    ltsd = r.render(s)
+    assert np.all(img <= ltsd * (1 + 1e-4) + 1e-6) and (img < 0.9 * ltsd).mean() > 0.1
     p.reset()
     assert p.spp == 0 and p.est is None and p.mean() is None
 

@@ -198,7 +198,7 @@ def test_reload_rereads_the_file_and_drops_edits(tmp_path):
 
 
 def test_progressive_mc_is_the_spp_weighted_mean_of_independent_batches():
-    from ltsd.viewer.display import MCProgress
+    from ltsd.reference.progress import MCProgress
 
     calls = []
 

@@ -1,12 +1,11 @@
 """The viewer's GL pieces that need no window: the tone-mapping display blit (the GLSL twin of
-ltsd.image.to_png8, glsl/tonemap.glsl) and the progressive Monte Carlo accumulation.
+ltsd.image.to_png8, glsl/tonemap.glsl) and the texture upload of an image (the progressive
+Monte Carlo accumulation is ltsd.reference.progress).
 
 Both work on any moderngl context, so tests check them headless (EGL) as well as in the window.
 """
 
 from __future__ import annotations
-
-import time
 
 import numpy as np
 
@@ -92,38 +91,3 @@ def upload(ctx, tex, img: np.ndarray):
     rgba[..., 3] = 1.0
     tex.write(rgba.tobytes())
     return tex
-
-
-class MCProgress:
-    """Progressive Monte Carlo: each step adds one batch `render_mc(renderer, scene, spp=b,
-    seed=k)` (independent seeds) into a running mean; the batch size adapts so that a step
-    takes about `target_ms`. `spp` counts the samples per pixel in the mean."""
-
-    def __init__(self, render_mc, target_ms: float = 120.0, max_batch: int = 256):
-        self.render_mc = render_mc
-        self.target_ms, self.max_batch = target_ms, max_batch
-        self.reset()
-
-    def reset(self):
-        self.sum = None
-        self.spp = 0
-        self.batch = 1
-        self.steps = 0
-        self.last_ms = 0.0
-
-    def step(self, renderer, scene) -> np.ndarray:
-        t = time.perf_counter()
-        self.steps += 1
-        img = self.render_mc(renderer, scene, spp=self.batch, seed=1_000 + self.steps)
-        self.last_ms = 1000 * (time.perf_counter() - t)
-        s = img.astype(np.float64) * self.batch
-        self.sum = s if self.sum is None else self.sum + s
-        self.spp += self.batch
-        if self.last_ms < 0.5 * self.target_ms:
-            self.batch = min(self.max_batch, self.batch * 2)
-        elif self.last_ms > 2.0 * self.target_ms and self.batch > 1:
-            self.batch //= 2
-        return self.mean()
-
-    def mean(self) -> np.ndarray | None:
-        return None if self.sum is None else (self.sum / self.spp).astype(np.float32)

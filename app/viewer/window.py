@@ -34,9 +34,10 @@ from ltsd.errors import UserError
 from ltsd.gpu.renderer import Renderer
 from ltsd.image import atomic_write, save_image
 from ltsd.reference.mc import render_mc
-from ltsd.reference.shadows import render_shadowed, ShadowProgress
+from ltsd.reference.progress import MCProgress, ShadowProgress
+from ltsd.reference.shadows import render_shadowed
 from ltsd.viewer.controls import PANEL_W
-from ltsd.viewer.display import Blit, MCProgress, upload
+from ltsd.viewer.display import Blit, upload
 from ltsd.viewer.input import ViewerInput
 from ltsd.viewer.panel import ViewerPanel
 from ltsd.viewer.refine import ViewerRefinement
