@@ -10,7 +10,14 @@ import argparse
 import platform
 import sys
 
-
+import ltsd.cli.export
+import ltsd.cli.reference
+import ltsd.cli.render
+import ltsd.cli.schema
+import ltsd.cli.view
+import ltsd.cli.web
+import ltsd.fit_tables.fit_ltc
+import ltsd.fit_tables.fit_ltsd
 from ltsd.errors import UserError  # noqa: F401  (re-exported: subcommand modules raise it)
 from ltsd.gpu.context import GLContextError
 from ltsd.maths.tables import TableError
@@ -49,21 +56,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _registrars():
-    """Subcommands defined in other modules register themselves here (keeps this file thin)."""
-    import importlib
-
-    out = []
-    for mod in ("ltsd.cli.render", "ltsd.cli.reference", "ltsd.fit_tables.fit_ltsd", "ltsd.fit_tables.fit_ltc", "ltsd.cli.view",
-                "ltsd.cli.web", "ltsd.cli.export", "ltsd.cli.schema"):
-        try:
-            m = importlib.import_module(mod)
-        except ModuleNotFoundError as exc:
-            if exc.name == mod:
-                continue
-            raise
-        if hasattr(m, "register"):  # a module still without a CLI (e.g. mid-development) adds none
-            out.append(m.register)
-    return out
+    """Each subcommand's module registers its parser (keeps this file thin)."""
+    cli, fit = ltsd.cli, ltsd.fit_tables
+    return [cli.render.register, cli.reference.register, fit.fit_ltsd.register, fit.fit_ltc.register, cli.view.register,
+            cli.web.register, cli.export.register, cli.schema.register]
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None, _default=None):

@@ -19,7 +19,7 @@ from ltsd.reference.mc import MCSettings
 from ltsd.reference.mitsuba_export import export_scene
 from ltsd.reference.shadows import RatioEstimator
 from ltsd.scene import shipped_scenes
-from ltsd.studies.accuracy import COMPARE_SIZE, _table_meta, compare_scene
+from ltsd.studies.accuracy import COMPARE_SIZE, table_meta, compare_scene
 from ltsd.studies.equal_time import equal_time_study, plot_equal_time
 from ltsd.studies.ground_truth import (
     DEFAULT_MC_DIR, DEFAULT_REF_DIR, DEFAULT_SHADOWED_MC_DIR, DEFAULT_SHADOWED_REF_DIR, MC,
@@ -82,10 +82,10 @@ def cmd_compare(args) -> int:
     r = default_renderer()
     res = compare_scene(r, scene, spp=args.spp, batches=args.batches, use_cache=not args.no_cache, progress=True)
     fig, imgs = res["figures"], res["images"]
-    fig.update(_table_meta())
+    fig.update(table_meta())
     print(f"{Path(scene.source).name}: {scene.width}x{scene.height}, LTSD N={scene.N} (nodes {scene.nodes}, "
           f"T(A) {scene.light_T}, peak lobes {scene.peak}), MC {args.spp} spp "
-          f"({args.batches} batches); LTSD table {fig['ltsd_table']}{' (PLACEHOLDER)' if fig['ltsd_table_placeholder'] else ''}")
+          f"({args.batches} batches); LTSD table {fig['ltsd_table']}")
     print(f"{'LTSD against':38s} {'rel.RMSE':>9s} {'debiased':>9s} {'mean rel':>9s} {'p99 rel':>9s} {'ref noise':>9s}")
     for key, e in fig["errors"].items():
         print(f"{e['against']:38s} {e['rel_rmse']:9.2%} {e['rel_rmse_debiased']:9.2%} {e['mean_rel_error']:9.2%} "
@@ -167,7 +167,7 @@ def cmd_ground_truth(args) -> int:
 
 def cmd_accuracy(args) -> int:
     doc = accuracy_table(default_renderer(), args.scenes or shipped_scenes(), args.refs)
-    doc.update(_table_meta())
+    doc.update(table_meta())
     print()
     print(accuracy_markdown(doc))
     if args.write:

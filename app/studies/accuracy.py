@@ -8,7 +8,6 @@ import hashlib
 import time
 from pathlib import Path
 
-from ltsd.gpu.shaders import read_glsl
 from ltsd.maths.tables import PEAK_FILE, load_ltsd
 from ltsd.reference.converged import converged_reference
 from ltsd.reference.mc import MCSettings
@@ -44,7 +43,9 @@ def compare_scene(renderer, scene, *, spp: int = 1024, batches: int = 8, use_cac
     return {"figures": out, "images": images}
 
 
-def _table_meta() -> dict:
+def table_meta() -> dict:
+    """What the figures were measured with: the LTSD table file and its hash, the commit, the
+    accuracy defaults and the peak table."""
     t = load_ltsd("affine")
     raw = t.path.read_bytes() if t.path else b""
     import subprocess
@@ -55,8 +56,7 @@ def _table_meta() -> dict:
     except OSError:
         head = None
     return {"ltsd_table": str(t.path.name if t.path else None), "ltsd_table_sha256": hashlib.sha256(raw).hexdigest()[:16],
-            "ltsd_table_placeholder": bool(t.meta.get("placeholder", False)),
-            "surface_ltc": '#include "ltc.glsl"' in read_glsl("surface.glsl"), "git_head": head,
+            "git_head": head,
             "accuracy_defaults": dict(ACCURACY_DEFAULTS), "peak_table": PEAK_FILE}
 
 
