@@ -359,7 +359,7 @@ def main(argv=None):
     ap.add_argument("--count", type=int, default=1200, help="validation quads (the fit report's family)")
     ap.add_argument("--fit-count", type=int, default=600, help="fitting quads for the polygon-error fits")
     ap.add_argument("--render-json", default="docs/accuracy_study.json",
-                    help="render-level figures to quote (python -m ltsd.studies.accuracy_study)")
+                    help="render-level figures to quote (python -m ltsd.studies.switch_study)")
     args = ap.parse_args(argv)
     if args.fit:
         meta = save_peak_table(args.out)

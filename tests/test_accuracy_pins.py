@@ -17,7 +17,7 @@ import pytest
 
 from ltsd.gpu.renderer import default_renderer
 from ltsd.scene import load_scene, shipped_scenes
-from ltsd.studies.ground_truth import errors_at, smallest_N
+from ltsd.studies.reference_accuracy import errors_at, smallest_N
 
 ROOT = Path(__file__).resolve().parent.parent
 REFS = ROOT / "docs" / "accuracy_refs" / "deterministic"

@@ -149,7 +149,7 @@ GAINS = [
 
 def whole_image_error(renderer, name, N, **switches):
     from ltsd.reference.deterministic import load_reference
-    from ltsd.studies.ground_truth import reference_path, reference_scene, rel_rmse
+    from ltsd.studies.reference_accuracy import reference_path, reference_scene, rel_rmse
 
     scene = reference_scene(name, N=N, **switches)
     ref = load_reference(reference_path(REFS, name), scene)

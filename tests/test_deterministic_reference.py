@@ -22,7 +22,7 @@ import pytest
 
 from ltsd.reference.deterministic import Orders, load_reference, reference_pixels
 from ltsd.scene import shipped_scenes
-from ltsd.studies.ground_truth import check_pixels, mc_block_z, reference_path, reference_scene, rel_rmse
+from ltsd.studies.reference_accuracy import check_pixels, mc_block_z, reference_path, reference_scene, rel_rmse
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "accuracy_refs"
 REFS, MC = DOCS / "deterministic", DOCS / "mc"

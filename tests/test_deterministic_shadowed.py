@@ -31,7 +31,7 @@ import pytest
 from ltsd.reference import deterministic as det
 from ltsd.reference.deterministic import SHADOW_ORDERS, Orders, load_reference, reference_hash, reference_pixels
 from ltsd.reference.quadrature import visible
-from ltsd.studies.ground_truth import (SHADOWED_SCENES, block_z, check_pixel_groups, light_seen, mc_block_z,
+from ltsd.studies.reference_accuracy import (SHADOWED_SCENES, block_z, check_pixel_groups, light_seen, mc_block_z,
                                        reference_path, reference_scene, shadow_edges)
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "accuracy_refs"

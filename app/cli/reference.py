@@ -8,61 +8,38 @@ import json
 import time
 from pathlib import Path
 
-
 from ltsd.cli.options import add_scene_options, scene_from_args
 from ltsd.gpu.context import describe
 from ltsd.gpu.renderer import default_renderer
 from ltsd.image import atomic_write, save_image
-from ltsd.reference.converged import converged_reference
 from ltsd.reference.deterministic import Orders
-from ltsd.reference.mc import MCSettings
 from ltsd.reference.mitsuba_export import export_scene
-from ltsd.reference.shadows import RatioEstimator
 from ltsd.scene import shipped_scenes
-from ltsd.studies.accuracy import COMPARE_SIZE, table_meta, compare_scene
+from ltsd.studies.mc_comparison import COMPARE_SIZE, compare_scene, compare_shadows, table_meta, write_shadow_comparison
 from ltsd.studies.equal_time import equal_time_study, plot_equal_time
-from ltsd.studies.ground_truth import (
+from ltsd.studies.reference_accuracy import (
     DEFAULT_MC_DIR, DEFAULT_REF_DIR, DEFAULT_SHADOWED_MC_DIR, DEFAULT_SHADOWED_REF_DIR, MC,
     SHADOWED_SCENES, SIZE, accuracy_markdown, accuracy_table, refinement_error, write_mc_reference,
     write_reference
 )
-from ltsd.studies.metrics import error_metrics, relative_error_map, save_comparison_png
+from ltsd.studies.metrics import relative_error_map, save_comparison_png
 
 
 def cmd_compare_shadows(args) -> int:
     """`ltsd compare SCENE --shadows ratio`: the ratio estimator (raw and denoised, --ratio-spp) and
     the unshadowed LTSD against the converged shadowed MC reference (cached like `ltsd compare`)."""
-    import json
-    from pathlib import Path
-
     scene = _sized_scene(args)
-    r = default_renderer()
-    ref, se_y, info = converged_reference(r, scene, MCSettings(shadows=True), args.spp, args.batches,
-                                          use_cache=not args.no_cache, progress=True)
     spp = int(getattr(args, "ratio_spp", None) or 16)
-    est = RatioEstimator(r, scene, depth=False)
-    est.add(spp)
-    imgs = {"ltsd_unshadowed": est.ltsd["airlight"] + est.ltsd["surface"], "ratio": est.image(),
-            "ratio_denoised": est.image(denoise=True), "mc_shadowed_reference": ref}
-    fig = {"scene": scene.source, "width": scene.width, "height": scene.height, "N": scene.N, "ref_spp": args.spp,
-           "batches": args.batches, "ratio_spp": spp, "ratio_seconds": est.elapsed, "reference": info, "errors": {}}
+    fig, imgs = compare_shadows(default_renderer(), scene, spp=args.spp, batches=args.batches, ratio_spp=spp,
+                                use_cache=not args.no_cache)
     print(f"{Path(scene.source).name}: {scene.width}x{scene.height}, against shadowed MC ({args.spp} spp, {args.batches} batches)")
     print(f"{'':32s} {'rel.RMSE':>9s} {'debiased':>9s} {'mean rel':>9s} {'p99 rel':>9s} {'ref noise':>9s}")
-    for k in ("ltsd_unshadowed", "ratio", "ratio_denoised"):
-        e = fig["errors"][k] = error_metrics(imgs[k], ref, se_y)
+    for k, e in fig["errors"].items():
         label = k if k == "ltsd_unshadowed" else f"{k} ({spp} spp)"
         print(f"{label:32s} {e['rel_rmse']:9.2%} {e['rel_rmse_debiased']:9.2%} {e['mean_rel_error']:9.2%} "
               f"{e['p99_rel_error']:9.2%} {e['reference_noise_rel_rmse']:9.2%}")
     out = Path(args.out or f"compare_{Path(scene.source).stem}_shadows")
-    out.mkdir(parents=True, exist_ok=True)
-    e = fig["errors"]["ratio_denoised"]
-    save_comparison_png(out / "compare.png", [("LTSD, no shadows", imgs["ltsd_unshadowed"]), (f"ratio, {spp} spp", imgs["ratio"]),
-                                              ("ratio + denoiser", imgs["ratio_denoised"]), ("MC shadowed", ref)],
-                        relative_error_map(imgs["ratio_denoised"], ref), exposure=scene.exposure, tone=scene.tone,
-                        title=f"{Path(scene.source).stem}: ratio + denoiser rel. RMSE {e['rel_rmse']:.2%} (vs shadowed MC)")
-    for k, img in imgs.items():
-        save_image(img, out / f"{k}.npy")
-    atomic_write(out / "compare.json", lambda p: Path(p).write_text(json.dumps(fig, indent=1, default=str)))
+    write_shadow_comparison(out, scene, fig, imgs)
     print(f"wrote {out}/compare.png, compare.json and the linear images (.npy)")
     return 0
 
@@ -230,7 +207,7 @@ def register(sub):
     gt = sub.add_parser("ground-truth", help="render the deterministic whole-image references (96x54) of the shipped "
                                              "scenes, or --check their accuracy")
     gt.add_argument("scenes", nargs="*", help="scene names (default: every shipped scene; with --shadows the scenes "
-                                              "with a shadowed reference, ltsd.studies.ground_truth.SHADOWED_SCENES)")
+                                              "with a shadowed reference, ltsd.studies.reference_accuracy.SHADOWED_SCENES)")
     gt.add_argument("--shadows", action="store_true", help="the shadowed references (every light direction weighted by "
                                                           f"its visibility; in {DEFAULT_SHADOWED_REF_DIR}, their MC "
                                                           f"images in {DEFAULT_SHADOWED_MC_DIR})")

@@ -15,7 +15,7 @@ import numpy as np
 
 from ltsd.gpu.renderer import default_renderer
 from ltsd.reference.deterministic import load_reference
-from ltsd.studies.ground_truth import (
+from ltsd.studies.reference_accuracy import (
     DEFAULT_REF_DIR, DEFAULT_SHADOWED_REF_DIR, SHADOWED_SCENES, air_and_full, reference_path,
     reference_scene, rel_rmse
 )

@@ -25,7 +25,7 @@ from ltsd.reference.deterministic import (Orders, ray_nodes, transmittance_towar
                                           visibility_toward_light)
 from ltsd.reference.polar_rule import polar_grade, polar_rule
 from ltsd.maths.camera import camera_ray
-from ltsd.studies.ground_truth import SHADOWED_SCENES, reference_scene
+from ltsd.studies.reference_accuracy import SHADOWED_SCENES, reference_scene
 
 
 def inscatter_terms(scene, light, X, d, orders: Orders):

@@ -1,9 +1,9 @@
 """Issue 10 study: accuracy beyond the paper at (nearly) equal cost, measured as `ltsd compare`
 measures it, on every shipped scene (the showcase scenes and the stress_* scenes).
 
-    python -m ltsd.studies.accuracy_study [SCENES...] [--width 96 --height 54 --spp 1024 --frames 5]
+    python -m ltsd.studies.switch_study [SCENES...] [--width 96 --height 54 --spp 1024 --frames 5]
                                   [--json docs/accuracy_study.json] [--markdown docs/accuracy_tables.md]
-    python -m ltsd.studies.accuracy_study --bench "paper,T fan-rule,all switches" --frames 9   # frame times only
+    python -m ltsd.studies.switch_study --bench "paper,T fan-rule,all switches" --frames 9   # frame times only
 
 Per scene: the two unshadowed Monte Carlo references of `ltsd compare`'s decomposition
 (ltsd.reference.converged.converged_reference, same cache, same seeds): "T(A) MC" (Algorithm 1's
@@ -39,7 +39,7 @@ from ltsd.reference.converged import converged_reference
 from ltsd.reference.mc import MCSettings
 from ltsd.scene import load_scene, shipped_scenes
 from ltsd.scene.limits import PAPER
-from ltsd.studies.accuracy import DECOMPOSITION
+from ltsd.studies.mc_comparison import DECOMPOSITION
 from ltsd.studies.metrics import error_metrics
 
 BASELINE = {"N": 32, **PAPER}  # Algorithm 1 as published, at N = 32
@@ -230,7 +230,7 @@ def main(argv=None) -> int:
     names = args.scenes or shipped_scenes()
     path = Path(args.json)
     doc = json.loads(path.read_text()) if path.is_file() else {}
-    doc.update({"generated_by": "python -m ltsd.studies.accuracy_study", "renderer": describe(r.ctx)["renderer"],
+    doc.update({"generated_by": "python -m ltsd.studies.switch_study", "renderer": describe(r.ctx)["renderer"],
                 "size": [args.width, args.height], "spp": args.spp, "batches": args.batches, "frames": args.frames,
                 "time_size": args.time_size})
     doc.setdefault("scenes", {})
