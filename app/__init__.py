@@ -22,7 +22,6 @@ def render(scene=None, method="ltsd", spp=None, **overrides):
     method: "ltsd" (Algorithm 1) or "mc" (the Monte Carlo reference, `spp` samples per pixel).
     overrides: width, height, N, g, exposure, tone, form, mode, or dotted TOML keys as in
     `ltsd render --set` (e.g. **{"medium.sigma_s": 0.2})."""
-    from ltsd.reference.methods import render_with_method  # lazy: see load_scene
     from ltsd.scene import Scene  # lazy: see load_scene
 
     if not isinstance(scene, Scene):
@@ -30,3 +29,19 @@ def render(scene=None, method="ltsd", spp=None, **overrides):
     if overrides:
         scene = scene.with_overrides(**overrides)
     return render_with_method(scene, method, spp)
+
+
+def render_with_method(scene, method: str, spp: int | None, **kw):
+    """The one entry point of the CLI, the viewer and the tests for any method: "ltsd" (the
+    renderer) or "mc" (the Monte Carlo reference, `spp` samples per pixel; kw: its settings)."""
+    from ltsd.errors import UserError  # lazy: see load_scene
+    from ltsd.gpu.renderer import default_renderer  # lazy: see load_scene
+    from ltsd.reference.mc import render_mc  # lazy: see load_scene
+
+    r = default_renderer()
+    r.check_size(scene, scene.width, scene.height)  # issue 8: GL limits, before any allocation
+    if method == "ltsd":
+        return r.render(scene)
+    if method == "mc":
+        return render_mc(r, scene, spp=spp, **kw)
+    raise UserError(f"--method {method!r}: choose ltsd or mc")

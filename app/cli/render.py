@@ -13,13 +13,13 @@ from ltsd.gpu.context import describe
 from ltsd.gpu.renderer import default_renderer
 from ltsd.image import atomic_write, save_image
 from ltsd.maths.tables import load_ltsd
-from ltsd.reference.methods import render_with_method
 from ltsd.reference.shadows import render_shadowed
 from ltsd.scene import shipped_scenes
 from ltsd.studies.performance import (
     against, airlight_scale_study, cost_model, node_rule_study, objects_scene, pass_ms, shadow_cost_study
 )
 import ltsd
+from ltsd import render_with_method
 
 
 def check_output_path(p) -> None:
