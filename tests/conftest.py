@@ -14,3 +14,11 @@ def ctx():
     from ltsd.gpu.renderer import default_renderer
 
     yield default_renderer().ctx
+
+
+@pytest.fixture(scope="module")
+def xdisplay():
+    """An Xvfb display for the viewer's window tests (skipped where Xvfb or the viewer extra is missing)."""
+    from viewer_helpers import start_xvfb
+
+    yield from start_xvfb()

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ltsd.maths import polygon as pg
+
 POLY_MAX = 9
 
 
@@ -100,3 +102,23 @@ int read_poly(uint i, out vec3 P[POLY_MAX]) {
     return n;
 }
 """
+
+
+# the GLSL-vs-numpy criterion of tests/test_glsl_twins.py, shared by the other twin tests
+RTOL = 1e-4
+THRESHOLD = 1e-6
+COND = 2e-3  # plane distance / polygon size below which float32 measures are ill-conditioned
+
+
+def well_conditioned(P):
+    """Plane at least COND x (largest vertex distance) from the point, or a degenerate polygon.
+
+    Seen edge-on, a polygon's measures depend on that plane distance h while float32 rounds its
+    vertices at the scale of their distance r: the condition number is ~ r / h."""
+    out = []
+    for p in P:
+        N = pg.polygon_normal(p)
+        nn = np.linalg.norm(N)
+        size = np.linalg.norm(p, axis=1).max() + 1e-300  # float32 rounding scale of the vertices
+        out.append(nn == 0 or abs(np.dot(N / nn, p.mean(0))) > COND * size)
+    return np.array(out)

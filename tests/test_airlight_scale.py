@@ -26,8 +26,9 @@ def test_upsample_pass_matches_numpy_twin(name, s):
     r = default_renderer()
     scene = ltsd.load_scene(name).with_overrides(width=90, height=51, N=8, airlight_scale=s)
     img = r.render(scene)
-    _, (air, air_guide) = r._mrts["airlight"]
-    _, (surface, guide) = r._mrts["surface"]
+    # the passes' intermediate targets, as guided_target returns them while their size is unchanged
+    _, (air, air_guide) = r.guided_target("airlight", -(-90 // s), -(-51 // s))
+    _, (surface, guide) = r.guided_target("surface", 90, 51)
 
     def tex(t):
         return np.frombuffer(t.read(), np.float32).reshape(t.size[1], t.size[0], 4)

@@ -17,14 +17,12 @@ from ltsd.maths import ltsd as lt
 from ltsd.maths import phase as ph
 from ltsd.maths import polygon as pg
 from ltsd.gpu.compute import run_kernel
-from polygon_cases import GLSL_READ_POLY, POLY_MAX, degenerate_polygons, pack, polygon_family, unpack_row
+from polygon_cases import (
+    COND, GLSL_READ_POLY, POLY_MAX, RTOL, THRESHOLD, degenerate_polygons, pack, polygon_family, unpack_row,
+    well_conditioned
+)
 
 N = 10_000
-RTOL = 1e-4
-THRESHOLD = 1e-6
-COND = 2e-3  # plane distance / polygon size below which float32 measures are ill-conditioned
-
-
 def _rel_report(name, gl, ref, *, atol=0.0, mask=None):
     gl = np.asarray(gl, np.float64)
     ref = np.asarray(ref, np.float64)
@@ -47,21 +45,7 @@ def polys():
     P = polygon_family(seed=21, count=N) + degenerate_polygons()
     packed = pack(P)
     P = [unpack_row(r) for r in packed]
-    return packed, P, _well_conditioned(P)
-
-
-def _well_conditioned(P):
-    """Plane at least COND x (largest vertex distance) from the point, or a degenerate polygon.
-
-    Seen edge-on, a polygon's measures depend on that plane distance h while float32 rounds its
-    vertices at the scale of their distance r: the condition number is ~ r / h."""
-    out = []
-    for p in P:
-        N = pg.polygon_normal(p)
-        nn = np.linalg.norm(N)
-        size = np.linalg.norm(p, axis=1).max() + 1e-300  # float32 rounding scale of the vertices
-        out.append(nn == 0 or abs(np.dot(N / nn, p.mean(0))) > COND * size)
-    return np.array(out)
+    return packed, P, well_conditioned(P)
 
 
 def test_hg(ctx):

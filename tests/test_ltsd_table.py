@@ -35,8 +35,9 @@ from ltsd.gpu.tables import upload
 from ltsd.gpu.shaders import build_program, compose
 from ltsd.maths.tables import LTSD_KIND, TableError, lerp_index, load_ltsd, save_table
 from ltsd.scene.limits import FORMS
-from polygon_cases import GLSL_READ_POLY, degenerate_polygons, pack, polygon_family, unpack_row
-from test_glsl_twins import RTOL, THRESHOLD, _well_conditioned
+from polygon_cases import (
+    GLSL_READ_POLY, RTOL, THRESHOLD, degenerate_polygons, pack, polygon_family, unpack_row, well_conditioned
+)
 
 QUICK_TOL = 1e-6  # relative (floor 1e-9 absolute): Brent's tolerance in log alpha is ~1e-8
 
@@ -452,7 +453,7 @@ def test_glsl_fetch_and_in_scatter(ctx, tables, form, source):
     assert np.all(d <= tol)
     ref = np.array([lt_table.analytic_in_scatter(p, xi[:3], xi[3], form=form, peak="one") for p, xi in zip(P, x64)])
     gl = r["y"][:, 0].astype(np.float64)
-    well = _well_conditioned(P)
+    well = well_conditioned(P)
     assert np.all(np.isfinite(gl))
     atol = 2e-6
     bad = (np.abs(gl - ref) > RTOL * np.abs(ref) + atol) & well
@@ -496,7 +497,7 @@ def test_glsl_in_scatter_two_lobe_peak(ctx, tables, source):
     x64 = x.astype(np.float64)
     ref = np.array([lt_table.analytic_in_scatter(p, xi[:3], xi[3], peak="two") for p, xi in zip(P, x64)])
     gl = r["y"][:, 0].astype(np.float64)
-    well = _well_conditioned(P)
+    well = well_conditioned(P)
     assert np.all(np.isfinite(gl)) and np.all(gl[well] >= -2e-6)
     bad = (np.abs(gl - ref) > RTOL * np.abs(ref) + 2e-6) & well
     big = (np.abs(ref) > THRESHOLD) & well

@@ -45,10 +45,9 @@ from ltsd.gpu.renderer import Renderer
 from ltsd.scene import CAMERA_CLEARANCE, NODES, PEAK_LOBES, GClampWarning, SceneError, parse_scene
 from ltsd.maths.camera import camera_ray
 from ltsd.maths.tables import TABLE_DIR_ENV, load_ltsd
-from polygon_cases import GLSL_READ_POLY, pack, unpack_row
 from robust_cases import (POLY_KINDS, SYNTH_G_MAX, airlight_for_ray, airlight_magnitude, make_polygon,
                           nodes_conditioned, perturbed, phase_tables, write_synthetic_tables)
-from test_glsl_twins import COND, RTOL, _well_conditioned
+from polygon_cases import COND, GLSL_READ_POLY, RTOL, pack, unpack_row, well_conditioned
 
 POLY_EXAMPLES = 120   # batches of BATCH polygons
 BATCH = 48
@@ -142,7 +141,7 @@ def test_polygon_twins_on_edge_cases(ctx, synth_dir):
         # twins agree where float32 can (plane not within COND of the point, measured also after
         # the LTSD's M^-1 scaling, which flattens polygons toward the horizon)
         alpha_min = float(min(p64[0, 0], p64[1, 0]))
-        well = _well_conditioned(P)
+        well = well_conditioned(P)
         M_inv = np.array([1 / alpha_min, 1 / alpha_min, 1.0])
         well_clip = _conditioned(P, COND_CLIP) & _conditioned([p * M_inv for p in P], COND_CLIP)
         well = np.column_stack([well, well, well_clip])

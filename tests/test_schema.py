@@ -25,7 +25,7 @@ from ltsd.scene import OBJECT_TYPES, SceneError, load_scene, parse_scene, scenes
 from ltsd.scene.checks import check_camera_clearance, check_polygon
 from ltsd.scene.schema import OBJECT_MODELS, SceneFile
 from ltsd.scene.validate import MESSAGE_KINDS, DomainError, scene_error, show_value
-from test_scene_fuzz import mutate, sources
+from scene_mutations import mutate, sources
 
 BAD = Path(__file__).parent / "bad_scenes"
 SHIPPED = [scenes_dir() / f"{n}.toml" for n in shipped_scenes()]

@@ -151,7 +151,7 @@ def test_viewer_progress_channel_accumulates(r):
 
 
 def test_viewer_shadows_ratio_screenshot_equals_cli(xdisplay, tmp_path):
-    import test_viewer as tv
+    import viewer_helpers as tv
     W, H = tv.W, tv.H
     script = """
         display mc
@@ -173,4 +173,3 @@ def test_viewer_shadows_ratio_screenshot_equals_cli(xdisplay, tmp_path):
     assert np.array_equal(np.load(tmp_path / "m.npy"), np.load(tmp_path / "c.npy"))
 
 
-from test_viewer import xdisplay  # noqa: E402,F401  (the Xvfb fixture)

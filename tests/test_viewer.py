@@ -14,10 +14,6 @@ save_image as `ltsd render`, so PNGs must agree exactly and linear images to 1e-
 from __future__ import annotations
 
 import ctypes
-import json
-import os
-import select
-import shutil
 import subprocess
 import sys
 import time
@@ -27,19 +23,10 @@ import numpy as np
 import pytest
 
 import ltsd
-
-W, H = 96, 54
-
-
-def cli(*args, cwd=None, timeout=300):
-    return subprocess.run([sys.executable, "-m", "ltsd.cli", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=timeout)
-
-
-def png(path) -> np.ndarray:
-    from PIL import Image
-
-    return np.asarray(Image.open(path).convert("RGB")).astype(np.int16)
+from viewer_helpers import (
+    H, W, XK_CONTROL_L, XK_ESCAPE, XK_R, XK_S, assert_clean_exit, cli, png, run_viewer, states, viewer_env, x_close_window,
+    x_keys
+)
 
 
 # ====================================================================== headless: the blit twin
@@ -216,64 +203,8 @@ def test_progressive_mc_is_the_spp_weighted_mean_of_independent_batches():
 
 
 # ====================================================================== the window, under Xvfb
-@pytest.fixture(scope="module")
-def xdisplay():
-    exe = shutil.which("Xvfb")
-    if exe is None:
-        pytest.skip("Xvfb is not installed (apt-get install xvfb; .ci/run installs it)")
-    for mod in ("glfw", "imgui_bundle", "tomli_w"):
-        pytest.importorskip(mod, reason=f"the viewer extra is not installed ({mod}): pip install '.[viewer]'")
-    r, w = os.pipe()
-    proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
-                            pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    os.close(w)
-    num = b""
-    t_end = time.time() + 30
-    while time.time() < t_end and not num.endswith(b"\n"):
-        ready, _, _ = select.select([r], [], [], 0.5)
-        if ready:
-            chunk = os.read(r, 64)
-            if not chunk:
-                break
-            num += chunk
-        elif proc.poll() is not None:
-            break
-    os.close(r)
-    if not num.strip().isdigit():
-        proc.kill()
-        err = proc.stderr.read().decode(errors="replace")[-500:]
-        pytest.skip(f"Xvfb could not start: {err or 'no display number reported'}")
-    yield f":{int(num)}"
-    proc.terminate()
-    proc.wait(timeout=10)
-
-
-def viewer_env(display):
-    env = dict(os.environ, DISPLAY=display)
-    env.pop("WAYLAND_DISPLAY", None)
-    return env
-
-
-def run_viewer(display, script_text, tmp_path, *args, timeout=240):
-    script = tmp_path / "script.txt"
-    script.write_text(script_text)
-    r = subprocess.run([sys.executable, "-m", "ltsd.cli", "view", *map(str, args), "--script", str(script)],
-                       capture_output=True, text=True, cwd=tmp_path, env=viewer_env(display), timeout=timeout)
-    return r
-
-
-def assert_clean_exit(r):
-    assert r.returncode == 0, f"rc {r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr}"
-    assert "GL error" not in r.stderr and "GL errors: 0" in r.stdout, r.stdout + r.stderr
-    assert "Traceback" not in r.stderr, r.stderr
-
-
-def states(stdout):
-    return [json.loads(ln.split("state ", 1)[1]) for ln in stdout.splitlines() if ln.startswith("ltsd view: state ")]
-
-
 def test_viewer_screenshot_equals_cli_render_and_saved_toml_reproduces_it(xdisplay, tmp_path):
-    script = f"""
+    script = """
         set g 0.8
         set N 12
         frames 2
@@ -347,69 +278,6 @@ def test_viewer_monte_carlo_screenshot_equals_cli_mc_render(xdisplay, tmp_path):
 
 
 # ---------------------------------------------------------------------- real X events
-class _XClientMessageEvent(ctypes.Structure):
-    _fields_ = [("type", ctypes.c_int), ("serial", ctypes.c_ulong), ("send_event", ctypes.c_int),
-                ("display", ctypes.c_void_p), ("window", ctypes.c_ulong), ("message_type", ctypes.c_ulong),
-                ("format", ctypes.c_int), ("data", ctypes.c_long * 5)]
-
-
-class _XEvent(ctypes.Union):
-    _fields_ = [("xclient", _XClientMessageEvent), ("pad", ctypes.c_long * 24)]
-
-
-_XErrorHandler = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p)
-_ignore_x_errors = _XErrorHandler(lambda d, e: 0)  # Xlib's default handler would exit() pytest
-
-
-def _x11():
-    x = ctypes.CDLL("libX11.so.6")
-    x.XSetErrorHandler.argtypes = [_XErrorHandler]
-    x.XSetErrorHandler(_ignore_x_errors)
-    x.XOpenDisplay.restype, x.XOpenDisplay.argtypes = ctypes.c_void_p, [ctypes.c_char_p]
-    x.XInternAtom.restype, x.XInternAtom.argtypes = ctypes.c_ulong, [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int]
-    x.XSendEvent.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_int, ctypes.c_long, ctypes.POINTER(_XEvent)]
-    x.XFlush.argtypes = x.XCloseDisplay.argtypes = [ctypes.c_void_p]
-    x.XKeysymToKeycode.restype, x.XKeysymToKeycode.argtypes = ctypes.c_ubyte, [ctypes.c_void_p, ctypes.c_ulong]
-    x.XSetInputFocus.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_int, ctypes.c_ulong]
-    return x
-
-
-def x_close_window(display, wid):
-    """What a window manager's close button sends: WM_PROTOCOLS / WM_DELETE_WINDOW."""
-    x = _x11()
-    d = x.XOpenDisplay(display.encode())
-    ev = _XEvent()
-    c = ev.xclient
-    c.type, c.window, c.format = 33, wid, 32  # ClientMessage
-    c.message_type = x.XInternAtom(d, b"WM_PROTOCOLS", 0)
-    c.data[0] = x.XInternAtom(d, b"WM_DELETE_WINDOW", 0)
-    assert x.XSendEvent(d, wid, 0, 0, ctypes.byref(ev))
-    x.XFlush(d)
-    x.XCloseDisplay(d)
-
-
-def x_keys(display, wid, keysyms):
-    """Real key presses through the X server (XTest), keyboard focus on the window. keysyms:
-    a list of chords, each a list of X keysyms pressed in order and released in reverse."""
-    x = _x11()
-    t = ctypes.CDLL("libXtst.so.6")
-    t.XTestFakeKeyEvent.argtypes = [ctypes.c_void_p, ctypes.c_uint, ctypes.c_int, ctypes.c_ulong]
-    d = x.XOpenDisplay(display.encode())
-    x.XSetInputFocus(d, wid, 2, 0)  # RevertToParent, CurrentTime
-    for chord in keysyms:
-        codes = [x.XKeysymToKeycode(d, k) for k in chord]
-        for kc in codes:
-            t.XTestFakeKeyEvent(d, kc, 1, 0)
-        for kc in reversed(codes):
-            t.XTestFakeKeyEvent(d, kc, 0, 20)
-        x.XFlush(d)
-        time.sleep(0.5)  # a few frames between chords
-    x.XCloseDisplay(d)
-
-
-XK_ESCAPE, XK_CONTROL_L, XK_S = 0xFF1B, 0xFFE3, 0x73
-
-
 @pytest.mark.parametrize("how", ["escape-key", "window-close"])
 def test_viewer_exits_cleanly_on_esc_and_on_window_close(xdisplay, tmp_path, how):
     if how == "escape-key":
@@ -487,9 +355,6 @@ def test_viewer_renders_only_when_the_image_changes_and_toggles_help(xdisplay, t
     assert (tmp_path / "halo-001.png").is_file() and (tmp_path / "halo-001.toml").is_file()  # the P key
     lin = next(p for p in tmp_path.glob("halo-001.*") if p.suffix in (".exr", ".npy"))
     assert lin.stat().st_size > 0
-
-
-XK_R = 0x72
 
 
 def test_viewer_refines_at_rest_to_the_cli_render_and_answers_keys_while_refining(xdisplay, tmp_path):
