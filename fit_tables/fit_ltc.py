@@ -54,13 +54,17 @@ def fibonacci_points(n):
 METRICS = ("hellinger", "l3")
 
 
-def m_of(x, iso=False):
-    """M = R_y(phi) K from fit parameters x = (log m00, log m11, m02, phi); iso: (log m, ...)."""
+def _unpack(x, iso):
+    """(m00, m11, m02, phi) of fit parameters x = (log m00, log m11, m02, phi); iso: (log m, ...)."""
     if iso:
-        m00 = m11 = np.exp(x[0])
-        m02 = phi = 0.0
-    else:
-        m00, m11, m02, phi = np.exp(x[0]), np.exp(x[1]), x[2], x[3]
+        m = np.exp(x[0])
+        return m, m, 0.0, 0.0
+    return np.exp(x[0]), np.exp(x[1]), x[2], x[3]
+
+
+def m_of(x, iso=False):
+    """M = R_y(phi) K from fit parameters x (_unpack)."""
+    m00, m11, m02, phi = _unpack(x, iso)
     K = np.array([[m00, 0.0, m02], [0.0, m11, 0.0], [0.0, 0.0, 1.0]])
     c, s = np.cos(phi), np.sin(phi)
     R = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
@@ -69,11 +73,7 @@ def m_of(x, iso=False):
 
 def minv_of(x, iso=False):
     """M^-1 = K^-1 R_y(phi)^T in closed form (no general 3x3 inverse)."""
-    if iso:
-        m00 = m11 = np.exp(x[0])
-        m02 = phi = 0.0
-    else:
-        m00, m11, m02, phi = np.exp(x[0]), np.exp(x[1]), x[2], x[3]
+    m00, m11, m02, phi = _unpack(x, iso)
     Ki = np.array([[1.0 / m00, 0.0, -m02 / m00], [0.0, 1.0 / m11, 0.0], [0.0, 0.0, 1.0]])
     c, s = np.cos(phi), np.sin(phi)
     Rt = np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])

@@ -122,3 +122,21 @@ def well_conditioned(P):
         size = np.linalg.norm(p, axis=1).max() + 1e-300  # float32 rounding scale of the vertices
         out.append(nn == 0 or abs(np.dot(N / nn, p.mean(0))) > COND * size)
     return np.array(out)
+
+
+def rel_report(name, gl, ref, *, atol=0.0, mask=None):
+    """Print and assert the GLSL-vs-numpy criterion: |gl - ref| <= RTOL |ref| + atol on every value
+    (only where `mask`; the values left out, edge-on polygons, have their max |diff| printed)."""
+    gl = np.asarray(gl, np.float64)
+    ref = np.asarray(ref, np.float64)
+    assert np.all(np.isfinite(gl)), f"{name}: NaN/Inf in GLSL output"
+    mask = np.ones(gl.shape, bool) if mask is None else np.asarray(mask, bool)
+    big = (np.abs(ref) > THRESHOLD) & mask
+    rel = np.abs(gl[big] - ref[big]) / np.abs(ref[big])
+    bad = (np.abs(gl - ref) > RTOL * np.abs(ref) + atol) & mask
+    ill = np.abs(gl - ref)[~mask]
+    print(f"\n{name}: n={gl.size}, max rel diff (|value|>{THRESHOLD:g}) {rel.max() if rel.size else 0:.2e}, "
+          f"99.9th pct {np.percentile(rel, 99.9) if rel.size else 0:.2e}, max abs diff {np.abs(gl - ref)[mask].max():.2e}, "
+          f"over {RTOL:g} rel + {atol:g} abs: {int(bad.sum())}"
+          + (f"; {int((~mask).sum())} edge-on: max abs diff {ill.max():.2e}" if ill.size else ""))
+    assert not bad.any(), f"{name}: {int(bad.sum())} values outside tolerance"

@@ -18,28 +18,11 @@ from ltsd.maths import phase as ph
 from ltsd.maths import polygon as pg
 from ltsd.gpu.compute import run_kernel
 from polygon_cases import (
-    COND, GLSL_READ_POLY, POLY_MAX, RTOL, THRESHOLD, degenerate_polygons, pack, polygon_family, unpack_row,
-    well_conditioned
+    COND, GLSL_READ_POLY, POLY_MAX, degenerate_polygons, pack, polygon_family, rel_report,
+    unpack_row, well_conditioned
 )
 
 N = 10_000
-def _rel_report(name, gl, ref, *, atol=0.0, mask=None):
-    gl = np.asarray(gl, np.float64)
-    ref = np.asarray(ref, np.float64)
-    assert np.all(np.isfinite(gl)), f"{name}: NaN/Inf in GLSL output"
-    big = np.abs(ref) > THRESHOLD
-    if mask is not None:
-        big &= mask
-    rel = np.abs(gl[big] - ref[big]) / np.abs(ref[big])
-    bad = np.abs(gl - ref) > RTOL * np.abs(ref) + atol
-    if mask is not None:
-        bad &= mask
-    print(f"\n{name}: n={gl.size}, max rel diff (|value|>{THRESHOLD:g}) {rel.max() if rel.size else 0:.2e}, "
-          f"99.9th pct {np.percentile(rel, 99.9) if rel.size else 0:.2e}, max abs diff {np.abs(gl - ref).max():.2e}, "
-          f"over {RTOL:g} rel + {atol:g} abs: {int(bad.sum())}")
-    assert not bad.any(), f"{name}: {int(bad.sum())} values outside tolerance"
-
-
 @pytest.fixture(scope="module")
 def polys():
     P = polygon_family(seed=21, count=N) + degenerate_polygons()
@@ -55,7 +38,7 @@ def test_hg(ctx):
     r = run_kernel(ctx, "void kernel(uint i) { OUT(y, i, 0) = hg(IN(x, i, 0), IN(x, i, 1)); }",
                    {"x": x}, {"y": 1}, includes=["phase.glsl"])
     x64 = x.astype(np.float64)
-    _rel_report("hg", r["y"][:, 0], ph.hg(x64[:, 0], x64[:, 1]))
+    rel_report("hg", r["y"][:, 0], ph.hg(x64[:, 0], x64[:, 1]))
 
 
 def test_ltc_eval(ctx):
@@ -68,7 +51,7 @@ def test_ltc_eval(ctx):
     r = run_kernel(ctx, "void kernel(uint i) { OUT(y, i, 0) = ltc_eval(vec3(IN(x, i, 0), IN(x, i, 1), IN(x, i, 2)), IN(x, i, 3)); }",
                    {"x": x}, {"y": 1}, includes=["phase.glsl"])
     x64 = x.astype(np.float64)
-    _rel_report("ltc_eval", r["y"][:, 0], ph.ltc_eval(x64[:, :3], x64[:, 3]))
+    rel_report("ltc_eval", r["y"][:, 0], ph.ltc_eval(x64[:, :3], x64[:, 3]))
 
 
 def test_clip_and_split(ctx, polys):
@@ -113,10 +96,10 @@ def test_solid_angle_form_factor_vector_form_factor(ctx, polys):
     E = np.array([pg.form_factor(p) for p in P])
     F = np.array([pg.vector_form_factor(p) for p in P])
     print(f"\n{int(well.sum())} well-conditioned polygons, {int((~well).sum())} seen edge-on: plane within {COND:g} x vertex distance of the point")
-    _rel_report("solid_angle", r["s"][:, 0], S, mask=well)
-    _rel_report("form_factor", r["e"][:, 0], E, atol=2e-6, mask=well)
+    rel_report("solid_angle", r["s"][:, 0], S, mask=well)
+    rel_report("form_factor", r["e"][:, 0], E, atol=2e-6, mask=well)
     Fn = np.linalg.norm(F, axis=1)
-    _rel_report("vector_form_factor (|difference| vs |F|)", np.linalg.norm(r["f"] - F, axis=1) + Fn, Fn, atol=2e-6, mask=well)
+    rel_report("vector_form_factor (|difference| vs |F|)", np.linalg.norm(r["f"] - F, axis=1) + Fn, Fn, atol=2e-6, mask=well)
     _ill_report("solid_angle", r["s"][:, 0], S, well)
     _ill_report("form_factor", r["e"][:, 0], E, well)
     assert np.all(r["s"] >= 0) and np.all(r["e"] >= 0)
@@ -151,9 +134,9 @@ def test_ltsd_integral(ctx, polys):
     p32 = params.astype(np.float32).astype(np.float64)
     aff = np.array([lt.ltsd_integral(p, q.reshape(2, 3)) for p, q in zip(P, p32)])
     E = np.array([lt.split_form_factors(p, q[0], q[3]) for p, q in zip(P, p32)])
-    _rel_report("split_form_factors (upper)", r["e"][:, 0], E[:, 0], atol=2e-6, mask=well)
-    _rel_report("split_form_factors (lower)", r["e"][:, 1], E[:, 1], atol=2e-6, mask=well)
-    _rel_report("ltsd_integral affine", r["y"][:, 0], aff, atol=2e-6, mask=well)
+    rel_report("split_form_factors (upper)", r["e"][:, 0], E[:, 0], atol=2e-6, mask=well)
+    rel_report("split_form_factors (lower)", r["e"][:, 1], E[:, 1], atol=2e-6, mask=well)
+    rel_report("ltsd_integral affine", r["y"][:, 0], aff, atol=2e-6, mask=well)
     _ill_report("ltsd_integral affine", np.abs(r["y"][:, 0]), np.abs(aff), well)
 
 
@@ -171,7 +154,7 @@ def test_samplers_and_pdfs(ctx, name):
     print(f"\nsample_{name}: max abs direction diff {d:.1e}")
     assert d < 2e-4 and np.all(np.isfinite(r["w"]))  # absolute: components near 0 have no relative scale
     pdf_ref = getattr(ph, f"pdf_{name}")(r["w"].astype(np.float64))
-    _rel_report(f"pdf_{name}", r["p"][:, 0], pdf_ref)
+    rel_report(f"pdf_{name}", r["p"][:, 0], pdf_ref)
 
 
 def test_local_frame(ctx):

@@ -26,13 +26,12 @@ from ltsd.fit_tables import fit_ltc as F
 from ltsd.fit_tables import ltc_validate as V
 from ltsd.fit_tables.ltc_report import CUBE, brute_force_albedo
 from ltsd.maths.tables import TableError, save_table
-from polygon_cases import GLSL_READ_POLY, degenerate_polygons, pack, polygon_family, unpack_row
+from polygon_cases import (
+    GLSL_READ_POLY, degenerate_polygons, pack, polygon_family, rel_report, unpack_row, well_conditioned
+)
 
 N_GLSL = 10_000
-RTOL = 1e-4
-THRESHOLD = 1e-6
 ATOL = 2e-6  # float32 floor of an edge sum of O(1) terms (same as test_glsl_twins.py)
-COND = 2e-3
 
 
 @pytest.fixture(scope="module")
@@ -241,29 +240,6 @@ def _bind_tables(monkeypatch, table):
     monkeypatch.setattr(C, "build_program", build)
 
 
-def _well_conditioned(P):
-    out = []
-    for p in P:
-        N = pg.polygon_normal(p)
-        nn = np.linalg.norm(N)
-        size = np.linalg.norm(p, axis=1).max() + 1e-300
-        out.append(nn == 0 or abs(np.dot(N / nn, p.mean(0))) > COND * size)
-    return np.array(out)
-
-
-def _report(name, gl, ref, atol, mask):
-    gl, ref = np.asarray(gl, np.float64), np.asarray(ref, np.float64)
-    assert np.all(np.isfinite(gl)), f"{name}: NaN/Inf in GLSL output"
-    big = (np.abs(ref) > THRESHOLD) & mask
-    rel = np.abs(gl[big] - ref[big]) / np.abs(ref[big])
-    bad = (np.abs(gl - ref) > RTOL * np.abs(ref) + atol) & mask
-    ill = np.abs(gl - ref)[~mask]
-    print(f"\n{name}: n={gl.size}, max rel diff (|value|>{THRESHOLD:g}) {rel.max():.2e}, 99.9th pct "
-          f"{np.percentile(rel, 99.9):.2e}, max abs diff {np.abs(gl - ref)[mask].max():.2e}, over {RTOL:g} rel + "
-          f"{atol:g} abs: {int(bad.sum())}; {int((~mask).sum())} edge-on: max abs diff {ill.max() if ill.size else 0:.2e}")
-    assert not bad.any(), f"{name}: {int(bad.sum())} values outside tolerance"
-
-
 @pytest.fixture(scope="module")
 def glsl_polys():
     P = polygon_family(seed=77, count=N_GLSL) + degenerate_polygons() + _below_cases()
@@ -297,10 +273,10 @@ def test_glsl_ltc_evaluate(ctx, glsl_polys, table):
     m64 = minv.astype(np.float64)
     ref = np.array([L.ltc_evaluate(p, m, t > 0.5) for p, m, t in zip(P, m64, two)])
     dif = np.array([L.diffuse_evaluate(p, t > 0.5) for p, t in zip(P, two)])
-    well = _well_conditioned(P)
-    _report("ltc_evaluate", r["y"][:, 0], ref, ATOL, well)
-    _report("ltc_diffuse", r["y"][:, 1], dif, ATOL, well)
-    _report("ltc_horizon_share", r["y"][:, 2], L.horizon_share(m64), 0.0, np.ones(len(P), bool))
+    well = well_conditioned(P)
+    rel_report("ltc_evaluate", r["y"][:, 0], ref, atol=ATOL, mask=well)
+    rel_report("ltc_diffuse", r["y"][:, 1], dif, atol=ATOL, mask=well)
+    rel_report("ltc_horizon_share", r["y"][:, 2], L.horizon_share(m64), atol=0.0, mask=np.ones(len(P), bool))
     assert np.all(r["y"][:, :2] >= 0)
     below = np.arange(len(P) - len(_below_cases()), len(P))
     assert np.all(r["y"][below, :2] == 0.0)
@@ -337,11 +313,11 @@ def test_glsl_ltc_shade(ctx, glsl_polys, table, monkeypatch):
     p64 = par.astype(np.float64)
     ref = np.array([L.ltc_shade(p, q[0:3], q[3:6], q[6:9], q[9], q[10:13], q[13] > 0.5, table=t32) for p, q in zip(P, p64)])
     # edge-on is decided in the tangent frame, as the shader sees it
-    well = _well_conditioned(P)
+    well = well_conditioned(P)
     # sensitivity floor: the frame and the cos lookup are computed in float32 (|dV| ~ 1e-7); where the
     # table varies fast (smooth, grazing) the result moves by d(result)/d(cos) * 1e-7 -- reported, and
     # asserted with the same rel/abs criterion as the rest.
-    _report("ltc_shade", r["y"].ravel(), ref.ravel(), 3 * ATOL, np.repeat(well, 3))
+    rel_report("ltc_shade", r["y"].ravel(), ref.ravel(), atol=3 * ATOL, mask=np.repeat(well, 3))
     below = np.arange(n - len(_below_cases()), n)
     assert np.all(r["y"] >= 0)
     # lights below the horizon of their own shading frame are dark in GLSL as in numpy
