@@ -71,7 +71,7 @@ def test_rest_refinement_in_one_row_bands_is_the_render_bit_for_bit(airlight_sca
     r = default_renderer()
     scene = ltsd.load_scene("default").with_overrides(width=40, height=22, N=8, airlight_scale=airlight_scale)
     ref = r.render(scene)
-    job = Refinement(r, scene, key=None)
+    job = Refinement(r, scene)
     try:
         fractions, tops = [], []
         while not job.done:

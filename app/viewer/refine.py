@@ -20,8 +20,8 @@ class Refinement:
     """The full-resolution LTSD frame of `scene` in a float texture of its own (`tex`, rows
     bottom-up as the renderer draws them), drawn by `advance` within a budget per call."""
 
-    def __init__(self, renderer: Renderer, scene: Scene, key):
-        self.key, self.renderer = key, renderer
+    def __init__(self, renderer: Renderer, scene: Scene):
+        self.renderer = renderer
         ctx = renderer.ctx
         renderer.check_size(scene, scene.width, scene.height)
         self.size = (scene.width, scene.height)
@@ -121,7 +121,6 @@ class ViewerRefinement:
         if self._refine is None:
             if self._moving() or time.perf_counter() - self._changed_at < self.rest_s:
                 return
-
-            self._refine = Refinement(self.renderer, self.state.scene, self._render_key()[0])
+            self._refine = Refinement(self.renderer, self.state.scene)
         self._refine.advance(0.5 * self.target_ms)
         self.ctx.screen.use()
