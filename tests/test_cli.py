@@ -58,6 +58,24 @@ def test_bench_writes_json(tmp_path):
     assert set(data["N"]) == {"1", "4"} and data["N"]["4"]["median_ms"] > 0 and data["renderer"]
 
 
+def test_bench_against_an_older_revision_runs(tmp_path):
+    """`ltsd bench --against REV` times REV's exported package in a worker that must import nothing
+    of this checkout's but `ltsd` (a worker that imported this checkout's studies modules failed
+    on REVs without them). 4359956 is before this session's module splits (ltsd.maths.camera,
+    gpu.defines, ...); the test runs in the checkout, whose history the CI's clone has."""
+    import json
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parent.parent
+    out = tmp_path / "a.json"
+    r = run("bench", "--against", "4359956", "--scenes", "halo", "--width", "16", "--height", "9", "--Ns", "1",
+            "--frames", "1", "--rounds", "1", "--json", str(out), cwd=repo)
+    assert r.returncode == 0, r.stdout + r.stderr
+    doc = json.loads(out.read_text())
+    (case,) = doc["cases"]
+    assert doc["rev_package"] != doc["this_package"] and case["this_ms"] > 0 and case["rev_ms"] > 0
+
+
 import pytest  # noqa: E402
 
 

@@ -6,7 +6,7 @@ Cost model (SPEC §9): frame = pixels x (ray cast + lights x surface) + pixels x
 through its uniforms (u_mode, u_N) and fitted by least squares; every figure is also given in
 units of the calibration kernel run in the same process, so that machine noise cancels.
 
-`python -m ltsd.studies.performance worker` is the timing worker `ltsd bench --against REV` starts twice (this
+ltsd.studies.bench_worker is the timing worker `ltsd bench --against REV` starts twice (this
 checkout and REV's, one process each, driven alternately): it only uses the API that every
 revision has (load_scene, Scene.with_overrides, Renderer.render).
 """
@@ -25,69 +25,10 @@ from ltsd.maths.node_rules import lit_segment
 from ltsd.maths.raycast import medium_interval, ray_cast
 from ltsd.maths.shadows import shadow_candidates
 from ltsd.scene import parse_scene
+from ltsd.studies.bench_worker import _median_ms, calibration_ns
 from ltsd.maths.camera import camera_ray
 import ltsd
 
-# SPEC §9, verbatim in its shape: straight-line solid angle of the unit quad, two
-# Van Oosterom-Strackee triangles, four plain vec3 variables.
-CALIBRATION_KERNEL = """
-#version 430
-layout(local_size_x = 64) in;
-layout(std430, binding = 0) buffer Out { float outv[]; };
-uniform vec3 u_V[4];
-uniform int u_iters;
-float tri(vec3 a, vec3 b, vec3 c) {
-  float la = length(a), lb = length(b), lc = length(c);
-  float num = dot(a, cross(b, c));
-  float den = la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la;
-  return 2.0 * atan(num, den);
-}
-void main() {
-  uint i = gl_GlobalInvocationID.x;
-  vec3 o = vec3(float(i % 97u) * 0.01, float(i % 89u) * 0.01, -1.0);
-  float acc = 0.0;
-  for (int it = 0; it < u_iters; ++it) {
-    vec3 sh = o + vec3(0.0, 0.0, 0.001 * float(it));
-    vec3 a = u_V[0] - sh, b = u_V[1] - sh, c = u_V[2] - sh, d = u_V[3] - sh;
-    acc += tri(a, b, c) + tri(a, c, d);
-  }
-  outv[i] = acc;
-}
-"""
-CALIBRATION_INVOCATIONS = 1 << 18
-CALIBRATION_ITERS = 16
-
-
-def calibration_ns(ctx, runs: int = 3) -> float:
-    """Cost of one kernel unit (one quad solid angle) in ns: best of `runs`, after a warm-up."""
-    quad = np.array([[-.5, -.5, 0], [.5, -.5, 0], [.5, .5, 0], [-.5, .5, 0]], "f4")
-    buf = ctx.buffer(reserve=4 * CALIBRATION_INVOCATIONS)
-    buf.bind_to_storage_buffer(0)
-    cs = ctx.compute_shader(CALIBRATION_KERNEL)
-    cs["u_V"].write(quad.tobytes())
-    cs["u_iters"] = CALIBRATION_ITERS
-    groups = CALIBRATION_INVOCATIONS // 64
-    cs.run(groups)
-    ctx.finish()
-    best = float("inf")
-    for _ in range(runs):
-        t = time.perf_counter()
-        cs.run(groups)
-        ctx.finish()
-        best = min(best, time.perf_counter() - t)
-    cs.release()
-    buf.release()
-    return best / (CALIBRATION_INVOCATIONS * CALIBRATION_ITERS) * 1e9
-
-
-def _median_ms(fn, frames: int) -> float:
-    fn()  # warm-up: compilation, allocation
-    times = []
-    for _ in range(frames):
-        t = time.perf_counter()
-        fn()
-        times.append(1000 * (time.perf_counter() - t))
-    return float(np.median(times))
 
 
 def pass_ms(renderer, scene, frames: int, **uniforms) -> float:
@@ -163,29 +104,6 @@ def cost_model(renderer, scene, Ns=(1, 4, 16, 64), light_counts=(1, 2, 4, 8), fr
 
 # ----------------------------------------------------------------------------- A/B timing
 
-def worker() -> int:
-    """Timing worker: one JSON request per stdin line, one JSON answer per stdout line.
-    {"calibrate": true} -> {"unit_ns"}; {"scene", "width", "height", "N", "frames"[, "shadows"]} -> {"ms"}."""
-    import importlib
-
-    # the renderer of the revision this worker runs: ltsd.gpu.renderer since the package has
-    # subpackages (issue 15), ltsd.renderer before; chosen by what that tree holds, since an
-    # editable install's finder would otherwise map ltsd.gpu onto this checkout
-    tree = Path(ltsd.__file__).parent
-    r = importlib.import_module("ltsd.gpu.renderer" if (tree / "gpu").is_dir() else "ltsd.renderer").Renderer()
-    print(json.dumps({"ready": True, "ltsd": str(Path(ltsd.__file__).parent)}), flush=True)
-    for line in sys.stdin:
-        req = json.loads(line)
-        if req.get("calibrate"):
-            out = {"unit_ns": calibration_ns(r.ctx)}  # this file's kernel, not REV's
-        else:
-            over = {k: req[k] for k in ("width", "height", "N", "shadows") if k in req}  # (shadows: revisions that have it)
-            s = ltsd.load_scene(req["scene"]).with_overrides(**over)
-            out = {"ms": _median_ms(lambda: r.render(s), req["frames"])}
-        print(json.dumps(out), flush=True)
-    return 0
-
-
 def export_revision(rev: str, dest: Path, repo: Path) -> Path:
     """The `ltsd` package of git revision `rev` as an importable folder under dest (the
     pyproject's package-dir mapping: app/ -> ltsd, glsl/ scenes/ fit_tables/ inside it)."""
@@ -211,7 +129,8 @@ class Worker:
         if pythonpath:
             env["PYTHONPATH"] = pythonpath
         self.label = label
-        self.proc = subprocess.Popen([sys.executable, "-c", f"import runpy; runpy.run_path({str(Path(__file__).resolve())!r}, run_name='__ltsd_worker__')"],
+        worker = Path(__file__).resolve().with_name("bench_worker.py")
+        self.proc = subprocess.Popen([sys.executable, "-c", f"import runpy; runpy.run_path({str(worker)!r}, run_name='__ltsd_worker__')"],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=tempfile.gettempdir())
         hello = self._answer()
         self.package = hello["ltsd"]
@@ -261,11 +180,6 @@ def against(rev: str, scenes, width: int, height: int, Ns, frames: int, rounds: 
             head.close()
             base.close()
     return out
-
-
-if __name__ == "__ltsd_worker__":
-    sys.path = [p for p in sys.path if p not in ("", ".")]
-    sys.exit(worker())
 
 
 def airlight_scale_study(renderer, scenes, width: int, height: int, N: int, frames: int = 3) -> list[dict]:
