@@ -20,7 +20,7 @@ from ltsd.maths import ltc as L
 from ltsd.reference import ggx_cubature as C
 from ltsd.maths import tables as T
 from ltsd.maths import polygon as pg
-from ltsd.gpu.tables import upload
+from ltsd.gpu.tables import table_textures
 from ltsd.gpu.compute import run_kernel
 from ltsd.fit_tables import fit_ltc as F
 from ltsd.fit_tables import ltc_validate as V
@@ -232,7 +232,7 @@ def _bind_tables(monkeypatch, table):
         prog = orig(ctx, **kw)
         for k, v in table.uniforms().items():
             prog[k].value = v
-        for unit, (name, tex) in enumerate(upload(ctx, table.texture_arrays()).items()):
+        for unit, (name, tex) in enumerate(table_textures(ctx, table.texture_arrays()).items()):
             tex.use(location=unit)
             prog[name].value = unit
         return prog
@@ -426,7 +426,7 @@ def test_uniforms_and_textures(ctx, table):
     assert tables_load_ltc() is table
     assert table.meta["kind"] == T.LTC_KIND and table.meta["generator"] == F.GENERATOR
     assert set(table.uniforms()) == {"u_ltc_grid"}
-    tex = upload(ctx, table.texture_arrays())
+    tex = table_textures(ctx, table.texture_arrays())
     assert set(tex) == {"u_ltc_minv", "u_ltc_amp"}
     nr, ns = table.minv.shape[:2]
     assert tex["u_ltc_minv"].size == (nr, ns) and tex["u_ltc_minv"].components == 4

@@ -31,7 +31,7 @@ from ltsd.maths import phase as ph
 from ltsd.maths import polygon as pg
 from ltsd.reference.polar_rule import hg_integral_reference
 from ltsd.fit_tables import ltsd_validate as V
-from ltsd.gpu.tables import upload
+from ltsd.gpu.tables import table_textures
 from ltsd.gpu.shaders import build_program, compose
 from ltsd.maths.tables import LTSD_KIND, TableError, lerp_index, load_ltsd, save_table
 from ltsd.scene.limits import FORMS
@@ -379,13 +379,13 @@ def _run_with_table(ctx, body, inputs, outputs, table, peak=None, source="files"
         f"const uint N_ITEMS = {n}u;", body,
         "void main() { uint i = gl_GlobalInvocationID.x; if (i < N_ITEMS) kernel(i); }"])
     prog = build_program(ctx, compute=compose(main, main_name="<test_ltsd_table>"))
-    tex, tex_peak = upload(ctx, table.texture_arrays())["u_ltsd_table"], None
+    tex, tex_peak = table_textures(ctx, table.texture_arrays())["u_ltsd_table"], None
     if peak is None:
         tex.use(location=0)
         prog["u_ltsd_table"] = 0
         prog["u_ltsd_grid"] = table.uniforms()["u_ltsd_grid"]
     else:  # the peak kernel reads only the peak table
-        tex_peak = upload(ctx, peak.texture_arrays())["u_ltsd_peak"]
+        tex_peak = table_textures(ctx, peak.texture_arrays())["u_ltsd_peak"]
         tex_peak.use(location=1)
         prog["u_ltsd_peak"] = 1
         prog["u_ltsd_peak_grid"] = (float(peak.g[0]), float(peak.g[-1]))

@@ -13,7 +13,7 @@ import numpy as np
 
 from ltsd.gpu.context import create_context, describe
 from ltsd.gpu.defines import pass_defines
-from ltsd.gpu.tables import upload
+from ltsd.gpu.tables import table_textures
 from ltsd.gpu.shaders import build_program, compose, read_glsl, Source
 from ltsd.maths.tables import load_ltc, load_ltsd, load_peak
 from ltsd.scene import (
@@ -53,7 +53,7 @@ class Renderer:
         """(sampler name -> texture, other uniforms) for the LTSD table of `form` and the LTC tables."""
         if form not in self._textures:
             t, ltc, pk = load_ltsd(form), load_ltc(), load_peak()  # pk: the two-lobe peak table (issue 10)
-            self._textures[form] = (upload(self.ctx, {**t.texture_arrays(), **ltc.texture_arrays(), **pk.texture_arrays()}),
+            self._textures[form] = (table_textures(self.ctx, {**t.texture_arrays(), **ltc.texture_arrays(), **pk.texture_arrays()}),
                                     {**t.uniforms(), **ltc.uniforms(), "u_ltsd_peak_grid": (float(pk.g[0]), float(pk.g[-1]))}, pk)
         return self._textures[form][:2]
 

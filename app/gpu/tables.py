@@ -7,7 +7,7 @@ import moderngl
 import numpy as np
 
 
-def upload(ctx, arrays: dict[str, np.ndarray]) -> dict:
+def table_textures(ctx, arrays: dict[str, np.ndarray]) -> dict:
     """Sampler uniform name -> float32 texture of each (height, width, channels) array, nearest
     filtering and clamped: the shaders read texels with texelFetch and interpolate in float."""
     out = {}

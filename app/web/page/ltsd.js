@@ -205,7 +205,7 @@ async function main() {
   window.ltsdPending = view.pending;
   window.ltsdStatus = view.status;
   window.ltsdCamera = () => ({ position: [...st.cam.position], look_at: [...st.cam.look_at] });
-  const moving = (on) => { view.moving(on); };
+  const moving = view.moving;
 
   // ---------------------------------------------------------------- mouse: orbit, pan, dolly
   let drag = null;
