@@ -1,8 +1,8 @@
 // mc_light.glsl — sampling points on the polygonal lights (Monte Carlo reference, SPEC §6):
 // uniform by area (fan triangles chosen by area) or uniform in solid angle (fan of spherical
 // triangles chosen by solid angle, each sampled by Arvo 1995), with their pdfs in solid angle.
-// No numpy twin: the MC built on it is checked against Mitsuba 3 (tests/test_mc_mitsuba.py) and
-// the deterministic references (tests/test_deterministic_reference.py).
+// No numpy twin: the MC built on it is checked against Mitsuba 3 (tests/reference/test_mc_mitsuba.py) and
+// the deterministic references (tests/reference/test_deterministic.py).
 //
 // World space. A light sample is the point y on light l; wi = (y - x) / |y - x|.
 

@@ -25,7 +25,7 @@
 //   light's plane crossing (its cosine has a kink there) splits the segment in two theta pieces.
 //   A piece of n <= 16 nodes gets one n-point rule, more get ceil(n / 16) equal panels
 //   (GAUSS_X/W hold the rules of orders 1..16, from numpy.polynomial.legendre.leggauss;
-//   tests/test_node_rules.py checks them).
+//   tests/maths/test_node_rules.py checks them).
 
 #include "polygon.glsl"
 

@@ -1,6 +1,6 @@
 // tonemap.glsl — GLSL twin of ltsd.image.tone_map + srgb_encode (app/image.py), for the viewer's
 // display blit. Curves are indexed as ltsd.image.TONE_CURVES: 0 linear (clip), 1 reinhard,
-// 2 aces (Narkowicz). exposure in stops. tests/test_viewer.py checks it against image.to_png8.
+// 2 aces (Narkowicz). exposure in stops. tests/viewer/test_viewer.py checks it against image.to_png8.
 
 vec3 tone_map(vec3 c, float exposure, int curve) {
     // clamped at 1e6, where every curve has saturated (keeps x*x finite in float32)

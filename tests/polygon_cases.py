@@ -104,7 +104,7 @@ int read_poly(uint i, out vec3 P[POLY_MAX]) {
 """
 
 
-# the GLSL-vs-numpy criterion of tests/test_glsl_twins.py, shared by the other twin tests
+# the GLSL-vs-numpy criterion of tests/maths/test_glsl_twins.py, shared by the other twin tests
 RTOL = 1e-4
 THRESHOLD = 1e-6
 COND = 2e-3  # plane distance / polygon size below which float32 measures are ill-conditioned

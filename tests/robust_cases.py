@@ -165,7 +165,7 @@ def nodes_conditioned(scene, o, d, params, cond, cond_clip) -> bool:
     """True if at every quadrature node of the ray (ltsd.maths.airlight.quadrature_nodes, the scene's
     node rule) each light that reaches it is a well-conditioned polygon for float32 — its plane
     at least `cond` x its vertex distance from the node, and `cond_clip` x after the LTSD's M^-1
-    scaling, for each lobe (the criteria of tests/test_glsl_twins.py and test_properties.py's
+    scaling, for each lobe (the criteria of tests/maths/test_glsl_twins.py and tests/maths/test_properties.py's
     polygon test). A node in a light's plane (seen edge-on) makes the shader's polygon measures
     float32 noise. params: phase_tables(scene)."""
     from ltsd.maths.polygon import local_frame, polygon_normal

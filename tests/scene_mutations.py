@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import random
 import re
-from pathlib import Path
 
 from ltsd.scene import scenes_dir, shipped_scenes
+from paths import BAD_SCENES
 
 ODD_VALUES = ["nan", "-nan", "inf", "-inf", "+inf", "1e400", "-1e400", "1" + "0" * 400, "-0.0", "0", "-1", "1e-320",
               "5e-324", "2147483648", "-9223372036854775808", "9223372036854775807", "99999999999999999999",
@@ -22,7 +22,7 @@ GARBAGE = ["[", "]", "=", '"', "'''", "[[", "]]", "\x00", "\ufeff", "é", "\\", 
 def sources():
     """(valid shipped scenes, bad scenes) as bytes."""
     good = [(scenes_dir() / f"{n}.toml").read_bytes() for n in shipped_scenes()]
-    bad = [f.read_bytes() for f in sorted((Path(__file__).parent / "bad_scenes").glob("*.toml"))]
+    bad = [f.read_bytes() for f in sorted(BAD_SCENES.glob("*.toml"))]
     return good, bad
 
 

@@ -1,4 +1,4 @@
-"""Issue 15: the package's shape. Every import of an ltsd module, at module level or inside a
+"""The package's shape. Every import of an ltsd module, at module level or inside a
 function, is an edge; the graph has no cycle, and the subpackages import one way only
 (SPEC §7: cli / viewer / studies / web -> reference -> gpu -> maths, scene). No module is over
 500 lines."""
@@ -13,6 +13,7 @@ import numpy as np
 
 import ltsd
 import ltsd.fit_tables
+from paths import REPO
 
 PKG = Path(ltsd.__file__).parent
 FIT = Path(ltsd.fit_tables.__file__).parent  # inside the package once installed, beside it in a checkout
@@ -128,7 +129,7 @@ def test_renderer_makes_its_context_current():
 def test_every_path_a_glsl_header_names_exists():
     """The GLSL files and the page's ltsd.js name their numpy twins and neighbours by repository
     path (app/maths/polygon.py, tests/..., docs/...): each must exist in this checkout."""
-    root = Path(__file__).resolve().parent.parent
+    root = REPO
     path = re.compile(r"[A-Za-z0-9_./-]+/[A-Za-z0-9_.-]+\.(?:py|glsl|js|json|npz|md|toml)\b")
     files = sorted((root / "glsl").glob("*.glsl")) + sorted((root / "glsl").glob("*.frag")) + [root / "app" / "web" / "page" / "ltsd.js"]
     assert len(files) > 20 and files[-1].is_file()
@@ -143,7 +144,7 @@ TWIN_ELSEWHERE = {
     "tonemap.glsl": "app/image.py",           # the tone curves beside the PNG writer
     "mc_light.glsl": None,                    # the MC's samplers: checked against Mitsuba 3 and the
     "mc_phase.glsl": None,                    #   deterministic references, and each sampler against its
-    "mc_rng.glsl": None,                      #   own pdf (tests/test_mc_samplers.py)
+    "mc_rng.glsl": None,                      #   own pdf (tests/reference/test_mc_samplers.py)
     "ltsd_main.frag": "app/maths/airlight.py",  # the whole pixel (airlight.pixel)
     "mc_main.frag": None, "viewer_blit.frag": "app/image.py", "fullscreen.vert": None,
 }
@@ -155,7 +156,7 @@ NOT_A_TWIN = {"tables": "the table files behind one cache (the GLSL samples thei
 def test_every_maths_twin_has_its_glsl_file_and_the_reverse():
     """SPEC §7: maths/X.py is the twin of glsl/X.glsl (or X.frag), name for name; a GLSL file
     without maths/<name>.py says in TWIN_ELSEWHERE where its twin is (and its header names it)."""
-    root = Path(__file__).resolve().parent.parent
+    root = REPO
     glsl = {p.name: p for p in (root / "glsl").iterdir() if p.suffix in (".glsl", ".frag", ".vert")}
     stems = {Path(n).stem for n in glsl}
     maths = {p.stem for p in (root / "app" / "maths").glob("*.py") if p.stem != "__init__"}
@@ -189,3 +190,15 @@ def test_no_module_defines_a_constant_another_module_defines():
                         owners.setdefault(x.id, set()).add(m)
     twice = {k: sorted(v) for k, v in owners.items() if len(v) > 1 and k not in OWN_PER_MODULE}
     assert not twice, twice
+
+
+def test_tests_mirror_the_package():
+    """SPEC §7: a test file lives in the folder of the subpackage it tests (tests/maths/ for
+    ltsd.maths, ...); only package-wide checks and shared helpers sit at the top of tests/."""
+    tests = REPO / "tests"
+    folders = {p.name for p in tests.iterdir() if p.is_dir() and p.name not in ("bad_scenes", "golden", "__pycache__")}
+    subpackages = {p.parent.name for p in PKG.glob("*/__init__.py")}
+    assert folders <= subpackages, f"test folders that name no subpackage: {sorted(folders - subpackages)}"
+    assert {p.name for p in tests.glob("test_*.py")} == {"test_architecture.py"}
+    for folder in folders:
+        assert any((tests / folder).glob("test_*.py")), folder

@@ -3,7 +3,7 @@
     python tests/update_goldens.py            # every shipped scene at 64 x 36, N = 16
     python tests/update_goldens.py NAME ...   # only these (e.g. a new scene's)
 
-Goldens are regression tests only: correctness comes from tests/test_render.py and the Monte
+Goldens are regression tests only: correctness comes from tests/gpu/test_render.py and the Monte
 Carlo reference. Regenerate after an intended change to the shaders, scenes or tables, and say
 why in the commit message.
 """

@@ -1,4 +1,4 @@
-"""Helpers of the viewer's window tests (tests/test_viewer.py, tests/test_shadows.py): the image
+"""Helpers of the viewer's window tests (tests/viewer/test_viewer.py, tests/reference/test_ratio_shadows.py): the image
 size, the CLI and PNG readers, running `ltsd view --script` under a display, reading its `print`
 states, and real X events (XTest keys, WM_DELETE_WINDOW). The Xvfb fixture is in conftest.py."""
 

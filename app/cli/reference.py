@@ -223,7 +223,7 @@ def register(sub):
                          "Orders() rendered afresh at the same pixels (default: what a shadowed reference at "
                          "those orders would miss)")
     gt.add_argument("--mc", action="store_true", help="instead: render the converged MC images the references are "
-                                                     "z-tested against (tests/test_deterministic_reference.py)")
+                                                     "z-tested against (tests/reference/test_deterministic.py)")
     gt.add_argument("--mc-dir", help=f"--mc: their folder (default {DEFAULT_MC_DIR}, with --shadows {DEFAULT_SHADOWED_MC_DIR})")
     gt.set_defaults(func=cmd_ground_truth)
 

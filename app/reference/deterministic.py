@@ -20,7 +20,7 @@ formula and the BRDF (ltsd.maths.brdf, itself checked against MC) are shared.
   direction graded by the GGX width, the BRDF of SPEC §5 and the exact transmittance.
 
 Its accuracy is measured, not assumed: `Orders.refined()` doubles every order, and
-tests/test_deterministic_reference.py checks that both runs agree (and that the image agrees
+tests/reference/test_deterministic.py checks that both runs agree (and that the image agrees
 with the converged MC within its standard error).
 
 Shadows (`shadows=True`, SPEC §10's ground truth): every direction of both light rules (the
@@ -29,7 +29,7 @@ point y it aims at, by ltsd.reference.quadrature.visible (shadow rays against ev
 every light, a light's back opaque: the MC's convention). V is a step inside the light, which
 the polar rule resolves only by its node density (the error falls about as 1 / order, not
 spectrally): `SHADOW_ORDERS` are the orders measured for it (docs/accuracy_refs/
-deterministic_shadowed/refinement.json, tests/test_deterministic_shadowed.py).
+deterministic_shadowed/refinement.json, tests/reference/test_deterministic_shadowed.py).
 """
 
 from __future__ import annotations

@@ -221,7 +221,7 @@ def ggx_polygon_reference(P_local, cos_theta_v, roughness, f0=None, *, two_sided
     estimates agree within rtol of the running total; triangles touching the peak are refined
     at least to 1/8 of the lobe's width, and near grazing incidence the integration runs in a
     space stretched across the plane of incidence by min(1/cos, 1/alpha), where the lobe is
-    round. Accuracy, measured (tests/test_ltc.py): relative error <= 3e-8 against the analytic
+    round. Accuracy, measured (tests/maths/test_ltc.py): relative error <= 3e-8 against the analytic
     E for a cosine integrand over 400 random polygons; the albedo from the five faces of a half
     cube agrees with an independent VNDF-space quadrature within 2e-5 (the latter's own error);
     at the hardest node (roughness 0, cos theta_v = 0.001) rtol 1e-6 and 1e-8 agree within 1e-5.

@@ -92,7 +92,7 @@ def hg_integral_reference(P_world, wo, g, *, n_phi: int = 16, n_theta: int = 64)
     which the integrand p(cos t) sin t is rotationally symmetric, with w = max(1 - |g|, 1e-12) —
     which resolves the peak (half-width ~ (1 - |g|)) at any |g| < 1.
 
-    Accuracy (measured; tests/test_ltsd_table.py and the fit report re-measure it): relative
+    Accuracy (measured; tests/maths/test_ltsd_table.py and the fit report re-measure it): relative
     error <= 1e-9 against a run with 2x the azimuth and 2.5x the polar nodes on 700 random
     polygons (tiny, huge, edge-on, straddling, vertex on the axis, the report's quads) at
     g in {0, 0.5, 0.9, 0.99, -0.999}; at g = 0 it equals the exact S/4pi to ~1e-9. Stated

@@ -9,7 +9,7 @@ per pixel and channel. The analytic (unshadowed) LTSD terms come from the LTSD p
 without shadow rays (u_shadows). Shadow rays consume no random numbers, so two MC renders with
 the same seeds take exactly the same samples: the numerator is the denominator with the occluded
 samples zeroed. Where nothing is occluded the ratio is exactly 1 and the result is the unshadowed
-LTSD image (tests/test_shadows.py); noise appears only where there are shadows. Where the
+LTSD image (tests/reference/test_ratio_shadows.py); noise appears only where there are shadows. Where the
 unshadowed MC is 0 the ratio is taken as 1 (the numerator is then 0 as well).
 
     est = RatioEstimator(renderer, scene)      # LTSD terms rendered once

@@ -25,7 +25,7 @@ Decisions (issue 8):
   surface, and whether it hits it at t ~ 0 is decided by rounding (found: a camera on a
   two-sided light's face rendered black in GLSL and fog in the float64 twin).
 - Every failure is a `SceneError`; no other exception type (pydantic's ValidationError
-  included) escapes `load_scene`/`parse_scene` for any input (tests/test_scene_fuzz.py).
+  included) escapes `load_scene`/`parse_scene` for any input (tests/scene/test_scene_fuzz.py).
 """
 
 from __future__ import annotations

@@ -211,7 +211,7 @@ class _Fault:
 
 def _message(e: dict, node, parent) -> str:
     build = _BUILDERS.get(e["type"])
-    if build is None:  # a kind these models do not produce (tests/test_schema.py): still one clean line
+    if build is None:  # a kind these models do not produce (tests/scene/test_schema.py): still one clean line
         return f"{e['msg']}, got {show_value(e.get('input'))}"
     tp, md = node if node else (None, [])
     fields = parent[0].model_fields if parent and _is_model(parent[0]) else {}

@@ -1,7 +1,7 @@
 """LTSD against the deterministic whole-image references (ltsd.reference.deterministic): the
 committed references (`ltsd ground-truth`, docs/accuracy_refs/deterministic/), the accuracy table
 per scene and N with its error split (`ltsd accuracy`, docs/accuracy.json), and the figures
-tests/test_accuracy_pins.py re-measures.
+tests/studies/test_accuracy_pins.py re-measures.
 
 Metric: rel. RMSE = RMSE / RMS over pixels x channels, linear radiance:
 sqrt(sum (LTSD - ref)^2 / sum ref^2), of the air-light alone (mode "airlight" against the reference's air-light) and of the

@@ -5,7 +5,7 @@ answering input while it refines.
 The bands come from `Renderer.ltsd_bands`, the generator that `Renderer.draw_ltsd` (and so
 `ltsd render`) runs to the end in one go: the finished image is the CLI's, bit for bit. Each
 pass starts with a one-row band; its time sets how many rows the next bands of that pass get.
-No window is needed: tests/test_viewer.py runs it headless.
+No window is needed: tests/viewer/test_viewer.py runs it headless.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ data (`raw`) that every control edits, re-validated into a Scene after each chan
 Everything the viewer can change is a change to `raw`, so "save" writes exactly the scene that
 is on screen, and `ltsd render SAVED.toml` renders it. Camera moves (orbit, pan, dolly, fly),
 light transforms (position, rotation, size) and the medium's two spellings (sigma_s RGB, or
-colour x density) are computed here; tests/test_viewer.py checks them without a display.
+colour x density) are computed here; tests/viewer/test_viewer.py checks them without a display.
 """
 
 from __future__ import annotations

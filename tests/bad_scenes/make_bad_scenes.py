@@ -1,7 +1,7 @@
 """Generator of tests/bad_scenes/*.toml: run it to (re)write them; the tests read the files.
 
 Each file says why it is bad and, on `# expect:` lines, the words its error message must hold
-(tests/test_bad_scenes.py). Edit a case here, rerun, and commit the files."""
+(tests/scene/test_bad_scenes.py). Edit a case here, rerun, and commit the files."""
 from pathlib import Path
 
 CAMERA = """[camera]

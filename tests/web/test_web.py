@@ -121,7 +121,7 @@ def test_without_webgl_the_page_says_so(site, browser):
 
 @pytest.mark.slow
 def test_after_a_drag_the_page_refines_to_the_cli_render(site, browser, tmp_path):
-    """Issue 24: while a drag is held the page shows the coarse frame (at most half size, half of N
+    """While a drag is held the page shows the coarse frame (at most half size, half of N
     in software WebGL); after it, the full frame is drawn in tiles and must be `ltsd render` of the
     dragged camera (the embed tolerance above)."""
     page, log = open_page(browser, f"{site}/default/index.html?embed=1&width={W}&height={H}", W, H)
@@ -151,7 +151,7 @@ def test_after_a_drag_the_page_refines_to_the_cli_render(site, browser, tmp_path
 
 @pytest.mark.slow
 def test_the_page_answers_a_g_change_while_it_refines(site, browser):
-    """Issue 24: during the full frame's tiles, moving the g slider must cancel the refinement and
+    """During the full frame's tiles, moving the g slider must cancel the refinement and
     show a coarse frame at the new g. The time from the input to that frame is printed (a figure,
     not an assertion: SwiftShader on a shared machine)."""
     w, h = 320, 180

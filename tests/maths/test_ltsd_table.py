@@ -8,7 +8,7 @@
 - g = 0 reproduces S/4pi; mirror symmetry g <-> -g; energy shares; metadata;
 - GLSL ltsd_fetch and analytic_in_scatter against their numpy twins (LTSDTable.params and
   ltsd_integral) on >= 10,000 random (polygon, wo, g), through a compute shader with the table
-  texture bound. Criterion as in tests/test_glsl_twins.py (its mask and constants imported from
+  texture bound. Criterion as in tests/maths/test_glsl_twins.py (its mask and constants imported from
   there): relative difference <= 1e-4 where the value exceeds 1e-6, plus the absolute floor
   2e-6 that float32 cancellation in the form-factor edge sums makes unavoidable, on the
   well-conditioned polygons (plane farther than 2e-3 x vertex distance from the point); the

@@ -18,12 +18,11 @@ light point it aims at (quadrature.visible's shadow rays, the MC's convention). 
   refinement_default_orders.json);
 - they agree with shadowed Monte Carlo: committed 96 x 54 images (docs/accuracy_refs/mc_shadowed/,
   256 spp in 8 batches, `ltsd ground-truth --mc --shadows`) per block of 6 x 8 pixels, with the
-  criteria of tests/test_deterministic_reference.py; and, rendered here, a few 3 x 3 blocks of a
+  criteria of tests/reference/test_deterministic.py; and, rendered here, a few 3 x 3 blocks of a
   small shadow_float image against a fresh shadowed MC image (where the unshadowed reference is
   many standard errors off: the test sees shadows).
 """
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -33,8 +32,9 @@ from ltsd.reference.deterministic import SHADOW_ORDERS, Orders, load_reference, 
 from ltsd.reference.quadrature import visible
 from ltsd.studies.reference_accuracy import (SHADOWED_SCENES, block_z, check_pixel_groups, light_seen, mc_block_z,
                                        reference_path, reference_scene, shadow_edges)
+from paths import REPO
 
-DOCS = Path(__file__).resolve().parent.parent / "docs" / "accuracy_refs"
+DOCS = REPO / "docs" / "accuracy_refs"
 REFS, MC = DOCS / "deterministic_shadowed", DOCS / "mc_shadowed"
 
 def committed(name):

@@ -1,15 +1,14 @@
-"""Issue 10: the accuracy switches beyond the paper (docs/accuracy.md).
+"""The accuracy switches beyond the paper (docs/accuracy.md).
 
 - twins: the two-lobe peak table against its numpy twin (the switches on full pixels and on
-  the air-light: tests/test_render.py);
+  the air-light: tests/gpu/test_render.py);
 - the peak table itself: structure, energy shares, and its polygon-integral accuracy against the
   brute-force HG integral (bounds from the measured table in fit_tables/reports/ltsd_peak.md);
 - each switch's gain over the paper's rule on the scene built to stress it, and the defaults'
   together, against the committed deterministic references (docs/accuracy_refs/deterministic);
-  the defaults' own errors are bounded and pinned on every scene by tests/test_accuracy_pins.py.
+  the defaults' own errors are bounded and pinned on every scene by tests/studies/test_accuracy_pins.py.
 """
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +16,7 @@ import pytest
 import ltsd
 from ltsd.scene import ACCURACY_DEFAULTS, SceneError
 from ltsd.scene.limits import PAPER
+from paths import DOCS
 
 W, H = 48, 27
 
@@ -134,7 +134,7 @@ def test_peak_integral_twin_matches_closed_form_pieces():
 # the paper, or N = 8 for the node rule), and the defaults together must keep theirs. Measured
 # ratios (paper rel. RMSE / switch rel. RMSE) in the comments; bounds ~20 % below them.
 
-REFS = Path(__file__).resolve().parent.parent / "docs" / "accuracy_refs" / "deterministic"
+REFS = DOCS / "accuracy_refs" / "deterministic"
 GAINS = [
     # (scene, N, the options that differ from the paper's, bound on paper / switch)
     ("stress_big_light", 32, {"light_T": "fan-rule"}, 4.9),     # 10.2% -> 1.65%, 6.17

@@ -1,4 +1,4 @@
-"""Issue 8: a table of bad scene files (tests/bad_scenes/*.toml, written by make_bad_scenes.py).
+"""A table of bad scene files (tests/bad_scenes/*.toml, written by make_bad_scenes.py).
 
 Each file is rendered through the CLI (`ltsd render FILE -o OUT`, in-process: `ltsd.cli.main`
 is the console script's body) and must end with exit code 2, one `ltsd: error:` line that names
@@ -8,14 +8,14 @@ process exit status. A scene with g beyond the table's g_max renders, with a war
 
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from ltsd.cli import main
+from paths import BAD_SCENES
 
-BAD = Path(__file__).parent / "bad_scenes"
+BAD = BAD_SCENES
 FILES = sorted(BAD.glob("*.toml"))
 
 

@@ -1,4 +1,4 @@
-"""Issue 8: fuzzing the scene loader. Only clean outcomes are allowed: a Scene, or a SceneError
+"""Fuzzing the scene loader. Only clean outcomes are allowed: a Scene, or a SceneError
 whose message starts with the file name — never another exception type (no KeyError,
 TypeError, OverflowError, RecursionError, ...), for any bytes in the file.
 

@@ -1,4 +1,4 @@
-"""Issue 8: broken table files and failed writes.
+"""Broken table files and failed writes.
 
 Tables: a missing, empty, truncated, corrupt, version- or kind-mismatched, wrong-form or
 non-finite LTSD table makes `ltsd render` exit with code 2 and a message naming the file and

@@ -358,7 +358,7 @@ def test_viewer_renders_only_when_the_image_changes_and_toggles_help(xdisplay, t
 
 
 def test_viewer_refines_at_rest_to_the_cli_render_and_answers_keys_while_refining(xdisplay, tmp_path):
-    """Issue 24. Auto scale (llvmpipe): after an orbit drag the frame is coarse, at half the
+    """Auto scale (llvmpipe): after an orbit drag the frame is coarse, at half the
     scene's N; at rest it refines, in bands, to the full-resolution frame at the scene's N,
     which must be `ltsd render` of the saved state (<= 1/255 in the PNG). Then a second drag,
     and while that refinement runs, a real key (XTest R: reset the view) must change the state

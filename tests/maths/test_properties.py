@@ -1,4 +1,5 @@
-"""Issue 8: property-based tests (hypothesis, derandomized, bounded example counts).
+"""Property-based tests of the polygon and air-light maths (hypothesis, derandomized, bounded
+example counts).
 
 1. Polygons (GLSL through compute shaders vs the numpy twins): batches of edge-case polygons
    relative to a medium point — vertices exactly on the horizon, an edge on it, the point on
@@ -6,7 +7,7 @@
    lights — with table parameters at g = +-g_max, beyond it (clamped) and in between, from the
    shipped table and from a synthetic anisotropic one (negative b tails, alpha < 1 peaks).
    Every GLSL value is finite, the measures are non-negative and the phase integral too;
-   on well-conditioned polygons (tests/test_glsl_twins.py's criterion) the twins agree.
+   on well-conditioned polygons (tests/maths/test_glsl_twins.py's criterion) the twins agree.
 2. Renders: random scenes and cameras — camera inside / outside / on the face of the medium
    box, axis-aligned views (rays exactly parallel to planes and box slabs), lights behind
    the camera, lights whose plane contains the camera, the camera on a light's vertex, edge or
@@ -18,7 +19,7 @@
    quadrature node is a light's polygon ill-conditioned by the polygon test's criteria (found:
    a node in a two-sided light's plane, 3.5e-5 from its corner: E = 1e-6 of float32 noise
    against 2e-15, 1.3% of the pixel — input perturbations of the float64 twin cannot see it).
-   Tolerance: 1e-3 relative (as tests/test_render.py) plus 1e-4 (test_glsl_twins' RTOL) of the
+   Tolerance: 1e-3 relative (as tests/gpu/test_render.py) plus 1e-4 (test_glsl_twins' RTOL) of the
    same quadrature with each phase integral replaced by the magnitude of the terms it sums
    (|a| S + |b| x the edge-sum magnitude of E(M^-1 A)): a S + b E with b < 0, and E of a light
    near the horizon of the M^-1 frame, cancel, and float32 error scales with what is cancelled
@@ -296,7 +297,7 @@ def scenes(draw, g_max):
            "render": {"width": W, "height": H, "N": draw(st.sampled_from([1, 2, 5, 8])),
                       "form": draw(st.sampled_from(["affine", "paper"])),
                       # the accuracy switches (the mean-direction T(A) is float32-limited near a light's
-                      # plane, tests/test_render.py, and is left out here)
+                      # plane, tests/gpu/test_render.py, and is left out here)
                       "nodes": draw(st.sampled_from(NODES)), "light_T": draw(st.sampled_from(["centroid", "fan-rule"])),
                       "peak": draw(st.sampled_from(PEAK_LOBES))}}
     return raw

@@ -2,7 +2,7 @@
 scene's own uniform block: per light, the candidates of a segment (the per-pixel cull), and at a
 point the occluders whose cones meet the light (the per-node cull and cone_overlap), on shipped
 scenes with boxes, spheres, rectangles, planes and several lights. The visible measures that
-those occluders feed are tested against sampled lights in tests/test_visibility.py."""
+those occluders feed are tested against sampled lights in tests/maths/test_visibility.py."""
 
 import numpy as np
 import pytest

@@ -3,8 +3,8 @@
 Pixels are compared with numpy evaluations of the same quadrature, node rule and T(A) rule
 (ltsd.maths.airlight): a twin test of the whole pass, not a correctness reference for those
 rules. Those are checked independently: the node rules and the fan-rule T(A) against scipy's
-adaptive quadrature and brute-force averages (tests/test_node_rules.py), the whole images against
-the deterministic references (tests/test_accuracy_pins.py). The shader runs float32: measured,
+adaptive quadrature and brute-force averages (tests/maths/test_node_rules.py), the whole images against
+the deterministic references (tests/studies/test_accuracy_pins.py). The shader runs float32: measured,
 2.3e-5 relative with g = 0 (where the test replaces the LTSD closed form by the exact isotropic
 in-scatter S(A) / 4 pi) and 1.0e-4 to 2.1e-4 with the LTSD closed forms (relative to the pixel,
 or to 1e-3 of the brightest); the bounds are about twice that."""

@@ -6,7 +6,7 @@ cosine lobe and against a VNDF-space quadrature), never from the table or the fi
 
 GLSL vs numpy: the numpy twin runs in float64 on the float32-rounded inputs (and the float32
 table texels), so the difference measures the shader's float32 arithmetic. Criterion as in
-test_glsl_twins.py: relative difference <= 1e-4, plus the absolute floor float32 cancellation
+tests/maths/test_glsl_twins.py: relative difference <= 1e-4, plus the absolute floor float32 cancellation
 makes unavoidable for the edge sum of E (O(1) terms summing to a small value: slivers along a
 horizon), and polygons seen nearly edge-on are reported, not asserted (ill-conditioned for any
 float32 method).
@@ -31,7 +31,7 @@ from polygon_cases import (
 )
 
 N_GLSL = 10_000
-ATOL = 2e-6  # float32 floor of an edge sum of O(1) terms (same as test_glsl_twins.py)
+ATOL = 2e-6  # float32 floor of an edge sum of O(1) terms (same as tests/maths/test_glsl_twins.py)
 
 
 @pytest.fixture(scope="module")

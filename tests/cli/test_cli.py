@@ -64,9 +64,8 @@ def test_bench_against_an_older_revision_runs(tmp_path):
     on REVs without them). 4359956 is before this session's module splits (ltsd.maths.camera,
     gpu.defines, ...); the test runs in the checkout, whose history the CI's clone has."""
     import json
-    from pathlib import Path
 
-    repo = Path(__file__).resolve().parent.parent
+    repo = REPO
     out = tmp_path / "a.json"
     r = run("bench", "--against", "4359956", "--scenes", "halo", "--width", "16", "--height", "9", "--Ns", "1",
             "--frames", "1", "--rounds", "1", "--json", str(out), cwd=repo)
@@ -77,6 +76,7 @@ def test_bench_against_an_older_revision_runs(tmp_path):
 
 
 import pytest  # noqa: E402
+from paths import REPO
 
 
 @pytest.mark.parametrize("args, message", [

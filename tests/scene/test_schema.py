@@ -26,8 +26,9 @@ from ltsd.scene.checks import check_camera_clearance, check_polygon
 from ltsd.scene.schema import OBJECT_MODELS, SceneFile
 from ltsd.scene.validate import MESSAGE_KINDS, DomainError, scene_error, show_value
 from scene_mutations import mutate, sources
+from paths import BAD_SCENES
 
-BAD = Path(__file__).parent / "bad_scenes"
+BAD = BAD_SCENES
 SHIPPED = [scenes_dir() / f"{n}.toml" for n in shipped_scenes()]
 
 # Bad scenes whose fault JSON Schema can express: a type, a range, a choice, a count, an unknown
@@ -125,7 +126,7 @@ def test_domain_faults_are_found_by_the_loader_only(name, validator):
 
 
 def test_the_schema_is_never_stricter_than_the_loader(validator, tmp_path):
-    """Mutated scene files (as tests/test_scene_fuzz.py makes them): whatever the schema rejects,
+    """Mutated scene files (as tests/scene/test_scene_fuzz.py makes them): whatever the schema rejects,
     the loader refuses too, so an editor never flags a file that ltsd would render."""
     rng = random.Random(20260509)
     good, bad = sources()
@@ -257,7 +258,7 @@ def test_every_worded_kind_has_a_case():
 
 
 def test_fuzzed_files_produce_only_worded_error_kinds():
-    """The error types that mutated scene files (tests/test_scene_fuzz.py) provoke: all of them
+    """The error types that mutated scene files (tests/scene/test_scene_fuzz.py) provoke: all of them
     have a branch of their own (a new kind would read as pydantic's message)."""
     rng = random.Random(20260510)
     good, bad = sources()

@@ -15,7 +15,6 @@ docs/accuracy_refs/deterministic/ by `ltsd ground-truth`) are accurate, shown th
   |mean z| < 0.4, i.e. 4 standard errors of the mean of 108 z-scores).
 """
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,8 +22,9 @@ import pytest
 from ltsd.reference.deterministic import Orders, load_reference, reference_pixels
 from ltsd.scene import shipped_scenes
 from ltsd.studies.reference_accuracy import check_pixels, mc_block_z, reference_path, reference_scene, rel_rmse
+from paths import REPO
 
-DOCS = Path(__file__).resolve().parent.parent / "docs" / "accuracy_refs"
+DOCS = REPO / "docs" / "accuracy_refs"
 REFS, MC = DOCS / "deterministic", DOCS / "mc"
 
 

@@ -1,5 +1,5 @@
 """LTSD's accuracy on every shipped scene against the deterministic references (96 x 54,
-docs/accuracy_refs/deterministic; their own accuracy: tests/test_deterministic_reference.py).
+docs/accuracy_refs/deterministic; their own accuracy: tests/reference/test_deterministic.py).
 
 - Correctness (issue 16's acceptance): with the default switches, rel. RMSE (RMSE / RMS over
   pixels x channels, linear) at N = 8 <= 2 % and at N = 16 <= 1 %, for the air-light alone and for
@@ -11,15 +11,15 @@ docs/accuracy_refs/deterministic; their own accuracy: tests/test_deterministic_r
 """
 
 import json
-from pathlib import Path
 
 import pytest
 
 from ltsd.gpu.renderer import default_renderer
 from ltsd.scene import load_scene, shipped_scenes
 from ltsd.studies.reference_accuracy import errors_at, smallest_N
+from paths import REPO
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = REPO
 REFS = ROOT / "docs" / "accuracy_refs" / "deterministic"
 DOC = json.loads((ROOT / "docs" / "accuracy.json").read_text())
 BOUND = {8: 0.02, 16: 0.01}
@@ -59,6 +59,6 @@ def test_recorded_figures_reproduce(renderer, name):
 
 @pytest.mark.parametrize("name", shipped_scenes())
 def test_scene_files_set_the_smallest_N_within_1_percent(name):
-    """Issue 24: each shipped scene's render.N is the smallest recorded N whose whole image and
+    """Each shipped scene's render.N is the smallest recorded N whose whole image and
     air-light are within 1% of the reference (the figures the pins above re-measure)."""
     assert load_scene(name).N == smallest_N(DOC["scenes"][name]["after"]["N"])

@@ -1,6 +1,6 @@
 """`ltsd export-tables` (issue 17): the exported tables load back bit for bit, and the manifest
 describes them. (The standalone ltsd_inscatter.glsl is checked against the numpy twin on
-10,000 inputs in tests/test_ltsd_table.py, source "standalone ltsd_inscatter.glsl".)"""
+10,000 inputs in tests/maths/test_ltsd_table.py, source "standalone ltsd_inscatter.glsl".)"""
 
 import json
 
