@@ -34,7 +34,7 @@ from ltsd import __version__
 from ltsd.maths.tables import LTSD_KIND, ltsd_table_path, save_table
 from ..errors import UserError
 from . import ltsd_model as M
-from .ltsd_fit import G_MAX, K_FULL, K_QUICK, TAIL_DECISION, decide_tail_scale, fit_table, per_g_errors  # noqa: F401  (the fitter)
+from .ltsd_model import G_MAX, K_FULL, K_QUICK, TAIL_DECISION, decide_tail_scale, fit_table, per_g_errors  # noqa: F401  (the fitter)
 from . import ltsd_report
 
 GENERATOR = "ltsd.fit_tables.fit_ltsd"

@@ -15,8 +15,10 @@ from __future__ import annotations
 import argparse
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
+from tqdm import tqdm
 
 
 from ltsd.reference import ggx_cubature as C
@@ -93,16 +95,27 @@ def main(argv=None) -> int:
     ap.add_argument("--uniform-count", type=int, default=96)
     ap.add_argument("--out", default=str(REPORT_DIR))
     args = ap.parse_args(argv)
-    from tqdm import tqdm
-
     table = T.load_ltc(args.table)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    nr, ns = len(table.roughness), len(table.s)
     cos = node_cos(table)
     t0 = time.time()
+    alb = albedo_study(table, cos)
+    poly = polygon_study(table, cos, args.stride, args.lobe_count, args.uniform_count)
+    np.savez_compressed(out / "ltc_ggx_validation.npz", A_ref=alb.A_ref, B_ref=alb.B_ref, A_err=alb.A_err,
+                        B_err=alb.B_err, rows=np.array(poly.rows), cols=np.array(poly.cols), **poly.res)
+    write_maps(out, table, alb, poly)
+    md = "".join((_md_fit(table, time.time() - t0, alb, poly), _md_albedo(table, cos, alb),
+                  _md_polygons(table, cos, alb, poly, args), ERROR_SOURCES))
+    (out / "ltc_ggx.md").write_text(md, encoding="utf-8")
+    print(md)
+    return 0
 
-    # 1. directional albedo at every node
+
+def albedo_study(table, cos) -> SimpleNamespace:
+    """Directional albedo A (and the Schlick term B) at every node against brute force."""
+    t = time.time()
+    nr, ns = len(table.roughness), len(table.s)
     A_ref = np.zeros((nr, ns))
     B_ref = np.zeros((nr, ns))
     for i in tqdm(range(nr), desc="albedo rows"):
@@ -110,22 +123,26 @@ def main(argv=None) -> int:
         B_ref[i] = brute_force_albedo(cos, np.full(ns, table.roughness[i]), f0=0.0, rtol=1e-6)
     A_err = np.abs(table.amp[..., 0] - A_ref) / A_ref
     B_err = np.abs(table.amp[..., 1] - B_ref) / A_ref  # relative to A: B -> 0 at normal incidence
-    t_alb = time.time() - t0
+    return SimpleNamespace(A_ref=A_ref, B_ref=B_ref, A_err=A_err, B_err=B_err, seconds=time.time() - t)
 
-    # 2. polygon integrals on a sub-grid
-    rows = sorted(set(range(0, nr, args.stride)) | {nr - 1})
-    cols = sorted(set(range(0, ns, args.stride)) | {ns - 1})
-    uni = V.uniform_family(count=args.uniform_count)
+
+def polygon_study(table, cos, stride, lobe_count, uniform_count) -> SimpleNamespace:
+    """Polygon integrals of the lobe and uniform quad families against brute force, on every
+    stride-th node per axis (and the last): per-node statistics, the pooled errors, the leaks."""
+    t = time.time()
+    nr, ns = len(table.roughness), len(table.s)
+    rows = sorted(set(range(0, nr, stride)) | {nr - 1})
+    cols = sorted(set(range(0, ns, stride)) | {ns - 1})
+    uni = V.uniform_family(count=uniform_count)
     shape = (len(rows), len(cols))
     res = {k: np.full(shape, np.nan) for k in ("lobe_med", "lobe_p95", "lobe_ns_med", "lobe_ns_p95",
                                                  "uni_med", "uni_p95", "lobe_max", "uni_max")}
     pooled = {"lobe": [], "uni": []}
     leak = 0
-    t1 = time.time()
     for a, i in enumerate(tqdm(rows, desc="polygon rows")):
         for b, j in enumerate(cols):
             r, c = table.roughness[i], cos[j]
-            lobe = V.lobe_family(c, r, count=args.lobe_count)
+            lobe = V.lobe_family(c, r, count=lobe_count)
             for name, fam in (("lobe", lobe), ("uni", uni)):
                 ref = C.ggx_polygon_reference(fam, c, r)
                 appr = V.closed_form(fam, c, r, table=table)
@@ -138,31 +155,18 @@ def main(argv=None) -> int:
                 if name == "lobe":
                     ns_mask = (np.arange(len(fam)) % 4 != 3)[ref > 0]
                     res["lobe_ns_med"][a, b], res["lobe_ns_p95"][a, b] = _stats(e[ns_mask])
-    t_poly = time.time() - t1
-
-    np.savez_compressed(out / "ltc_ggx_validation.npz", A_ref=A_ref, B_ref=B_ref, A_err=A_err, B_err=B_err,
-                        rows=np.array(rows), cols=np.array(cols), **res)
     acc_r = np.array([table.roughness[i] >= 0.2 - 1e-12 for i in rows])
     acc_c = np.array([cos[j] >= 0.1 for j in cols])
-    region = np.ix_(acc_r, acc_c)
+    return SimpleNamespace(rows=rows, cols=cols, res=res, pooled=pooled, leak=leak, region=np.ix_(acc_r, acc_c),
+                           seconds=time.time() - t)
 
-    def region_line(key):
-        m, q = res[key + "_med"], res[key + "_p95"]
-        return (f"median over nodes of the per-node median {np.nanmedian(m[region]) * 100:.1f}%, worst node median "
-                f"{np.nanmax(m[region]) * 100:.1f}%; median over nodes of the per-node 95th percentile "
-                f"{np.nanmedian(q[region]) * 100:.1f}%, worst node 95th percentile {np.nanmax(q[region]) * 100:.1f}%")
 
-    def pooled_line(name, acc_only):
-        e = np.concatenate([x[3] for x in pooled[name] if (x[0] or not acc_only)])
-        return f"median {np.median(e) * 100:.1f}%, 95th percentile {np.percentile(e, 95) * 100:.1f}% over {len(e)} quads"
-
-    nodes_ok = int(np.sum((res["lobe_med"][region] <= 0.05) & (res["lobe_p95"][region] <= 0.20)))
-    n_region = int(res["lobe_med"][region].size)
-
-    # maps
+def write_maps(out, table, alb, poly) -> None:
+    """The PNG maps over the (roughness, cos) grid."""
+    nr, ns = len(table.roughness), len(table.s)
     allr, allc = np.arange(nr), np.arange(ns)
-    _map(out / "ltc_ggx_albedo_error.png", A_err * 100, table, allr, allc,
-         f"|A table - A brute force| / A, all {nr}x{ns} nodes (max {A_err.max() * 100:.3f}%)", "% error")
+    _map(out / "ltc_ggx_albedo_error.png", alb.A_err * 100, table, allr, allc,
+         f"|A table - A brute force| / A, all {nr}x{ns} nodes (max {alb.A_err.max() * 100:.3f}%)", "% error")
     _map(out / "ltc_ggx_albedo.png", table.amp[..., 0], table, allr, allc, "directional albedo A (F = 1)", "A", log=False)
     _map(out / "ltc_ggx_fit_metric.png", _fit_error(table), table, allr, allc,
          "fit metric (squared Hellinger distance) per node", "metric")
@@ -170,23 +174,17 @@ def main(argv=None) -> int:
                        ("lobe_p95", "lobe family: 95th percentile relative error"),
                        ("uni_med", "uniform family: median relative error"),
                        ("uni_p95", "uniform family: 95th percentile relative error")):
-        _map(out / f"ltc_ggx_poly_{key}.png", res[key] * 100, table, np.array(rows), np.array(cols),
+        _map(out / f"ltc_ggx_poly_{key}.png", poly.res[key] * 100, table, np.array(poly.rows), np.array(poly.cols),
              title + " (%); dashed: roughness >= 0.2, cos >= 0.1", "% error", mark=(0.2, 0.1))
 
-    corners = []
-    for i, j, nm in ((0, 0, "smooth, normal"), (0, ns - 1, "smooth, grazing"), (nr - 1, 0, "rough, normal"),
-                     (nr - 1, ns - 1, "rough, grazing")):
-        a, b = rows.index(i), cols.index(j)
-        corners.append(f"| {nm} (r={table.roughness[i]:.2f}, cos={cos[j]:.3g}) | {res['lobe_med'][a, b] * 100:.1f} / "
-                       f"{res['lobe_p95'][a, b] * 100:.1f} | {res['uni_med'][a, b] * 100:.1f} / {res['uni_p95'][a, b] * 100:.1f} | "
-                       f"{A_err[i, j] * 100:.4f} |")
 
+def _md_fit(table, seconds, alb, poly) -> str:
     fit = table.meta.get("fit", {})
-    md = f"""# GGX LTC tables: fit report
+    return f"""# GGX LTC tables: fit report
 
-Table: `{table.path}` ({nr} x {ns}; generator {table.meta.get('generator')} v{table.meta.get('generator_version')},
+Table: `{table.path}` ({len(table.roughness)} x {len(table.s)}; generator {table.meta.get('generator')} v{table.meta.get('generator_version')},
 created {table.meta.get('created_utc')}). Generated by `python -m ltsd.fit_tables.ltc_report` in
-{time.time() - t0:.0f} s (albedo {t_alb:.0f} s, polygons {t_poly:.0f} s).
+{seconds:.0f} s (albedo {alb.seconds:.0f} s, polygons {poly.seconds:.0f} s).
 
 ## Fit
 
@@ -199,11 +197,16 @@ created {table.meta.get('created_utc')}). Generated by `python -m ltsd.fit_table
   was shared, load average 6-9.
 - Fit metric per node: ![fit metric](ltc_ggx_fit_metric.png)
 
-## Directional albedo (magnitude) vs brute force
+"""
+
+
+def _md_albedo(table, cos, alb) -> str:
+    A_err, B_err = alb.A_err, alb.B_err
+    return f"""## Directional albedo (magnitude) vs brute force
 
 Brute force: adaptive cubature of f_r cos over the five faces of a half cube (an exact tiling of the
 hemisphere; tolerance 1e-6 of the node's total), independent of the fit's VNDF-space quadrature.
-All {nr * ns} nodes.
+All {A_err.size} nodes.
 
 - max |A - A_ref| / A_ref = **{A_err.max() * 100:.4f}%** (median {np.median(A_err) * 100:.5f}%), at
   roughness {table.roughness[np.unravel_index(A_err.argmax(), A_err.shape)[0]]:.3f},
@@ -212,7 +215,35 @@ All {nr * ns} nodes.
 
 ![albedo error](ltc_ggx_albedo_error.png) ![albedo](ltc_ggx_albedo.png)
 
-## Polygon integrals vs brute force
+"""
+
+
+def _md_polygons(table, cos, alb, poly, args) -> str:
+    rows, cols, res, pooled, leak, region = poly.rows, poly.cols, poly.res, poly.pooled, poly.leak, poly.region
+    A_err = alb.A_err
+    nr, ns = len(table.roughness), len(table.s)
+
+    def region_line(key):
+        m, q = res[key + "_med"], res[key + "_p95"]
+        return (f"median over nodes of the per-node median {np.nanmedian(m[region]) * 100:.1f}%, worst node median "
+                f"{np.nanmax(m[region]) * 100:.1f}%; median over nodes of the per-node 95th percentile "
+                f"{np.nanmedian(q[region]) * 100:.1f}%, worst node 95th percentile {np.nanmax(q[region]) * 100:.1f}%")
+
+    def pooled_line(name, acc_only):
+        e = np.concatenate([x[3] for x in pooled[name] if (x[0] or not acc_only)])
+        return f"median {np.median(e) * 100:.1f}%, 95th percentile {np.percentile(e, 95) * 100:.1f}% over {len(e)} quads"
+    nodes_ok = int(np.sum((res["lobe_med"][region] <= 0.05) & (res["lobe_p95"][region] <= 0.20)))
+    n_region = int(res["lobe_med"][region].size)
+
+    corners = []
+    for i, j, nm in ((0, 0, "smooth, normal"), (0, ns - 1, "smooth, grazing"), (nr - 1, 0, "rough, normal"),
+                     (nr - 1, ns - 1, "rough, grazing")):
+        a, b = rows.index(i), cols.index(j)
+        corners.append(f"| {nm} (r={table.roughness[i]:.2f}, cos={cos[j]:.3g}) | {res['lobe_med'][a, b] * 100:.1f} / "
+                       f"{res['lobe_p95'][a, b] * 100:.1f} | {res['uni_med'][a, b] * 100:.1f} / {res['uni_p95'][a, b] * 100:.1f} | "
+                       f"{A_err[i, j] * 100:.4f} |")
+
+    return f"""## Polygon integrals vs brute force
 
 `ggx_polygon_integral` (the table lookup, the shader's arithmetic in float64) against
 `ggx_polygon_reference` per quad, relative error |closed form - brute force| / brute force, on
@@ -242,12 +273,15 @@ uniform family pooled {pooled_line('uni', False)}.
 
 | corner | lobe median / 95th (%) | uniform median / 95th (%) | albedo error (%) |
 |---|---|---|---|
-""" + "\n".join(corners) + f"""
+""" + "\n".join(corners) + """
 
 ![lobe median](ltc_ggx_poly_lobe_med.png) ![lobe p95](ltc_ggx_poly_lobe_p95.png)
 ![uniform median](ltc_ggx_poly_uni_med.png) ![uniform p95](ltc_ggx_poly_uni_p95.png)
 
-## Where the error comes from
+"""
+
+
+ERROR_SOURCES = """## Where the error comes from
 
 A single LTC has 4 degrees of freedom; GGX's lobe does not have its shape away from the peak.
 Three effects dominate the large relative errors, all of them in dim parts of the lobe:
@@ -268,9 +302,6 @@ quads' median there (5.6% -> 10.1%); fitting the polygon errors directly traded 
 (6.4% / 106% -> 18.4% / 64% at roughness 0.5, cos 0.5). The relative-error bounds of the issue
 need more than one lobe, or another base distribution near the horizon.
 """
-    (out / "ltc_ggx.md").write_text(md, encoding="utf-8")
-    print(md)
-    return 0
 
 
 def _fit_error(table):

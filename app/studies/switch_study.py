@@ -149,23 +149,28 @@ def markdown(doc: dict) -> str:
             ta, tr = V[v]["T_attributable"], V[v]["T_residual"]["rel_rmse"]
             red = "—" if v == "paper" else f"{base / max(tr, 1e-6):.1f}x"
             L.append(f"| {name} | {label} | {row_metrics(V[v])} | {_pct(ta['rel_rmse'], 2)} | {_pct(tr, 2)} | {red} | {ft(V[v])} |")
-    L.append("\n### Item 2 — quadrature nodes along the ray\n")
-    L.append("Centroid T(A), one-lobe table. Errors against the T(A) MC (phase fit + quadrature only) and against the exact-T MC.\n")
-    L.append("| scene | nodes | vs T(A) MC: rel. RMSE (debiased) | p99 | vs exact-T MC: rel. RMSE (debiased) | p99 | frame wall / CPU (CPU vs paper) |")
-    L.append("|---|---|---|---|---|---|---|")
-    for name, sc in scenes.items():
-        V = sc["variants"]
-        for v, label in (("paper", "uniform N=32 (paper)"), ("uniform N=8", "uniform N=8"), ("equiangular N=8", "equiangular N=8"),
-                         ("equiangular N=32", "equiangular N=32"), ("mis N=8", "mis N=8"), ("mis N=32", "mis N=32")):
-            L.append(f"| {name} | {label} | {row_metrics(V[v], 'phase_fit_and_quadrature')} | {row_metrics(V[v])} | {ft(V[v])} |")
-    L.append("\n### Item 3 — the forward peak (render level)\n")
-    L.append("LTSD N = 32 uniform, centroid T(A); one-lobe (shipped) vs two-lobe peak table.\n")
-    L.append("| scene | g | peak lobes | vs T(A) MC: rel. RMSE (debiased) | p99 | vs exact-T MC: rel. RMSE (debiased) | p99 | frame wall / CPU (CPU vs paper) |")
-    L.append("|---|---|---|---|---|---|---|---|")
-    for name, sc in scenes.items():
-        V = sc["variants"]
-        for v, label in (("paper", "one (shipped)"), ("peak two-lobe", "two")):
-            L.append(f"| {name} | {sc['g']:g} | {label} | {row_metrics(V[v], 'phase_fit_and_quadrature')} | {row_metrics(V[v])} | {ft(V[v])} |")
+    def variant_table(title, intro, header, variants, lead=lambda sc: ""):
+        """One row per scene and variant: both errors (the phase fit and quadrature alone, then
+        against the exact-T MC) and the frame time."""
+        L.append(f"\n### {title}\n")
+        L.append(intro + "\n")
+        L.append(f"| scene | {header} | vs T(A) MC: rel. RMSE (debiased) | p99 | vs exact-T MC: rel. RMSE (debiased) | p99 "
+                 "| frame wall / CPU (CPU vs paper) |")
+        L.append("|---|" + "---|" * (header.count("|") + 6))
+        for name, sc in scenes.items():
+            V = sc["variants"]
+            for v, label in variants:
+                L.append(f"| {name} | {lead(sc)}{label} | {row_metrics(V[v], 'phase_fit_and_quadrature')} | "
+                         f"{row_metrics(V[v])} | {ft(V[v])} |")
+
+    variant_table("Item 2 — quadrature nodes along the ray",
+                  "Centroid T(A), one-lobe table. Errors against the T(A) MC (phase fit + quadrature only) and "
+                  "against the exact-T MC.", "nodes",
+                  (("paper", "uniform N=32 (paper)"), ("uniform N=8", "uniform N=8"), ("equiangular N=8", "equiangular N=8"),
+                   ("equiangular N=32", "equiangular N=32"), ("mis N=8", "mis N=8"), ("mis N=32", "mis N=32")))
+    variant_table("Item 3 — the forward peak (render level)",
+                  "LTSD N = 32 uniform, centroid T(A); one-lobe (shipped) vs two-lobe peak table.", "g | peak lobes",
+                  (("paper", "one (shipped)"), ("peak two-lobe", "two")), lead=lambda sc: f"{sc['g']:g} | ")
     L.append("\n### All together — the new defaults\n")
     L.append("| scene | variant | vs exact-T MC: rel. RMSE (debiased) | p99 rel. err. | frame wall / CPU (CPU vs paper) |")
     L.append("|---|---|---|---|---|")

@@ -43,19 +43,26 @@ class ViewerPanel:
             self.imgui.set_next_item_open(True, self.imgui.Cond_.always)
 
     def _panel(self):
+        """The panel: a fixed column on the left, one section per part of the scene."""
         imgui = self.imgui
-        st = self.state
-        s = st.scene
-        io = imgui.get_io()
-        _, fbh = self.glfw.get_framebuffer_size(self.window)
-        ww, wh = self.glfw.get_window_size(self.window)
+        _, wh = self.glfw.get_window_size(self.window)
         imgui.set_next_window_pos(imgui.ImVec2(0, 0), imgui.Cond_.always)
         imgui.set_next_window_size(imgui.ImVec2(PANEL_W, wh), imgui.Cond_.always)
         flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.no_saved_settings
         imgui.begin("ltsd view", None, flags)
         imgui.push_item_width(185)
-        imgui.text(f"{st.path.name}: {s.raw.get('title', '')}"[:52])
+        imgui.text(f"{self.state.path.name}: {self.state.scene.raw.get('title', '')}"[:52])
         imgui.text_disabled("F1 or ? : keys and mouse")
+        for section in (self._frame_section, self._display_section, self._method_section, self._medium_section,
+                        self._lights_section, self._materials_section, self._camera_section, self._image_section,
+                        self._messages):
+            section()
+        imgui.pop_item_width()
+        imgui.end()
+
+    def _frame_section(self):
+        """Frame times, what is on screen (coarse, refining or refined), the render scale."""
+        imgui = self.imgui
         dw, dh = self.display_size()
         imgui.text(f"LTSD render {self.render_ms:7.1f} ms   loop {self.ui_ms:6.1f} ms")
         imgui.text(f"moving: {dw}x{dh} ({self.scale:.2f} x), N {self.coarse_N()}, air-light 1/{self.airlight_scale()}")
@@ -77,7 +84,9 @@ class ViewerPanel:
             self.scale, self.auto_scale = v, False
         _, self.auto_scale = imgui.checkbox(f"auto scale (keep a frame under {self.target_ms:.0f} ms)", self.auto_scale)
 
-        # ---- display / Monte Carlo
+    def _display_section(self):
+        """What is displayed: LTSD, the Monte Carlo reference, or a split of the two."""
+        imgui = self.imgui
         if self.mc is None:
             imgui.text_wrapped(self.mc_error or "")
         else:
@@ -92,6 +101,11 @@ class ViewerPanel:
                 if self.display == "split":
                     _, self.split = imgui.slider_float("split", self.split, 0.0, 1.0)
 
+    def _method_section(self):
+        """N, g, the model form, the mode, shadows and the accuracy switches."""
+        imgui = self.imgui
+        st = self.state
+        s = self.state.scene
         self._open_next()
         if imgui.collapsing_header("Method", imgui.TreeNodeFlags_.default_open):
             ch, n = imgui.slider_int("N (intervals)", s.N, 1, 256)
@@ -119,6 +133,11 @@ class ViewerPanel:
                 if ch:
                     st.set(key, choices[i])
 
+    def _medium_section(self):
+        """sigma_s (as RGB, or as colour x density) and sigma_a."""
+        imgui = self.imgui
+        st = self.state
+        s = self.state.scene
         self._open_next()
         if imgui.collapsing_header("Medium", imgui.TreeNodeFlags_.default_open):
             dens_form = st.sigma_s_form == "density"
@@ -142,6 +161,10 @@ class ViewerPanel:
             if ch:
                 st.set("medium.sigma_a", [max(0.0, x) for x in v])
 
+    def _lights_section(self):
+        """Each light's placement, colour, intensity and sidedness."""
+        imgui = self.imgui
+        st = self.state
         self._open_next()
         if imgui.collapsing_header("Lights"):
             for i, e in enumerate(st.lights):
@@ -176,6 +199,10 @@ class ViewerPanel:
                     imgui.pop_id()
                     imgui.tree_pop()
 
+    def _materials_section(self):
+        """Each material's albedo and roughness."""
+        imgui = self.imgui
+        st = self.state
         self._open_next()
         if imgui.collapsing_header("Materials"):
             for label, key in st.materials():
@@ -192,6 +219,11 @@ class ViewerPanel:
                     imgui.pop_id()
                     imgui.tree_pop()
 
+    def _camera_section(self):
+        """The camera's position, target and field of view."""
+        imgui = self.imgui
+        st = self.state
+        s = self.state.scene
         self._open_next()
         if imgui.collapsing_header("Camera"):
             c = s.camera
@@ -207,6 +239,11 @@ class ViewerPanel:
             if imgui.button("reset view (R)"):
                 st.reset_view()
 
+    def _image_section(self):
+        """Exposure, tone curve, image size, screenshot, reload and save."""
+        imgui = self.imgui
+        st = self.state
+        s = self.state.scene
         self._open_next()
         if imgui.collapsing_header("Image and files", imgui.TreeNodeFlags_.default_open):
             ch, v = imgui.slider_float("exposure (stops)", float(s.exposure), -10.0, 10.0, "%.2f")
@@ -228,11 +265,14 @@ class ViewerPanel:
             imgui.same_line()
             if imgui.button("save (Ctrl+S)"):
                 self.save()
+
+    def _messages(self):
+        """The scene's error, if any, and the last status line."""
+        imgui = self.imgui
+        st = self.state
         if st.error:
             imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.45, 0.4, 1.0))
             imgui.text_wrapped(st.error)
             imgui.pop_style_color()
         if self.status:
             imgui.text_wrapped(self.status)
-        imgui.pop_item_width()
-        imgui.end()

@@ -79,20 +79,7 @@ class Script:
             if not st.set(args[0], value):
                 raise UserError(st.error)
         elif cmd == "light":
-            i, field = int(args[0]), args[1]
-            nums = [float(x) for x in args[2:]] if field != "two_sided" else None
-            if field in ("position", "rotation", "size"):
-                ok = st.light_transform(i, **{field: nums})
-            elif field == "color":
-                ok = st.set(f"lights.{i}.color", nums)
-            elif field == "intensity":
-                ok = st.set(f"lights.{i}.intensity", nums[0])
-            elif field == "two_sided":
-                ok = st.set(f"lights.{i}.two_sided", args[2].lower() in ("1", "true", "on", "yes"))
-            else:
-                raise UserError(f"light field {field!r}: position, rotation, size, color, intensity or two_sided")
-            if not ok:
-                raise UserError(st.error)
+            self.light(int(args[0]), args[1], args[2:])
         elif cmd == "scale":
             v.scale, v.auto_scale = float(args[0]), False
         elif cmd == "display":
@@ -137,20 +124,42 @@ class Script:
         elif cmd == "reload":
             v.reload()
         elif cmd == "print":
-            mc = v.mc.spp if v.mc else None
-            info = {"frame": v.frame, "display": v.display, "scale": v.scale, "size": v.display_size(),
-                    "mc_spp": mc, "renders": v.renders, "help": v.show_help, "panel": v.panel, "render_ms": round(v.render_ms, 2),
-                    "on_screen": v.on_screen(), "refined": v.refined,
-                    "refine": round(v._refine.fraction, 4) if v._refine else 0.0,
-                    "refine_ms": round(v._refine.ms, 1) if v._refine else 0.0,
-                    "g": st.scene.g, "N": st.scene.N, "camera": [list(map(float, st.scene.camera.position)),
-                                                                list(map(float, st.scene.camera.look_at))],
-                    "error": st.error, "mc_error": v.mc_error}
-            print("ltsd view: state " + json.dumps(info), flush=True)
+            self.print_state()
         elif cmd == "quit":
             v._should_close = True
         else:
             raise UserError(f"unknown script command {cmd!r}\n{SCRIPT_HELP}")
+
+    def light(self, i, field, values):
+        """`light I FIELD VALUES`: one field of light i, as the panel sets it."""
+        st = self.v.state
+        nums = [float(x) for x in values] if field != "two_sided" else None
+        if field in ("position", "rotation", "size"):
+            ok = st.light_transform(i, **{field: nums})
+        elif field == "color":
+            ok = st.set(f"lights.{i}.color", nums)
+        elif field == "intensity":
+            ok = st.set(f"lights.{i}.intensity", nums[0])
+        elif field == "two_sided":
+            ok = st.set(f"lights.{i}.two_sided", values[0].lower() in ("1", "true", "on", "yes"))
+        else:
+            raise UserError(f"light field {field!r}: position, rotation, size, color, intensity or two_sided")
+        if not ok:
+            raise UserError(st.error)
+
+    def print_state(self):
+        """`print`: the viewer's state as one JSON line (what the tests read)."""
+        v, st = self.v, self.v.state
+        mc = v.mc.spp if v.mc else None
+        info = {"frame": v.frame, "display": v.display, "scale": v.scale, "size": v.display_size(),
+                "mc_spp": mc, "renders": v.renders, "help": v.show_help, "panel": v.panel, "render_ms": round(v.render_ms, 2),
+                "on_screen": v.on_screen(), "refined": v.refined,
+                "refine": round(v._refine.fraction, 4) if v._refine else 0.0,
+                "refine_ms": round(v._refine.ms, 1) if v._refine else 0.0,
+                "g": st.scene.g, "N": st.scene.N, "camera": [list(map(float, st.scene.camera.position)),
+                                                            list(map(float, st.scene.camera.look_at))],
+                "error": st.error, "mc_error": v.mc_error}
+        print("ltsd view: state " + json.dumps(info), flush=True)
 
     def key(self, name):
         """Press and release a key through the GLFW backend's key callback. (No modifiers:

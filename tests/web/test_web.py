@@ -82,16 +82,23 @@ def test_changed_g_changes_the_image(site, browser, tmp_path):
     assert np.abs(b.astype(int) - ref.astype(int)).mean() <= 2.0  # and it is the g = 0.9 image
 
 
+def error_message(browser, url, size, timeout_ms):
+    """The page at url must end in ltsd:error: the message it shows."""
+    page = browser.new_page(viewport={"width": size[0], "height": size[1]})
+    page.goto(url)
+    page.wait_for_function("document.title === 'ltsd:ready' || document.title === 'ltsd:error'", timeout=timeout_ms)
+    assert page.title() == "ltsd:error"
+    text = page.locator("#error").inner_text()
+    page.close()
+    return text
+
+
 @pytest.mark.slow
 def test_analytic_shadows_on_software_webgl_are_refused(site, browser):
     """?shadows=analytic in software WebGL (SwiftShader: it lost its context after 379 s compiling
     the shadowed pass) ends in a clear message, not a hung tab; the panel offers no shadows select."""
-    page = browser.new_page(viewport={"width": W, "height": H})
-    page.goto(f"{site}/default/index.html?embed=1&width={W}&height={H}&shadows=analytic")
-    page.wait_for_function("document.title === 'ltsd:ready' || document.title === 'ltsd:error'", timeout=120_000)
-    assert page.title() == "ltsd:error"
-    assert "needs a GPU" in page.locator("#error").inner_text()
-    page.close()
+    url = f"{site}/default/index.html?embed=1&width={W}&height={H}&shadows=analytic"
+    assert "needs a GPU" in error_message(browser, url, (W, H), 120_000)
 
 
 @pytest.mark.slow
@@ -111,11 +118,7 @@ def test_without_webgl_the_page_says_so(site, browser):
     from ltsd.web.browser import CHROMIUM_ARGS
 
     b = browser.browser_type.launch(executable_path=chromium_path(), args=[*CHROMIUM_ARGS, "--disable-webgl", "--disable-3d-apis"])
-    page = b.new_page(viewport={"width": 960, "height": 400})
-    page.goto(f"{site}/default/index.html")
-    page.wait_for_function("document.title === 'ltsd:ready' || document.title === 'ltsd:error'", timeout=60_000)
-    assert page.title() == "ltsd:error"
-    assert "WebGL2 is not available" in page.locator("#error").inner_text()
+    assert "WebGL2 is not available" in error_message(b, f"{site}/default/index.html", (960, 400), 60_000)
     b.close()
 
 

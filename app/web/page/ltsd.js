@@ -146,6 +146,22 @@ async function main() {
   const tableData = {};
   for (const [name, t] of Object.entries(S.tables)) tableData[name] = await fetchFloats("tables/" + t.file);
 
+  const c = context(S);
+  const st = initialState(S, c.canShadow);
+  const gpu = { ...c, S, st, ...resources(c.gl, S, st, tableData, vert, mainFrag, blitFrag) };
+  const view = frames(gpu, c.software);
+  const redraw = view.changed;
+  window.ltsdRedraw = redraw;            // test and benchmark hooks (ltsd.web.browser)
+  window.ltsdPending = view.pending;
+  window.ltsdStatus = view.status;
+  window.ltsdCamera = () => ({ position: [...st.cam.position], look_at: [...st.cam.look_at] });
+  mouse(c.canvas, st, c.H, redraw, view.moving);
+  if (!EMBED) buildPanel(S, st, redraw, () => { view.moving(true); redraw(); }, () => { view.moving(false); redraw(); });
+  requestAnimationFrame(view.tick);
+}
+
+// The canvas at the scene's (or the URL's) size, its WebGL2 context and what that context can do.
+function context(S) {
   const canvas = $("view");
   const W = +(q.get("width") || S.width), H = +(q.get("height") || S.height);
   canvas.width = W; canvas.height = H;
@@ -164,13 +180,21 @@ async function main() {
     fail(software ? "?shadows=analytic needs a GPU: this browser's WebGL is software (SwiftShader), which loses its context compiling the shadowed pass."
                   : "?shadows=analytic: this scene cannot use analytic shadows (a box or sphere crosses a light's plane; see ltsd render --shadows analytic).");
   }
+  return { canvas, gl, W, H, floatLinear, timer, software, canShadow };
+}
 
-  const st = {
+// The page's state: what the panel and the mouse change, starting from the scene file and the URL.
+function initialState(S, canShadow) {
+  return {
     N: +(q.get("N") || S.N), g: +(q.get("g") || S.g), nodes: S.nodes, light_T: S.light_T, peak: S.peak,
     shadows: (q.has("shadows") ? q.get("shadows") === "analytic" : S.shadows) && canShadow, canShadow,
     sigma_s: [...S.medium.sigma_s], sigma_a: [...S.medium.sigma_a], exposure: S.exposure, tone: S.tone,
     cam: { ...S.camera }, lights: S.lights.map((l) => ({ ...l, vertices: l.vertices.map((v) => [...v]), gain: 1 })),
   };
+}
+
+// The scene block's uniform buffer, the tables' textures and the programs (one per set of #defines).
+function resources(gl, S, st, tableData, vert, mainFrag, blitFrag) {
   const block = new Float32Array(S.block);
   const ubo = gl.createBuffer();
   gl.bindBuffer(gl.UNIFORM_BUFFER, ubo);
@@ -198,16 +222,11 @@ async function main() {
     return programs.get(key);
   }
 
-  const gpu = { gl, S, st, W, H, ubo, block, vao, blit, textures, unit, floatLinear, timer, ltsdProgram };
-  const view = frames(gpu, software);
-  const redraw = view.changed;
-  window.ltsdRedraw = redraw;            // test and benchmark hooks (ltsd.web.browser)
-  window.ltsdPending = view.pending;
-  window.ltsdStatus = view.status;
-  window.ltsdCamera = () => ({ position: [...st.cam.position], look_at: [...st.cam.look_at] });
-  const moving = view.moving;
+  return { ubo, block, vao, blit, textures, unit, ltsdProgram };
+}
 
-  // ---------------------------------------------------------------- mouse: orbit, pan, dolly
+// Orbit (left drag), pan (right or shift drag) and dolly (wheel) of the page's camera.
+function mouse(canvas, st, H, redraw, moving) {
   let drag = null;
   canvas.addEventListener("contextmenu", (e) => e.preventDefault());
   canvas.addEventListener("mousedown", (e) => {
@@ -245,26 +264,7 @@ async function main() {
     clearTimeout(canvas._wheel);
     canvas._wheel = setTimeout(() => moving(false), 200);
   }, { passive: false });
-
-  // ---------------------------------------------------------------- panel
-  if (!EMBED) buildPanel(S, st, redraw, () => { moving(true); redraw(); }, () => { moving(false); redraw(); });
-  requestAnimationFrame(view.tick);
 }
-
-// ------------------------------------------------------------------ frames (issue 24)
-// Every change draws a coarse frame at once: in software WebGL at half of N (never below 4), at a
-// scale that adapts so that it takes about BUDGET_MS (at most half size). Once nothing has
-// changed for REST_MS and no drag is held, the full frame is drawn in tiles into a target of its
-// own: one tile in flight at a time, each sized from the last one's time per pixel to take about
-// BUDGET_MS, so that the page answers input between them; finished tiles are shown over the
-// coarse frame. Tiles are strips of columns, left to right, cut into chunks of at least MIN_ROWS
-// rows when a strip of MIN_COLS columns is over budget: SwiftShader shares a draw's rows among
-// its threads, so a band of a few rows ran on one core (measured: 160x90 in 1-2 row bands took
-// 2.1x the one-draw GPU time; the viewer's llvmpipe bins 64x64 tiles and takes bands of rows),
-// and fewer than 8 columns waste SIMD lanes. The frame time shown
-// is the full frame's: the sum of its tiles' times (GPU timer query when the browser has one,
-// else wall time to a fence).
-const REST_MS = 150, BUDGET_MS = 100, MIN_COLS = 8, MIN_ROWS = 32, MAX_MOVE_SCALE = 0.5;
 
 function renderTarget(gl, old, w, h, floatLinear) {
   if (old && old.w === w && old.h === h) return old;
@@ -333,30 +333,34 @@ function show(g, tgt, rect) {
   gl.disable(gl.SCISSOR_TEST);
 }
 
-function frames(g, software) {
-  const { gl, st, W, H, timer } = g;
-  let coarse = null, full = null;
-  let dirty = true, held = false, changeAt = performance.now(), restAt = changeAt;
-  let inflight = null;  // { kind: "coarse" | "tile", fence, t0, query, tile }
-  let job = null;       // the full frame: { cols, strip, rows, msPerPx, px, ms, gpuMs, tiles, done }
-  let moveScale = 0.25;  // the coarse frame's scale, fitted to BUDGET_MS
-  let readySent = false;
-  const status = { frames: 0, refining: false, refined: false, fraction: 0, answer_ms: null, full_ms: null,
-                   tiles: 0, on_screen: { size: [0, 0], N: st.N } };
-  const moveN = () => (software && st.N > 4 ? Math.max(4, Math.floor(st.N / 2)) : st.N);
+class Frames {
+  constructor(g, software) {
+    this.g = g; this.software = software;
+    this.coarse = null; this.full = null;
+    this.dirty = true; this.held = false; this.changeAt = performance.now(); this.restAt = this.changeAt;
+    this.inflight = null;  // { kind: "coarse" | "tile", fence, t0, query, tile }
+    this.job = null;       // the full frame: { cols, strip, rows, msPerPx, px, ms, gpuMs, tiles, done }
+    this.moveScale = 0.25; // the coarse frame's scale, fitted to BUDGET_MS
+    this.readySent = false;
+    this.status = { frames: 0, refining: false, refined: false, fraction: 0, answer_ms: null, full_ms: null,
+                    tiles: 0, on_screen: { size: [0, 0], N: g.st.N } };
+  }
 
-  function submit(kind, tgt, N, rect, tile) {
-    const t0 = performance.now();
+  moveN() { const N = this.g.st.N; return this.software && N > 4 ? Math.max(4, Math.floor(N / 2)) : N; }
+
+  submit(kind, tgt, N, rect, tile) {
+    const { gl, timer } = this.g, t0 = performance.now();
     let query = null;
     if (timer) { query = gl.createQuery(); gl.beginQuery(timer.TIME_ELAPSED_EXT, query); }
-    drawPass(g, tgt, N, rect);
+    drawPass(this.g, tgt, N, rect);
     if (query) gl.endQuery(timer.TIME_ELAPSED_EXT);
     const fence = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
     gl.flush();
-    inflight = { kind, fence, t0, query, tile };
+    this.inflight = { kind, fence, t0, query, tile };
   }
 
-  function nextTile() {  // the next tile, sized to the budget: a strip of columns, or its next chunk of rows
+  nextTile() {  // the next tile, sized to the budget: a strip of columns, or its next chunk of rows
+    const { W, H } = this.g, job = this.job;
     const px = job.msPerPx ? Math.min(8 * job.px, BUDGET_MS / job.msPerPx) : 0;
     if (job.rows === 0) job.strip = Math.min(W - job.cols, Math.max(MIN_COLS, Math.floor(px / H)));
     const w = job.strip;
@@ -364,10 +368,11 @@ function frames(g, software) {
     return { x: job.cols, y: H - job.rows - h, w, h };
   }
 
-  function display() {
-    if (coarse) show(g, coarse);
-    if (job && job.cols) show(g, full, [0, 0, job.cols, H]);
-    if (job && job.rows) show(g, full, [job.cols, H - job.rows, job.strip, job.rows]);
+  display() {
+    const { gl, H } = this.g, job = this.job, status = this.status;
+    if (this.coarse) show(this.g, this.coarse);
+    if (job && job.cols) show(this.g, this.full, [0, 0, job.cols, H]);
+    if (job && job.rows) show(this.g, this.full, [job.cols, H - job.rows, job.strip, job.rows]);
     const err = gl.getError();
     if (err !== gl.NO_ERROR) console.error(`ltsd: WebGL error 0x${err.toString(16)}`);
     const el = document.getElementById("frame");
@@ -378,9 +383,9 @@ function frames(g, software) {
     else el.textContent = `${on}; ${job ? `refining ${(100 * status.fraction).toFixed(0)}%` : "moving"}`;
   }
 
-  function finished(now) {  // the draw in flight has completed
-    const f = inflight;
-    inflight = null;
+  finished(now) {  // the draw in flight has completed
+    const { gl, timer } = this.g, f = this.inflight;
+    this.inflight = null;
     gl.deleteSync(f.fence);
     const wallMs = now - f.t0;
     let gpuMs = null;
@@ -389,68 +394,77 @@ function frames(g, software) {
         gpuMs = gl.getQueryParameter(f.query, gl.QUERY_RESULT) / 1e6;
       gl.deleteQuery(f.query);
     }
-    if (f.kind === "coarse") {
-      status.frames += 1;
-      const k = Math.sqrt(BUDGET_MS / Math.max(wallMs, 1));  // fit the next coarse frame to the budget
-      if (k < 1 || k > 1.6) moveScale = Math.min(MAX_MOVE_SCALE, Math.max(0.05, moveScale * Math.min(k, 2)));
-      if (status.answer_ms === null) status.answer_ms = now - changeAt;
-      status.on_screen = { size: [coarse.w, coarse.h], N: moveN() };
-      return;
-    }
-    if (!job) return;  // cancelled while in flight
-    const t = f.tile, px = t.w * t.h;
+    if (f.kind === "coarse") this.coarseDone(now, wallMs);
+    else if (this.job) this.tileDone(f.tile, wallMs, gpuMs);  // else: cancelled while in flight
+  }
+
+  coarseDone(now, wallMs) {
+    const status = this.status;
+    status.frames += 1;
+    const k = Math.sqrt(BUDGET_MS / Math.max(wallMs, 1));  // fit the next coarse frame to the budget
+    if (k < 1 || k > 1.6) this.moveScale = Math.min(MAX_MOVE_SCALE, Math.max(0.05, this.moveScale * Math.min(k, 2)));
+    if (status.answer_ms === null) status.answer_ms = now - this.changeAt;
+    status.on_screen = { size: [this.coarse.w, this.coarse.h], N: this.moveN() };
+  }
+
+  tileDone(t, wallMs, gpuMs) {
+    const { W, H, st } = this.g, job = this.job, status = this.status, px = t.w * t.h;
     job.msPerPx = wallMs / px; job.px = px; job.ms += wallMs; job.tiles += 1;
     job.gpuMs = gpuMs === null || job.gpuMs === null ? null : job.gpuMs + gpuMs;
     job.rows += t.h;
     if (job.rows === H) { job.cols += t.w; job.rows = 0; }
     status.fraction = (job.cols * H + job.rows * job.strip) / (W * H);
     status.tiles = job.tiles;
-    if (job.cols === W) {
-      job.done = true;
-      status.refining = false; status.refined = true;
-      status.full_ms = job.gpuMs !== null ? job.gpuMs : job.ms;
-      status.full_how = `${job.tiles} tiles, ${job.gpuMs !== null ? "GPU timer query" : "wall, to completion"}`;
-      status.on_screen = { size: [W, H], N: st.N };
-      window.ltsdLastFrameMs = status.full_ms;
-      if (!readySent) { readySent = true; document.title = "ltsd:ready"; }
-    }
+    if (job.cols !== W) return;
+    job.done = true;
+    status.refining = false; status.refined = true;
+    status.full_ms = job.gpuMs !== null ? job.gpuMs : job.ms;
+    status.full_how = `${job.tiles} tiles, ${job.gpuMs !== null ? "GPU timer query" : "wall, to completion"}`;
+    status.on_screen = { size: [W, H], N: st.N };
+    window.ltsdLastFrameMs = status.full_ms;
+    if (!this.readySent) { this.readySent = true; document.title = "ltsd:ready"; }
   }
 
-  function tick() {
-    const now = performance.now();
-    if (inflight && gl.clientWaitSync(inflight.fence, 0, 0) !== gl.TIMEOUT_EXPIRED) {
-      finished(now);
-      display();
+  tick() {
+    const { gl, W, H, st } = this.g, now = performance.now();
+    if (this.inflight && gl.clientWaitSync(this.inflight.fence, 0, 0) !== gl.TIMEOUT_EXPIRED) {
+      this.finished(now);
+      this.display();
     }
-    if (!inflight) {
-      if (dirty) {  // a change: cancel the full frame, draw the coarse one
-        dirty = false;
-        job = null; status.refining = status.refined = false; status.fraction = 0;
-        restAt = now;
-        coarse = renderTarget(gl, coarse, Math.max(1, Math.round(W * moveScale)), Math.max(1, Math.round(H * moveScale)), g.floatLinear);
-        submit("coarse", coarse, moveN(), [0, 0, coarse.w, coarse.h]);
-      } else if (!held && !status.refined && now - restAt >= REST_MS) {
-        if (!job) {
-          full = renderTarget(gl, full, W, H, g.floatLinear);
-          job = { cols: 0, strip: 0, rows: 0, msPerPx: 0, px: 1, ms: 0, gpuMs: 0, tiles: 0, done: false };
-          status.refining = true;
+    if (!this.inflight) {
+      if (this.dirty) {  // a change: cancel the full frame, draw the coarse one
+        this.dirty = false;
+        this.job = null; this.status.refining = this.status.refined = false; this.status.fraction = 0;
+        this.restAt = now;
+        const s = this.moveScale;
+        this.coarse = renderTarget(gl, this.coarse, Math.max(1, Math.round(W * s)), Math.max(1, Math.round(H * s)), this.g.floatLinear);
+        this.submit("coarse", this.coarse, this.moveN(), [0, 0, this.coarse.w, this.coarse.h]);
+      } else if (!this.held && !this.status.refined && now - this.restAt >= REST_MS) {
+        if (!this.job) {
+          this.full = renderTarget(gl, this.full, W, H, this.g.floatLinear);
+          this.job = { cols: 0, strip: 0, rows: 0, msPerPx: 0, px: 1, ms: 0, gpuMs: 0, tiles: 0, done: false };
+          this.status.refining = true;
         }
-        const t = nextTile();
-        submit("tile", full, st.N, [t.x, t.y, t.w, t.h], t);
+        const t = this.nextTile();
+        this.submit("tile", this.full, st.N, [t.x, t.y, t.w, t.h], t);
       }
     }
-    requestAnimationFrame(tick);
+    requestAnimationFrame(() => this.tick());
   }
+}
 
+// The page's hooks on a Frames: tick (the animation loop), changed, moving, pending, status.
+function frames(g, software) {
+  const f = new Frames(g, software);
   return {
-    tick,
+    tick: () => f.tick(),
     changed: () => {
-      if (!dirty && status.answer_ms !== null) { changeAt = performance.now(); status.answer_ms = null; }
-      dirty = true;
+      if (!f.dirty && f.status.answer_ms !== null) { f.changeAt = performance.now(); f.status.answer_ms = null; }
+      f.dirty = true;
     },
-    moving: (on) => { held = on; restAt = performance.now(); },
-    pending: () => dirty || !!inflight || !status.refined,
-    status: () => ({ ...status, on_screen: { ...status.on_screen }, g: st.g, N: st.N, budget_ms: BUDGET_MS }),
+    moving: (on) => { f.held = on; f.restAt = performance.now(); },
+    pending: () => f.dirty || !!f.inflight || !f.status.refined,
+    status: () => ({ ...f.status, on_screen: { ...f.status.on_screen }, g: g.st.g, N: g.st.N, budget_ms: BUDGET_MS }),
   };
 }
 
