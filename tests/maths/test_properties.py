@@ -183,16 +183,16 @@ def _vec(lo, hi):
 
 @st.composite
 def scenes(draw, g_max):
-    scale = 10.0 ** draw(st.floats(-1.5, 2.5), label="log10 scene scale")
-    W, H = draw(st.sampled_from(SIZES), label="size")
+    scale = 10.0 ** draw(st.floats(-1.5, 2.5))
+    W, H = draw(st.sampled_from(SIZES))
     cam_kind = draw(st.sampled_from(["generic", "axis", "in_box", "on_light_vertex", "on_light_edge",
-                                     "on_light_face", "on_box_face"]), label="camera")
+                                     "on_light_face", "on_box_face"]))
     pos = np.array(draw(_vec(-3, 3))) * scale
     # ---- lights
     lights = []
-    n_lights = draw(st.integers(1, 3), label="lights")
+    n_lights = draw(st.integers(1, 3))
     for i in range(n_lights):
-        kind = draw(st.sampled_from(["rect", "polygon", "enormous", "tiny", "contains_camera"]), label=f"light {i}")
+        kind = draw(st.sampled_from(["rect", "polygon", "enormous", "tiny", "contains_camera"]))
         centre = np.array(draw(_vec(-3, 3))) * scale
         normal = np.array(draw(_vec(-1, 1)))
         if np.linalg.norm(normal) < 1e-3:
@@ -242,14 +242,14 @@ def scenes(draw, g_max):
         look = pos + np.array(draw(st.sampled_from(AXES)), float) * scale
     else:
         look = np.array(draw(_vec(-3, 3))) * scale
-        if draw(st.booleans(), label="look at a light"):
+        if draw(st.booleans()):
             L = lights[draw(st.integers(0, n_lights - 1))]
             look = np.array(L["rect"]["center"]) if "rect" in L else np.mean(L["vertices"], axis=0)
         if np.linalg.norm(look - pos) < 1e-3 * scale:
             look = pos + np.array([0.0, 0.0, -scale])
     fwd = (look - pos) / np.linalg.norm(look - pos)
     first = 1 if cam_kind.startswith("on_light") else 0  # keep the light the camera sits on
-    behind = [i for i in range(first, n_lights) if draw(st.booleans(), label=f"light {i} behind the camera")]
+    behind = [i for i in range(first, n_lights) if draw(st.booleans())]
     for i in behind:  # centred 2 scene units behind the camera
         L = lights[i]
         shift = -fwd * 2 * scale
@@ -260,11 +260,11 @@ def scenes(draw, g_max):
             L["vertices"] = (V - V.mean(0) + pos + shift).tolist()
     # ---- medium
     sig = st.sampled_from([0.0, 1e-6, 0.01, 0.3, 3.0, 1e3])
-    sigma_s = draw(sig, label="sigma_s") / scale
-    sigma_a = draw(sig, label="sigma_a") / scale
-    g = draw(_g_values(g_max), label="g")
+    sigma_s = draw(sig) / scale
+    sigma_a = draw(sig) / scale
+    g = draw(_g_values(g_max))
     medium = {"sigma_s": sigma_s, "sigma_a": sigma_a, "g": g, "max_distance": 20.0 * scale}
-    box = draw(st.sampled_from(["none", "around_camera", "away", "face_through_camera", "huge"]), label="box")
+    box = draw(st.sampled_from(["none", "around_camera", "away", "face_through_camera", "huge"]))
     if box != "none":
         c = pos if box in ("around_camera", "face_through_camera") else pos + fwd * 4 * scale
         half = np.array(draw(_vec(0.2, 3))) * scale
@@ -276,7 +276,7 @@ def scenes(draw, g_max):
         medium["box"] = {"min": lo.tolist(), "max": hi.tolist()}
     # ---- objects
     objects = []
-    for i in range(draw(st.integers(0, 3), label="objects")):
+    for i in range(draw(st.integers(0, 3))):
         t = draw(st.sampled_from(["floor_at_camera", "plane", "sphere", "box", "rectangle"]))
         if t == "floor_at_camera":  # 3 clearances below the camera: horizontal rays run parallel to it
             below = pos - [0.0, 3 * CAMERA_CLEARANCE * (1 + np.abs(pos).max()), 0.0]
