@@ -333,6 +333,21 @@ function show(g, tgt, rect) {
   gl.disable(gl.SCISSOR_TEST);
 }
 
+// ------------------------------------------------------------------ frames
+// Every change draws a coarse frame at once: in software WebGL at half of N (never below 4), at a
+// scale that adapts so that it takes about BUDGET_MS (at most half size). Once nothing has
+// changed for REST_MS and no drag is held, the full frame is drawn in tiles into a target of its
+// own: one tile in flight at a time, each sized from the last one's time per pixel to take about
+// BUDGET_MS, so that the page answers input between them; finished tiles are shown over the
+// coarse frame. Tiles are strips of columns, left to right, cut into chunks of at least MIN_ROWS
+// rows when a strip of MIN_COLS columns is over budget: SwiftShader shares a draw's rows among
+// its threads, so a band of a few rows ran on one core (measured: 160x90 in 1-2 row bands took
+// 2.1x the one-draw GPU time; the viewer's llvmpipe bins 64x64 tiles and takes bands of rows),
+// and fewer than 8 columns waste SIMD lanes. The frame time shown
+// is the full frame's: the sum of its tiles' times (GPU timer query when the browser has one,
+// else wall time to a fence).
+const REST_MS = 150, BUDGET_MS = 100, MIN_COLS = 8, MIN_ROWS = 32, MAX_MOVE_SCALE = 0.5;
+
 class Frames {
   constructor(g, software) {
     this.g = g; this.software = software;
