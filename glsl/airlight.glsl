@@ -58,10 +58,9 @@ vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POL
     k = scene_occluders(l, x, F, cand, n_occ, Pw, n, sgn);
 #endif
     vec3 L = vec3(0.0);
-#if SHADOWS
-    ONLY_IF(k >= 0)
-#endif
-    {  // (unshadowed: a plain block; as a loop it made the unshadowed frame 0.73-0.89x as fast)
+    // a plain block, not ONLY_IF(k >= 0): as a loop it made the unshadowed frame 0.73-0.89x as
+    // fast and the shadowed one 0.88x (default), though nodes in an umbra now evaluate it too
+    {
         vec3 m = polygon_closest_point(P, n, nL, h);
         float lm = length(m);
         vec2 S, E, E2;
@@ -82,7 +81,7 @@ vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POL
         }
         L = f * transmittance_ray(iv, t) * TA;
     }
-    return L;
+    return k >= 0 ? L : vec3(0.0);  // k < 0: an occluder hides the whole light
 }
 
 // Light l's share of the air-light, Le sum_nodes w T(0,t) T(A) integral_A p; n = its vertex count
