@@ -115,12 +115,21 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
     #else
             for (int s = 0; s < SHADOW_CANDIDATES; ++s) cand[s] = -1;
     #endif
+    #if LTSD_NODES == 3 && SHADOWS && GAUSS_CUTS > 0
+            // cut the pieces where the ray leaves the part that the candidates can shadow
+            // (shadow_span's far end), when that part starts before the lit segment does: a ray
+            // out through a window leaves the wall's shadow there, steeply (shafts' air-light at
+            // N = 16: 3.38 % -> 0.90 %). Not where the ray enters it: the piece beyond would hold
+            // the shadow with the few nodes its unshadowed estimate earns (default: 0.32 % -> 0.33 %).
+            vec2 sp = shadow_span(l, o, d, lit, cand, n_occ);
+            if (sp.x <= lit.x && sp.y > lit.x && sp.y < lit.y && gp.pieces < N) cut_piece(gp, sp.y);
+    #endif
     #if LTSD_NODES == 3
             if (gp.pieces > 1) {
                 // each piece's share of the nodes: its integral by its own one-node rule (the
                 // in-scatter without T(A) and without shadows at the piece's midpoint in its variable)
-                float wt[4];
-                for (int j = 0; j < 4; ++j) {
+                float wt[GAUSS_PIECES];
+                for (int j = 0; j < GAUSS_PIECES; ++j) {
                     wt[j] = 0.0;
                     if (j >= gp.pieces) continue;
                     vec2 tw = gauss_piece_map(gp, j, vec2(0.5, 1.0));

@@ -32,6 +32,10 @@
 #ifndef GAUSS_SHARE_POW
 #define GAUSS_SHARE_POW 0.5   // the pieces share the nodes in proportion to (one-node integral)^GAUSS_SHARE_POW
 #endif
+#ifndef GAUSS_CUTS
+#define GAUSS_CUTS 0          // cuts besides the light's own (cut_piece; 1 with analytic shadows, airlight.glsl)
+#endif
+#define GAUSS_PIECES (4 + GAUSS_CUTS)
 
 // The equiangular rule's constants on the ray segment iv for the light centred at c: (tc, D, a, b)
 // = the ray parameter closest to c, the distance there (widened by a quarter of R^2, so that a ray
@@ -141,9 +145,9 @@ vec2 gauss_unit(int k, int N) {
 // a light switching on over a length ~ h there (in theta: h dtheta/dt).
 struct GaussPieces {
     vec4 eq;         // equiangular_setup on the lit segment
-    vec4 piece[4];
-    bool in_t[4];    // the piece's ends and variable are t, not theta
-    int count[4];
+    vec4 piece[GAUSS_PIECES];
+    bool in_t[GAUSS_PIECES];    // the piece's ends and variable are t, not theta
+    int count[GAUSS_PIECES];
     int pieces;
 };
 
@@ -184,12 +188,12 @@ vec2 gauss_piece_map(GaussPieces r, int j, vec2 sw) {
 }
 
 // Share N nodes among the pieces: one each, the rest in proportion to wt[j] (cumulative rounding).
-void gauss_share(inout GaussPieces r, float wt[4], int N) {
+void gauss_share(inout GaussPieces r, float wt[GAUSS_PIECES], int N) {
     float total = 0.0;
-    for (int j = 0; j < 4; ++j) if (j < r.pieces) total += wt[j];
+    for (int j = 0; j < GAUSS_PIECES; ++j) if (j < r.pieces) total += wt[j];
     int extra = N - r.pieces, prev = 0;
     float cum = 0.0;
-    for (int j = 0; j < 4; ++j) {
+    for (int j = 0; j < GAUSS_PIECES; ++j) {
         if (j >= r.pieces) break;
         cum += wt[j];
         int upto = j == r.pieces - 1 ? extra : min(int(float(extra) * cum / max(total, 1e-30) + 0.5), extra);
@@ -231,7 +235,7 @@ GaussPieces gauss_setup(vec3 o, vec3 d, vec2 seg, vec3 c, float radius, vec3 V[P
     GaussPieces r;
     r.eq = equiangular_setup(o, d, seg, c, radius);
     r.pieces = 0;
-    for (int j = 0; j < 4; ++j) { r.piece[j] = vec4(0.0); r.in_t[j] = false; r.count[j] = 0; }
+    for (int j = 0; j < GAUSS_PIECES; ++j) { r.piece[j] = vec4(0.0); r.in_t[j] = false; r.count[j] = 0; }
     // the footprint: where (t d - V_i) . m_i >= 0 for every edge's inward normal m_i (Cyrus-Beck)
     float t_in = -1e30, t_out = 1e30;
     for (int i = 0; i < POLY_MAX; ++i) {
@@ -271,15 +275,46 @@ GaussPieces gauss_setup(vec3 o, vec3 d, vec2 seg, vec3 c, float radius, vec3 V[P
     } else {
         add_piece(r, seg.x, seg.y, 0.0, 0, false);
     }
-    float wt[4] = float[](1.0, 1.0, 1.0, 1.0);
+    float wt[GAUSS_PIECES];
+    for (int j = 0; j < GAUSS_PIECES; ++j) wt[j] = 1.0;
     gauss_share(r, wt, N);
     return r;
+}
+
+// Cut r's piece that holds t there (t not within 1 % of its span of either end: no sliver), in
+// the piece's variable; a graded piece keeps its grading scale on the part at its graded end, the
+// other part is plain. The counts are stale: gauss_share them again. Used at the ends of the part
+// of the ray that occluders can shadow (shadows.glsl's shadow_span), where the in-scatter has a
+// kink or a step that the light's own cuts do not know.
+void cut_piece(inout GaussPieces r, float t) {
+    if (r.pieces >= GAUSS_PIECES) return;
+    int at = -1;
+    float c = 0.0;
+    for (int j = 0; j < GAUSS_PIECES; ++j) {
+        if (j >= r.pieces) break;
+        vec4 pc = r.piece[j];
+        float cj = r.in_t[j] ? t : atan(t - r.eq.x, r.eq.y);
+        float e = 0.01 * (pc.y - pc.x);
+        if (at < 0 && cj > pc.x + e && cj < pc.y - e) { at = j; c = cj; }
+    }
+    if (at < 0) return;
+    for (int j = GAUSS_PIECES - 1; j > 0; --j)  // make room: the pieces after `at` move up one
+        if (j > at && j <= r.pieces) { r.piece[j] = r.piece[j - 1]; r.in_t[j] = r.in_t[j - 1]; }
+    vec4 pc = r.piece[at];
+    float ht = pc.z == 0.0 ? 0.0 : (pc.y - pc.x) / abs(pc.z);  // the grading scale, in the variable
+    vec4 lo = vec4(pc.x, c, 0.0, 0.0), hi = vec4(c, pc.y, 0.0, 0.0);
+    if (pc.z > 0.0) { float lam = (c - pc.x) / ht; if (lam > 0.1) lo.zw = vec2(lam, log(1.0 + lam)); }
+    if (pc.z < 0.0) { float lam = (pc.y - c) / ht; if (lam > 0.1) hi.zw = vec2(-lam, log(1.0 + lam)); }
+    r.piece[at] = lo;
+    r.piece[at + 1] = hi;
+    r.in_t[at + 1] = r.in_t[at];
+    r.pieces += 1;
 }
 
 // Node k of the gauss rule with pieces r (gauss_setup): (t, weight).
 vec2 gauss_pieces_node(GaussPieces r, int k) {
     int j = 0, start = 0;
-    for (int p = 0; p < 3; ++p) {
+    for (int p = 0; p < GAUSS_PIECES - 1; ++p) {
         if (p + 1 >= r.pieces || k < start + r.count[p]) break;
         start += r.count[p];
         j = p + 1;

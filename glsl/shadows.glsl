@@ -83,6 +83,100 @@ int shadow_candidates(int l, vec3 p0, vec3 p1, int self_obj, out int cand[SHADOW
     return count;
 }
 
+// The part [ta, tb] of the ray segment seg on the far side of the plane m.x = off from light l
+// (V[0..n): its vertices) when the whole light is on its near side, m.v >= off: a point beyond
+// the plane's near side sees the light without crossing the plane, so an occluder behind it
+// cannot shadow that point. span is narrowed to that part (unchanged if the plane does not
+// separate the light from the occluder).
+void clip_to_separating_plane(vec3 m, float off, vec3 V[POLY_MAX], int n, vec3 o, vec3 d, inout vec2 span) {
+    float lo = 1e30;
+    for (int k = 0; k < POLY_MAX; ++k) if (k < n) lo = min(lo, dot(m, V[k]) - off);
+    if (lo < -1e-5 * (1.0 + abs(off))) return;  // the light is not all on the near side
+    float a = dot(m, o) - off, b = dot(m, d);   // m.x(t) - off = a + t b <= 0 on the far side
+    if (b > 0.0) span.y = min(span.y, -a / b);
+    else if (b < 0.0) span.x = max(span.x, -a / b);
+    else if (a > 0.0) span = vec2(span.y, span.x);
+}
+
+// The corners of candidate id (a box, a rectangle, a light): Y[0..returned).
+int occluder_corners(int id, out vec3 Y[8]) {
+    for (int k = 0; k < 8; ++k) Y[k] = vec3(0.0);
+    if (id >= MAX_OBJECTS) {
+        int j = id - MAX_OBJECTS;
+        for (int k = 0; k < LIGHT_VERTS; ++k) Y[k] = u_light_v[j * LIGHT_VERTS + k].xyz;
+        return light_vertex_count(j);
+    }
+    int type = object_type(id);
+    vec4 p0 = u_obj[id * 5 + 1], p1 = u_obj[id * 5 + 2], p2 = u_obj[id * 5 + 3], p3 = u_obj[id * 5 + 4];
+    mat3 E = mat3(p1.xyz, p2.xyz, type == OBJ_BOX ? p3.xyz : vec3(0.0));
+    for (int k = 0; k < 8; ++k)
+        Y[k] = p0.xyz + E * vec3((k & 1) != 0 ? 1.0 : -1.0, (k & 2) != 0 ? 1.0 : -1.0, (k & 4) != 0 ? 1.0 : -1.0);
+    return type == OBJ_RECT ? 4 : 8;  // a rectangle's corners are the first 4 (the third axis is 0)
+}
+
+// The part of the ray segment seg (the lit one) that the candidates cand[0..count) of light l can
+// shadow, or a superset: the hull over the candidates of the part in front of the light and
+// beyond all of each one's separating planes. Those are: a box's faces, a sphere's tangent plane
+// facing the light's centre, a flat occluder's own plane, and per light edge the plane through it
+// that touches the occluder (its outer penumbra): m = -q + tau n with q the edge's inward normal in
+// the light's plane, tau = max over the corners y of q.(y - a) / n.(y - a), or a sphere's tangent.
+// t0 >= t1: none of it. airlight.glsl cuts its node pieces at an end: a ray that leaves a wall's
+// shadow there has a kink or a step of the in-scatter that the light's own cuts do not see.
+vec2 shadow_span(int l, vec3 o, vec3 d, vec2 seg, int cand[SHADOW_CANDIDATES], int count) {
+    vec3 V[POLY_MAX];
+    int n = light_polygon(l, vec3(0.0), V);
+    vec3 nl = u_light_normal[l].xyz, cl = u_light_centroid[l].xyz;
+    vec2 hull = vec2(seg.y, seg.x);
+    for (int s = 0; s < SHADOW_CANDIDATES; ++s) {
+        if (s >= count) break;
+        int id = cand[s];
+        vec2 span = seg;
+        int type = id >= MAX_OBJECTS ? OCC_LIGHT : object_type(id), io = id >= MAX_OBJECTS ? 0 : id;
+        vec4 p0 = u_obj[io * 5 + 1], p1 = u_obj[io * 5 + 2], p2 = u_obj[io * 5 + 3], p3 = u_obj[io * 5 + 4];
+        if (type == OCC_LIGHT || type == OBJ_PLANE || type == OBJ_RECT) {
+            vec4 pl = type == OCC_LIGHT ? u_light_normal[id - MAX_OBJECTS] : p0;
+            if (type == OBJ_RECT) { pl.xyz = normalize(cross(p1.xyz, p2.xyz)); pl.w = dot(pl.xyz, p0.xyz); }
+            clip_to_separating_plane(pl.xyz, pl.w, V, n, o, d, span);
+            clip_to_separating_plane(-pl.xyz, -pl.w, V, n, o, d, span);
+        } else if (type == OBJ_SPHERE) {
+            vec3 m = normalize(cl - p0.xyz);
+            clip_to_separating_plane(m, dot(m, p0.xyz) + p0.w, V, n, o, d, span);
+        } else {
+            vec3 ax[3] = vec3[3](p1.xyz, p2.xyz, p3.xyz);
+            for (int i = 0; i < 3; ++i) {
+                float e = length(ax[i]);
+                vec3 m = ax[i] / e;
+                clip_to_separating_plane(m, dot(m, p0.xyz) + e, V, n, o, d, span);
+                clip_to_separating_plane(-m, e - dot(m, p0.xyz), V, n, o, d, span);
+            }
+        }
+        if (type != OBJ_PLANE) {
+            vec3 Y[8];
+            int ny = type == OBJ_SPHERE ? 0 : occluder_corners(id, Y);
+            float hmin = 1e30, hmax = -1e30;
+            for (int k = 0; k < 8; ++k) if (k < ny) { float h = dot(nl, Y[k] - V[0]); hmin = min(hmin, h); hmax = max(hmax, h); }
+            float hc = dot(nl, p0.xyz - V[0]);
+            if (type == OBJ_SPHERE) { hmin = hc - p0.w; hmax = hc + p0.w; }
+            float side = hmin > 0.0 ? 1.0 : (hmax < 0.0 ? -1.0 : 0.0);  // 0: the occluder straddles the plane
+            for (int i = 0; i < POLY_MAX; ++i) {
+                if (i >= n || side == 0.0) break;
+                vec3 a = V[i], q = cross(nl, V[i + 1 < n ? i + 1 : 0] - a);
+                float tau = -1e30;
+                for (int k = 0; k < 8; ++k) if (k < ny) tau = max(tau, dot(q, Y[k] - a) / (side * dot(nl, Y[k] - a)));
+                if (type == OBJ_SPHERE) {
+                    // the plane's tangent: A + tau B = r |m|, |m|^2 = tau^2 + Q^2, the larger root
+                    float A = -dot(q, p0.xyz - a), B = side * hc, r = p0.w, Q2 = dot(q, q);
+                    tau = (-A * B + r * sqrt(A * A + Q2 * (B * B - r * r))) / (B * B - r * r);
+                }
+                vec3 m = tau * side * nl - q;  // the far side m.(x - a) >= 0 holds the occluder
+                clip_to_separating_plane(-m, -dot(m, a), V, n, o, d, span);
+            }
+        }
+        if (span.x < span.y) hull = vec2(min(hull.x, span.x), max(hull.y, span.y));
+    }
+    return hull;
+}
+
 // The cone of candidate id seen from x, for light l, and how it meets the light P[0..n) (relative
 // to x in world orientation; sgn = the sign of its plane's distance; visibility.glsl's
 // cone_overlap); none (VIS_APART) where it cannot shadow x: outside the hull of x and the light,

@@ -37,7 +37,7 @@ def pass_defines(scene: Scene, peak_table, nodes: str | None = None, light_T: st
             "LTSD_FAN_FINE": sum(1 << i for i, light in enumerate(scene.lights) if fan_fine(scene, light)),
             "AIRLIGHT_LIGHTS": " ".join(f"AIRLIGHT_LIGHT({i}, {len(light.vertices)})" for i, light in enumerate(scene.lights)),
             "OBJECT_TYPES": ", ".join(str(OBJECT_TYPES.index(o.type)) for o in scene.objects) + (", -1" if scene.objects else "-1"),
-            "SHADOWS": int(analytic), "SHADOW_CANDIDATES": check_analytic_shadows(scene) if analytic else 1,
+            "SHADOWS": int(analytic), "GAUSS_CUTS": 1 if analytic else 0, "SHADOW_CANDIDATES": check_analytic_shadows(scene) if analytic else 1,
             "OCCLUDER_KINDS": occluder_kinds(scene)}
 
 

@@ -75,6 +75,7 @@ def gauss_unit(k, N):
 
 
 # the gauss rule's constants (node_rules.glsl's #ifndef defaults, checked equal by a test)
+GAUSS_CUTS = 0          # cuts besides the light's own (cut_piece; the renderer asks for 1 with analytic shadows)
 GAUSS_SHARE_POW = 0.5   # pieces share the nodes in proportion to (estimated integral)^GAUSS_SHARE_POW
 
 
@@ -180,6 +181,28 @@ def gauss_setup(o, d, seg, c, radius, V, plane, two_sided, N):
         add_piece(r, seg[0], seg[1], 0.0, 0, False)
     gauss_share(r, [1.0] * 4, N)
     return r
+
+
+def cut_piece(r, t):
+    """Cut r's piece that holds t there (not within 1 % of its span of either end), in the
+    piece's variable, as node_rules.glsl's cut_piece: the part at a graded end keeps its grading
+    scale, the other is plain. The counts are stale: gauss_share them again."""
+    tc, D = r["eq"][:2]
+    for j, (A, B, lam, L) in enumerate(r["piece"]):
+        c = t if r["in_t"][j] else np.arctan2(t - tc, D)
+        e = 0.01 * (B - A)
+        if A + e < c < B - e:
+            break
+    else:
+        return
+    ht = (B - A) / abs(lam) if lam != 0.0 else 0.0  # the grading scale, in the piece's variable
+    lo, hi = (A, c, 0.0, 0.0), (c, B, 0.0, 0.0)
+    if lam > 0.0 and (c - A) / ht > 0.1:
+        lo = (A, c, (c - A) / ht, np.log(1.0 + (c - A) / ht))
+    if lam < 0.0 and (B - c) / ht > 0.1:
+        hi = (c, B, -(B - c) / ht, np.log(1.0 + (B - c) / ht))
+    r["piece"][j:j + 1] = [lo, hi]
+    r["in_t"][j:j + 1] = [r["in_t"][j]] * 2
 
 
 def gauss_piece_map(r, j, s, w):

@@ -54,6 +54,98 @@ def shadow_candidates(scene, l: int, p0, p1, self_obj: int = -1) -> list[int]:
     return out
 
 
+def clip_to_separating_plane(m, off, V, o, d, span):
+    """span narrowed to the part of the ray o + t d on the far side m.x <= off of the plane when
+    the whole light V is on its near side (m.v >= off), else span (shadows.glsl)."""
+    m = np.asarray(m, np.float64)
+    if np.min(V @ m - off) < -1e-5 * (1.0 + abs(off)):
+        return span
+    a, b = float(m @ o - off), float(m @ d)
+    if b > 0.0:
+        return span[0], min(span[1], -a / b)
+    if b < 0.0:
+        return max(span[0], -a / b), span[1]
+    return (span[1], span[0]) if a > 0.0 else span
+
+
+def occluder_corners(scene, cid: int) -> np.ndarray:
+    """The corners of candidate cid (a box, a rectangle, a light)."""
+    if cid >= MAX_OBJECTS:
+        return scene.lights[cid - MAX_OBJECTS].vertices
+    obj = scene.objects[cid]
+    c, _, E = object_extent(obj)
+    signs = np.array([[1.0 if k & b else -1.0 for b in (1, 2, 4)] for k in range(8)])
+    Y = c + signs @ E  # c + sum_i s_i axis_i (E's rows are the axes)
+    return Y[:4] if obj.type == "rectangle" else Y
+
+
+def separating_planes(scene, cid: int, l: int) -> list[tuple[np.ndarray, float]]:
+    """The planes (m, off) that shadow_span tries for candidate cid of light l (shadows.glsl): a
+    box's faces, a sphere's tangent plane facing the light's centre, a flat occluder's own plane
+    both ways, and per light edge the plane through it that touches the occluder (its corners, or
+    a sphere's tangent)."""
+    light = scene.lights[l]
+    if cid >= MAX_OBJECTS:
+        other = scene.lights[cid - MAX_OBJECTS]
+        w = float(other.normal @ other.vertices[0])
+        out = [(other.normal, w), (-other.normal, -w)]
+    else:
+        obj = scene.objects[cid]
+        p = obj.params
+        if obj.type == "plane":
+            return [(p["normal"], float(p["offset"])), (-p["normal"], -float(p["offset"]))]
+        if obj.type == "sphere":
+            m = light.centroid - p["center"]
+            m = m / np.linalg.norm(m)
+            out = [(m, float(m @ p["center"]) + float(p["radius"]))]
+        elif obj.type == "rectangle":
+            m = np.cross(p["u"], p["v"])
+            m = m / np.linalg.norm(m)
+            out = [(m, float(m @ p["center"])), (-m, -float(m @ p["center"]))]
+        else:
+            out = []
+            for a in np.asarray(p["axes"], np.float64):
+                e = float(np.linalg.norm(a))
+                m = a / e
+                out += [(m, float(m @ p["center"]) + e), (-m, e - float(m @ p["center"]))]
+    sphere = cid < MAX_OBJECTS and scene.objects[cid].type == "sphere"
+    V, nl = light.vertices, light.normal
+    if sphere:
+        c, r = scene.objects[cid].params["center"], float(scene.objects[cid].params["radius"])
+        hc = float((c - V[0]) @ nl)
+        h = np.array([hc - r, hc + r])
+    else:
+        Y = occluder_corners(scene, cid)
+        h = (Y - V[0]) @ nl
+    side = 1.0 if h.min() > 0.0 else (-1.0 if h.max() < 0.0 else 0.0)
+    if side != 0.0:
+        for i in range(len(V)):
+            a, q = V[i], np.cross(nl, V[(i + 1) % len(V)] - V[i])
+            if sphere:  # the plane's tangent: A + tau B = r |m|, |m|^2 = tau^2 + Q^2, the larger root
+                A, B, Q2 = -float(q @ (c - a)), side * hc, float(q @ q)
+                tau = (-A * B + r * np.sqrt(A * A + Q2 * (B * B - r * r))) / (B * B - r * r)
+            else:
+                tau = float(np.max(((Y - a) @ q) / (side * ((Y - a) @ nl))))
+            m = tau * side * nl - q  # the occluder is on the far side m.(x - a) >= 0
+            out.append((-m, -float(m @ a)))
+    return out
+
+
+def shadow_span(scene, l: int, o, d, seg, cand) -> tuple[float, float]:
+    """The part of the ray segment seg that the candidates cand of light l can shadow, or a
+    superset (t0 >= t1: none): the hull over the candidates of the part beyond all of each one's
+    separating planes (shadows.glsl's shadow_span)."""
+    V = scene.lights[l].vertices
+    hull = (seg[1], seg[0])
+    for cid in cand:
+        span = tuple(seg)
+        for m, off in separating_planes(scene, cid, l):
+            span = clip_to_separating_plane(m, off, V, o, d, span)
+        if span[0] < span[1]:
+            hull = (min(hull[0], span[0]), max(hull[1], span[1]))
+    return hull
+
+
 def scene_occluder(scene, cid: int, l: int, x) -> vz.Occluder:
     """The cone of candidate cid seen from x, for light l (world orientation, relative to x);
     none where it cannot shadow x (outside the hull of x and the light, or a box or sphere

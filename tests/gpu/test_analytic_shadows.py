@@ -6,6 +6,9 @@
   - ref|| (1.0 for an unshadowed image) and the relative error;
 - a scene whose objects cannot shadow its light renders as the unshadowed pass does;
 - two renders are identical bit for bit;
+- the gauss rule's cut where a ray leaves the candidates' shadow span (GAUSS_CUTS): on shafts,
+  against the committed deterministic shadowed reference, it brings the air-light within the
+  acceptance line at N = 16 where the uncut rule is not;
 - bad input: a box through a light's plane, a flag the method cannot honour.
 """
 
@@ -17,7 +20,10 @@ import pytest
 
 from ltsd.gpu.renderer import default_renderer
 from ltsd.reference.quadrature import pixel_reference
+from ltsd.reference.deterministic import load_reference
 from ltsd.scene import SceneError, parse_scene
+from ltsd.studies.reference_accuracy import DEFAULT_SHADOWED_REF_DIR, reference_path, reference_scene, rel_rmse
+from ltsd.studies.shadow_cuts import UncutRenderer
 
 FLOAT_BOX = {
     "camera": {"position": [0.0, 1.4, 4.0], "look_at": [0.0, 0.6, 0.0], "fov": 50.0},
@@ -91,3 +97,12 @@ def test_cli_refuses_analytic_with_mc(tmp_path):
     p = subprocess.run([sys.executable, "-m", "ltsd.cli", "render", "default", "--shadows", "analytic", "--method", "mc",
                         "-o", str(tmp_path / "x.png")], capture_output=True, text=True)
     assert p.returncode == 2 and "--shadows analytic works with --method ltsd" in p.stderr
+
+
+def test_shadow_cut_resolves_the_shafts_air_light(r):
+    """Measured: 0.89 % with the cut, 3.38 % without (the pixels that look through the window)."""
+    scene = reference_scene("shafts", shadows="analytic").with_overrides(mode="airlight", N=16)
+    ref = load_reference(reference_path(DEFAULT_SHADOWED_REF_DIR, "shafts"), reference_scene("shafts"), shadows=True)["air"]
+    cut, uncut = (rel_rmse(x.render(scene), ref) for x in (r, UncutRenderer(r.ctx)))
+    assert cut < 0.012 and uncut > 0.03, (cut, uncut)
+

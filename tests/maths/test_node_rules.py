@@ -128,6 +128,35 @@ def test_gauss_rule_resolves_a_light_switching_on_under_a_grazing_ray():
     assert all(g < e for g, e in zip(errs["gauss"], errs["equiangular"]))
 
 
+def test_cuts_resolve_a_shadow_edge_along_the_ray():
+    """A ray that leaves an occluder's shadow: the in-scatter (1 / distance^2 to the light, times
+    the light's visible fraction, a ramp from 0.1 to 1 between t = 3 and 5 and 1 after it) has
+    kinks at both ends of the ramp. With cuts there (cut_piece, as analytic shadows cut at the
+    ends of shadow_span), the gauss rule is within 1e-3 of scipy's quad from N = 8 and better than
+    without them at N = 8, 16, 32; cutting a smooth integrand costs little (within 1e-4)."""
+    o, d = np.zeros(3), np.array([0.0, 0.0, 1.0])
+    c, radius, seg = np.array([0.0, 0.6, 7.0]), 0.5, (0.0, 12.0)
+    V = c + 0.5 * np.array([[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]], float)
+    plane = np.r_[0.0, -1.0, 0.0, -0.6]  # facing down, toward the ray
+    smooth = lambda t: 1.0 / (0.36 + (t - 7.0) ** 2)  # noqa: E731
+    ramp = lambda t: smooth(t) * np.clip(0.1 + 0.9 * (t - 3.0) / 2.0, 0.1, 1.0)  # noqa: E731
+    exact = {f: quad(f, *seg, points=[3.0, 5.0, 7.0], epsabs=0, epsrel=1e-12, limit=500)[0] for f in (smooth, ramp)}
+
+    def rule(f, N, cuts):
+        r = nr.gauss_setup(o, d, seg, c, radius, V - o, plane, False, N)
+        for t in cuts:
+            nr.cut_piece(r, t)
+        nr.gauss_share(r, [max(w * f(t), 0.0) ** nr.GAUSS_SHARE_POW
+                           for t, w in (nr.gauss_piece_map(r, j, 0.5, 1.0) for j in range(len(r["piece"])))], N)
+        return abs(sum(w * f(t) for t, w in (nr.gauss_pieces_node(r, k) for k in range(N))) / exact[f] - 1.0)
+
+    for N in (8, 16, 32):
+        cut, uncut = rule(ramp, N, [3.0, 5.0]), rule(ramp, N, [])
+        print(f"N = {N}: relative error with the cuts {cut:.1e}, without {uncut:.1e}; smooth, cut {rule(smooth, N, [3.0, 5.0]):.1e}")
+        assert cut < 1e-3 and cut < uncut
+        assert rule(smooth, N, [3.0, 5.0]) < 1e-4
+
+
 def rim_case_scene(g):
     """Two coplanar one-sided 1 x 1 lights facing down at y = 2 with a 0.1 gap between them."""
     raw = {"camera": {"position": [0.0, 0.0, 3.0], "look_at": [0.0, 1.0, 0.0]},
@@ -216,10 +245,13 @@ def random_polygon(rng, c, nl, k):
     return np.array([c + a * np.cos(t) * u + b * np.sin(t) * v for t in ang])
 
 
-def test_gauss_rule_glsl_matches_its_twin(ctx):
+@pytest.mark.parametrize("cuts", [0, 2])
+def test_gauss_rule_glsl_matches_its_twin(ctx, cuts):
     """gauss_setup / gauss_pieces_node (node_rules.glsl) against ltsd.maths.node_rules on random
     rays and convex lights of 3 to 8 vertices: one-sided and two-sided, rays far from the light,
-    grazing its plane, and passing close to a vertex."""
+    grazing its plane, and passing close to a vertex; with cuts = 2, two more cuts by cut_piece
+    (as analytic shadows make: anywhere in the segment, or within a sliver of a piece's end) and
+    the nodes shared again by unequal weights."""
     from ltsd.gpu.compute import run_kernel
 
     rng = np.random.default_rng(3)
@@ -249,10 +281,18 @@ def test_gauss_rule_glsl_matches_its_twin(ctx):
         if seg[1] <= seg[0] or not well_conditioned(o, d, seg, c, radius, V, plane, two, N, rng):
             continue
         r = nr.gauss_setup(o, d, seg, c, radius, V - o, plane, two, N)
+        at = [seg[0] + (seg[1] - seg[0]) * rng.uniform(0.0, 1.0, 2)][0]
+        if cuts and rng.integers(4) == 0:  # next to a piece's end: no sliver piece is made
+            at[0] = seg[0] + (seg[1] - seg[0]) * 10 ** rng.uniform(-6, -2)
+        for t in at[:cuts]:
+            if len(r["piece"]) < N:
+                nr.cut_piece(r, t)
+        if cuts:
+            nr.gauss_share(r, [j + 1.0 for j in range(len(r["piece"]))], N)
         kinds.add((len(r["piece"]), any(p[3] != 0.0 for p in r["piece"])))
         Vp = np.vstack([V, np.repeat(V[-1:], 8 - nv, 0)])  # padded as the pass pads (degenerate edges)
         for k in range(N):
-            rows.append(np.r_[o, d, seg, c, radius, (Vp - o).ravel(), plane, float(two), N, k, nv])
+            rows.append(np.r_[o, d, seg, c, radius, (Vp - o).ravel(), plane, float(two), N, k, nv, at])
             ref.append(nr.gauss_pieces_node(r, k))
     body = """
     void kernel(uint i) {
@@ -262,19 +302,27 @@ def test_gauss_rule_glsl_matches_its_twin(ctx):
         GaussPieces r = gauss_setup(o, d, vec2(IN(x, i, 6), IN(x, i, 7)), vec3(IN(x, i, 8), IN(x, i, 9), IN(x, i, 10)),
                                     IN(x, i, 11), V, int(IN(x, i, 43)), vec4(IN(x, i, 36), IN(x, i, 37), IN(x, i, 38), IN(x, i, 39)),
                                     IN(x, i, 40) > 0.5, int(IN(x, i, 41)));
+        for (int c = 0; c < GAUSS_CUTS; ++c)
+            if (r.pieces < int(IN(x, i, 41))) cut_piece(r, IN(x, i, 44 + c));
+        if (GAUSS_CUTS > 0) {
+            float wt[GAUSS_PIECES];
+            for (int j = 0; j < GAUSS_PIECES; ++j) wt[j] = float(j + 1);
+            gauss_share(r, wt, int(IN(x, i, 41)));
+        }
         vec2 tw = gauss_pieces_node(r, int(IN(x, i, 42)));
         OUT(y, i, 0) = tw.x;
         OUT(y, i, 1) = tw.y;
     }"""
     X = np.array(rows, np.float32)
-    got = run_kernel(ctx, body, {"x": X}, {"y": 2}, includes=["node_rules.glsl"], defines={"POLY_MAX": 9})["y"]
+    got = run_kernel(ctx, body, {"x": X}, {"y": 2}, includes=["node_rules.glsl"],
+                     defines={"POLY_MAX": 9, "GAUSS_CUTS": cuts})["y"]
     ref = np.array(ref)
     # float32: t and weights to 1e-4 of the segment's length (rounding of o, d and the vertices)
     scale = X[:, 7:8] - X[:, 6:7]
     bad = np.abs(got - ref) > 1e-4 * scale + 1e-4 * np.abs(ref)
     print(f"\n{len(ref)} nodes; piece layouts (pieces, graded) {sorted(kinds)}; "
           f"max |difference| / segment length {np.max(np.abs(got - ref) / scale):.2e}")
-    assert {1, 2, 4} <= {k for k, _ in kinds} and any(g for _, g in kinds)  # every layout was exercised
+    assert ({1, 2, 4} if not cuts else {2, 3, 4, 5, 6}) <= {k for k, _ in kinds} and any(g for _, g in kinds)  # every layout was exercised
     assert not bad.any(), X[bad.any(1)][:3]
 
 
@@ -387,6 +435,7 @@ def test_glsl_defaults_equal_pythons():
 
     assert glsl_default("airlight.glsl", "LTSD_NODES") == NODES.index(ACCURACY_DEFAULTS["nodes"])
     assert glsl_default("node_rules.glsl", "GAUSS_SHARE_POW") == nr.GAUSS_SHARE_POW
+    assert glsl_default("node_rules.glsl", "GAUSS_CUTS") == nr.GAUSS_CUTS
     from ltsd.maths import visibility as vz
     from ltsd.scene.limits import LIGHT_TRANSMITTANCE, MAX_LIGHT_VERTS, MAX_LIGHTS, MAX_OBJECTS, PEAK_LOBES
 

@@ -40,6 +40,11 @@ void kernel(uint i) {
         }
         for (int c = 0; c < 3; ++c) OUT(y, i, 2 + SHADOW_CANDIDATES + 3 * s + c) = acc[c];
     }
+    // the part of the segment its candidates can shadow (t along the unit direction from p0)
+    float len = length(p1 - p0);
+    vec2 sp = shadow_span(l, p0, (p1 - p0) / len, vec2(0.0, len), cand, count);
+    OUT(y, i, 2 + 4 * SHADOW_CANDIDATES) = sp.x;
+    OUT(y, i, 3 + 4 * SHADOW_CANDIDATES) = sp.y;
 }
 """
 
@@ -70,7 +75,7 @@ def _queries(scene, rng, count):
 def _twin(scene, row, slots):
     l, p0, p1, x = int(row[0]), row[1:4], row[4:7], row[7:10]
     cand = sh.shadow_candidates(scene, l, p0, p1)
-    out = np.full(2 + 4 * slots, 0.0)
+    out = np.full(4 + 4 * slots, 0.0)
     out[0] = len(cand)
     out[1:1 + slots] = -1
     out[1:1 + len(cand)] = cand
@@ -82,6 +87,8 @@ def _twin(scene, row, slots):
         N = np.cross(o.A, o.B)[o.on]
         N = N[np.linalg.norm(N, axis=1) > 0]
         out[2 + slots + 3 * s: 5 + slots + 3 * s] = (N / np.linalg.norm(N, axis=1, keepdims=True)).sum(0)
+    length = np.linalg.norm(p1 - p0)
+    out[2 + 4 * slots:] = sh.shadow_span(scene, l, p0, (p1 - p0) / length, (0.0, length), cand)
     return out
 
 
@@ -91,17 +98,58 @@ def test_shadows_twin(ctx, name):
     defines = pass_defines(scene, load_peak())
     slots = defines["SHADOW_CANDIDATES"]
     rows = _queries(scene, np.random.default_rng(11), 500).astype(np.float32)
-    out = run_kernel(ctx, KERNEL, inputs={"q": rows}, outputs={"y": 2 + 4 * slots}, includes=["shadows.glsl"],
+    out = run_kernel(ctx, KERNEL, inputs={"q": rows}, outputs={"y": 4 + 4 * slots}, includes=["shadows.glsl"],
                      defines=defines, blocks={"SceneBlock": pack_scene_block(scene)})["y"]
     ref = np.array([_twin(scene, r.astype(np.float64), slots) for r in rows])
     cand_differ = np.any(out[:, :1 + slots] != ref[:, :1 + slots], axis=1)
     k_out, k_ref = out[:, 1 + slots], ref[:, 1 + slots]
-    cones = np.abs(out[:, 2 + slots:] - ref[:, 2 + slots:]).max(axis=1)
+    cones = np.abs(out[:, 2 + slots:2 + 4 * slots] - ref[:, 2 + slots:2 + 4 * slots]).max(axis=1)
+    length = np.linalg.norm(rows[:, 4:7] - rows[:, 1:4], axis=1)
+    span_out, span_ref = out[:, 2 + 4 * slots:], ref[:, 2 + 4 * slots:]
+    some = span_ref[:, 0] < span_ref[:, 1]
+    span_err = np.abs(np.clip(span_out, 0.0, length[:, None]) - np.clip(span_ref, 0.0, length[:, None])).max(1) / length
     print(f"\n{name}: candidates differ on {cand_differ.sum()} of {len(rows)}, occluder counts on "
           f"{np.sum(k_out != k_ref)}; per-pixel candidates {ref[:, 0].mean():.2f}, at the points: covered "
           f"{np.mean(k_ref < 0):.0%}, cut by some cone {np.mean(k_ref > 0):.0%}; worst cone difference "
-          f"{cones[k_out == k_ref].max():.1e}")
+          f"{cones[k_out == k_ref].max():.1e}; shadow spans: {some.sum()} not empty, {np.sum(some & (span_ref[:, 1] - span_ref[:, 0] < 0.99 * length))} "
+          f"narrower than the segment, worst difference {span_err.max():.1e} of its length")
     assert not cand_differ.any() and np.array_equal(k_out, k_ref)
     assert cones[k_out == k_ref].max() < 1e-4
+    assert np.array_equal(some, span_out[:, 0] < span_out[:, 1]) and span_err.max() < 1e-4
     # the queries meet occluders: segments with candidates, points covered and points cut by a cone
     assert np.sum(ref[:, 0] > 0) >= 50 and np.sum(k_ref < 0) >= 5 and np.sum(k_ref > 0) >= 5
+
+
+@pytest.mark.parametrize("name", ["shafts", "default", "coloured_lights", "shadow_float", "shadow_overlap", "shadow_plate"])
+def test_shadow_span_holds_every_shadowed_point(name):
+    """shadow_span is where a segment's candidates can shadow, or more: every point of the segment
+    outside it sees all of the light (shadow rays from the point to ~300 points of the light and
+    its rim, ltsd.reference.quadrature.visible, which tests every object and light, not only the
+    candidates). Not vacuous: many points fall outside a span that is narrower than the segment,
+    and points inside spans are shadowed."""
+    from ltsd.reference.quadrature import light_rule, visible
+
+    scene = ltsd.load_scene(name).with_overrides(shadows="analytic")
+    rows = _queries(scene, np.random.default_rng(5), 300)
+    outside = inside = shadowed_inside = 0
+    for row in rows:
+        l, p0, p1 = int(row[0]), row[1:4], row[4:7]
+        light = scene.lights[l]
+        cand = sh.shadow_candidates(scene, l, p0, p1)
+        length = float(np.linalg.norm(p1 - p0))
+        d = (p1 - p0) / length
+        span = sh.shadow_span(scene, l, p0, d, (0.0, length), cand)
+        Y = np.concatenate([light_rule(light, 4)[0], light.centroid + 0.999 * (light.vertices - light.centroid)])
+        for t in np.linspace(0.0, length, 24):
+            x = p0 + t * d
+            if not light.two_sided and light.normal @ x - light.normal @ light.vertices[0] <= 1e-6:
+                continue  # behind a one-sided light: not part of a lit segment
+            seen = visible(scene, x, Y)
+            if span[0] <= t <= span[1]:
+                inside += 1
+                shadowed_inside += int(not seen.all())
+            else:
+                outside += 1
+                assert seen.all(), (name, row, t, span)
+    print(f"\n{name}: {outside} points outside the spans (all unshadowed), {inside} inside, {shadowed_inside} of them shadowed")
+    assert outside >= 200 and shadowed_inside >= 50
