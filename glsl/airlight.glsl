@@ -119,7 +119,7 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
             // cut the pieces where the ray leaves the part that the candidates can shadow
             // (shadow_span's far end), when that part starts before the lit segment does: a ray
             // out through a window leaves the wall's shadow there, steeply (shafts' air-light at
-            // N = 16: 3.38 % -> 0.90 %). Not where the ray enters it: the piece beyond would hold
+            // N = 16: 3.38 % -> 0.89 %). Not where the ray enters it: the piece beyond would hold
             // the shadow with the few nodes its unshadowed estimate earns (default: 0.32 % -> 0.33 %).
             vec2 sp = shadow_span(l, o, d, lit, cand, n_occ);
             if (sp.x <= lit.x && sp.y > lit.x && sp.y < lit.y && gp.pieces < N) cut_piece(gp, sp.y);

@@ -1,6 +1,7 @@
 // shadows.glsl — the occluders of a light in the scene (SPEC §10): per pixel and light, the objects
 // and other lights that can shadow some point of the ray's lit segment (or one surface point); per
-// point, their cones (visibility.glsl). Reads scene.glsl's block; numpy twin: app/maths/shadows.py.
+// point, their cones (visibility.glsl); per ray, the part of it that they can shadow (shadow_span,
+// where the gauss rule cuts its pieces). Reads scene.glsl's block; numpy twin: app/maths/shadows.py.
 //
 // Candidate ids: 0 .. objects - 1 the objects, MAX_OBJECTS + j light j (a light is opaque from
 // both sides, as in the MC). SHADOW_CANDIDATES (Renderer.ltsd_defines) is the most that any light

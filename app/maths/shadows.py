@@ -2,7 +2,8 @@
 
 Per pixel and light, the candidates (objects, and other lights: a light is opaque from both
 sides) that can shadow some point of the ray's lit segment, or one surface point; per point,
-their cones (ltsd.maths.visibility). Candidate ids: object indices, and MAX_OBJECTS + j for light j.
+their cones (ltsd.maths.visibility); per ray, the part of it that they can shadow (shadow_span).
+Candidate ids: object indices, and MAX_OBJECTS + j for light j.
 """
 
 from __future__ import annotations
