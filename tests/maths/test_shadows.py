@@ -13,6 +13,7 @@ from ltsd.gpu.defines import pass_defines
 from ltsd.maths import shadows as sh
 from ltsd.maths.polygon import polygon_normal
 from ltsd.maths.tables import load_peak
+from ltsd.reference.quadrature import light_rule, visible
 from ltsd.scene.pack import pack_scene_block
 
 KERNEL = """
@@ -127,8 +128,6 @@ def test_shadow_span_holds_every_shadowed_point(name):
     its rim, ltsd.reference.quadrature.visible, which tests every object and light, not only the
     candidates). Not vacuous: many points fall outside a span that is narrower than the segment,
     and points inside spans are shadowed."""
-    from ltsd.reference.quadrature import light_rule, visible
-
     scene = ltsd.load_scene(name).with_overrides(shadows="analytic")
     rows = _queries(scene, np.random.default_rng(5), 300)
     outside = inside = shadowed_inside = 0
