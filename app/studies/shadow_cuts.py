@@ -52,8 +52,8 @@ def stress_scenes() -> list[str]:
 
 
 def stress_scene(name: str):
-    return load_scene(STRESS_DIR / f"{name}.toml").with_overrides(width=SIZE[0], height=SIZE[1], mode="airlight",
-                                                                  shadows="analytic")
+    """The stress scene at the references' size, its air-light alone (what the reference computes)."""
+    return load_scene(STRESS_DIR / f"{name}.toml").with_overrides(width=SIZE[0], height=SIZE[1], mode="airlight")
 
 
 def airlights(renderers, scene, N: int) -> list[np.ndarray]:
@@ -110,7 +110,7 @@ def compare(name: str, renderers, check: bool = False) -> dict:
 
 
 def markdown(rows) -> str:
-    lines = ["| scene | reference (its own error; LTSD's at N = 128) | error | " + " | ".join(f"N = {N}: cut / uncut" for N in CUT_NS) + " |",
+    lines = [f"| scene | reference (its own error; LTSD's at N = {N_SETTLED}) | error | " + " | ".join(f"N = {N}: cut / uncut" for N in CUT_NS) + " |",
              "|---|---|---|" + "---|" * len(CUT_NS)]
     for r in rows:
         for key, what in (("N", "vs reference"), ("node", "node error")):
