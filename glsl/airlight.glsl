@@ -41,7 +41,7 @@
 // candidates cand[0..n_occ) (shadows.glsl); T(A) stays the whole light's.
 vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POLY_MAX], vec3 nL, float h0, mat3 F,
                      vec3 upper, vec3 lower, vec3 upper2, vec3 lower2, float gc, bool with_TA,
-                     int cand[SHADOW_CANDIDATES], int n_occ) {
+                     int cand[SHADOW_CANDIDATES], vec2 span[SHADOW_CANDIDATES], int n_occ) {
     vec3 x = o + t * d;
     if (!light_reaches(l, x)) return vec3(0.0);
     // the light relative to x(t): shifted by +t along local z (wo = -d)
@@ -52,10 +52,13 @@ vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POL
     float sgn = h > 0.0 ? 1.0 : -1.0;
     int k = 0;
 #if SHADOWS
-    // the occluders whose cones meet the light here; -1: one of them hides all of it
+    // the occluders whose cones meet the light here, among the candidates whose spans hold t;
+    // -1: one of them hides all of it
+    int near[SHADOW_CANDIDATES];
+    int n_near = candidates_at(t, cand, span, n_occ, near);
     vec3 Pw[POLY_MAX];
     light_polygon(l, x, Pw);
-    k = scene_occluders(l, x, F, cand, n_occ, Pw, n, sgn);
+    k = scene_occluders(l, x, F, near, n_near, Pw, n, sgn);
 #endif
     vec3 L = vec3(0.0);
     // a plain block, not ONLY_IF(k >= 0): as a loop it made the unshadowed frame 0.73-0.89x as
@@ -106,22 +109,24 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
             vec3 nL = to_local(u_light_normal[l].xyz, F);
             float h0 = u_light_normal[l].w - dot(u_light_normal[l].xyz, o);
             int cand[SHADOW_CANDIDATES];
+            vec2 span[SHADOW_CANDIDATES];
             int n_occ = 0;
     #if SHADOWS
             // the occluders that can shadow some node: those meeting the hull of the light and the
             // part of the ray it lights (SPEC §10)
             vec2 lit = lit_segment(o, d, iv, u_light_normal[l], light_two_sided(l));
             n_occ = lit.y > lit.x ? shadow_candidates(l, o + lit.x * d, o + lit.y * d, -1, cand) : 0;
+            // the part of the ray that each can shadow: a node skips the others
+            vec2 sp = shadow_spans(l, o, d, lit, cand, n_occ, span);
     #else
-            for (int s = 0; s < SHADOW_CANDIDATES; ++s) cand[s] = -1;
+            for (int s = 0; s < SHADOW_CANDIDATES; ++s) { cand[s] = -1; span[s] = vec2(0.0); }
     #endif
     #if LTSD_NODES == 3 && SHADOWS && GAUSS_CUTS > 0
             // cut the pieces where the ray leaves the part that the candidates can shadow
-            // (shadow_span's far end), when that part starts before the lit segment does: a ray
+            // (the far end of the candidates' spans' hull), when that part starts before the lit segment does: a ray
             // out through a window leaves the wall's shadow there, steeply (shafts' air-light at
             // N = 16: 3.38 % -> 0.89 %). Not where the ray enters it: the piece beyond would hold
             // the shadow with the few nodes its unshadowed estimate earns (default: 0.32 % -> 0.33 %).
-            vec2 sp = shadow_span(l, o, d, lit, cand, n_occ);
             if (sp.x <= lit.x && sp.y > lit.x && sp.y < lit.y && gp.pieces < N) cut_piece(gp, sp.y);
     #endif
     #if LTSD_NODES == 3
@@ -133,7 +138,7 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
                     wt[j] = 0.0;
                     if (j >= gp.pieces) continue;
                     vec2 tw = gauss_piece_map(gp, j, vec2(0.5, 1.0));
-                    vec3 fm = in_scatter_node(l, n, o, d, iv, tw.x, P0, nL, h0, F, upper, lower, upper2, lower2, gc, false, cand, 0);
+                    vec3 fm = in_scatter_node(l, n, o, d, iv, tw.x, P0, nL, h0, F, upper, lower, upper2, lower2, gc, false, cand, span, 0);
                     wt[j] = pow(max(tw.y * (fm.r + fm.g + fm.b), 0.0), GAUSS_SHARE_POW);
                 }
                 gauss_share(gp, wt, N);
@@ -157,7 +162,7 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
                 vec2 tw = gauss_pieces_node(gp, s);
                 t = tw.x; w = tw.y;
     #endif
-                sum += w * in_scatter_node(l, n, o, d, iv, t, P0, nL, h0, F, upper, lower, upper2, lower2, gc, true, cand, n_occ);
+                sum += w * in_scatter_node(l, n, o, d, iv, t, P0, nL, h0, F, upper, lower, upper2, lower2, gc, true, cand, span, n_occ);
             }
     return u_light_radiance[l].rgb * sum;
 }

@@ -1,7 +1,9 @@
 // shadows.glsl — the occluders of a light in the scene (SPEC §10): per pixel and light, the objects
 // and other lights that can shadow some point of the ray's lit segment (or one surface point); per
-// point, their cones (visibility.glsl); per ray, the part of it that they can shadow (shadow_span,
-// where the gauss rule cuts its pieces). Reads scene.glsl's block; numpy twin: app/maths/shadows.py.
+// point, their cones (visibility.glsl); per ray, the part of it that each can shadow
+// (candidate_span, shadow_spans: a node skips the candidates whose part does not hold it,
+// candidates_at, and the gauss rule cuts its pieces at the end of their hull). Reads scene.glsl's
+// block; numpy twin: app/maths/shadows.py.
 //
 // Candidate ids: 0 .. objects - 1 the objects, MAX_OBJECTS + j light j (a light is opaque from
 // both sides, as in the MC). SHADOW_CANDIDATES (Renderer.ltsd_defines) is the most that any light
@@ -115,67 +117,88 @@ int occluder_corners(int id, out vec3 Y[8]) {
     return type == OBJ_RECT ? 4 : 8;  // a rectangle's corners are the first 4 (the third axis is 0)
 }
 
-// The part of the ray segment seg (the lit one) that the candidates cand[0..count) of light l can
-// shadow, or a superset: the hull over the candidates of the part in front of the light and
-// beyond all of each one's separating planes. Those are: a box's faces, a sphere's tangent plane
-// facing the light's centre, a flat occluder's own plane, and per light edge the plane through it
-// that touches the occluder (its outer penumbra): m = -q + tau n with q the edge's inward normal in
-// the light's plane, tau = max over the corners y of q.(y - a) / n.(y - a), or a sphere's tangent.
-// t0 >= t1: none of it. airlight.glsl cuts its node pieces at an end: a ray that leaves a wall's
-// shadow there has a kink or a step of the in-scatter that the light's own cuts do not see.
-vec2 shadow_span(int l, vec3 o, vec3 d, vec2 seg, int cand[SHADOW_CANDIDATES], int count) {
+// The part of the ray segment seg (the lit one) that candidate id of light l can shadow, or a
+// superset: the part in front of the light and beyond all of its separating planes. Those are: a
+// box's faces, a sphere's tangent plane facing the light's centre, a flat occluder's own plane, and
+// per light edge the plane through it that touches the occluder (its outer penumbra):
+// m = -q + tau n with q the edge's inward normal in the light's plane, tau = max over the corners y
+// of q.(y - a) / n.(y - a), or a sphere's tangent. t0 >= t1: none of it.
+vec2 candidate_span(int l, int id, vec3 o, vec3 d, vec2 seg) {
     vec3 V[POLY_MAX];
     int n = light_polygon(l, vec3(0.0), V);
-    vec3 nl = u_light_normal[l].xyz, cl = u_light_centroid[l].xyz;
+    vec3 nl = u_light_normal[l].xyz;
+    vec2 span = seg;
+    int type = id >= MAX_OBJECTS ? OCC_LIGHT : object_type(id), io = id >= MAX_OBJECTS ? 0 : id;
+    vec4 p0 = u_obj[io * 5 + 1], p1 = u_obj[io * 5 + 2], p2 = u_obj[io * 5 + 3], p3 = u_obj[io * 5 + 4];
+    if (type == OCC_LIGHT || type == OBJ_PLANE || type == OBJ_RECT) {
+        vec4 pl = type == OCC_LIGHT ? u_light_normal[id - MAX_OBJECTS] : p0;
+        if (type == OBJ_RECT) { pl.xyz = normalize(cross(p1.xyz, p2.xyz)); pl.w = dot(pl.xyz, p0.xyz); }
+        clip_to_separating_plane(pl.xyz, pl.w, V, n, o, d, span);
+        clip_to_separating_plane(-pl.xyz, -pl.w, V, n, o, d, span);
+    } else if (type == OBJ_SPHERE) {
+        vec3 m = normalize(u_light_centroid[l].xyz - p0.xyz);
+        clip_to_separating_plane(m, dot(m, p0.xyz) + p0.w, V, n, o, d, span);
+    } else {
+        vec3 ax[3] = vec3[3](p1.xyz, p2.xyz, p3.xyz);
+        for (int i = 0; i < 3; ++i) {
+            float e = length(ax[i]);
+            vec3 m = ax[i] / e;
+            clip_to_separating_plane(m, dot(m, p0.xyz) + e, V, n, o, d, span);
+            clip_to_separating_plane(-m, e - dot(m, p0.xyz), V, n, o, d, span);
+        }
+    }
+    if (type != OBJ_PLANE) {
+        vec3 Y[8];
+        int ny = type == OBJ_SPHERE ? 0 : occluder_corners(id, Y);
+        float hmin = 1e30, hmax = -1e30;
+        for (int k = 0; k < 8; ++k) if (k < ny) { float h = dot(nl, Y[k] - V[0]); hmin = min(hmin, h); hmax = max(hmax, h); }
+        float hc = dot(nl, p0.xyz - V[0]);
+        if (type == OBJ_SPHERE) { hmin = hc - p0.w; hmax = hc + p0.w; }
+        float side = hmin > 0.0 ? 1.0 : (hmax < 0.0 ? -1.0 : 0.0);  // 0: the occluder straddles the plane
+        for (int i = 0; i < POLY_MAX; ++i) {
+            if (i >= n || side == 0.0) break;
+            vec3 a = V[i], q = cross(nl, V[i + 1 < n ? i + 1 : 0] - a);
+            float tau = -1e30;
+            for (int k = 0; k < 8; ++k) if (k < ny) tau = max(tau, dot(q, Y[k] - a) / (side * dot(nl, Y[k] - a)));
+            if (type == OBJ_SPHERE) {
+                // the plane's tangent: A + tau B = r |m|, |m|^2 = tau^2 + Q^2, the larger root
+                float A = -dot(q, p0.xyz - a), B = side * hc, r = p0.w, Q2 = dot(q, q);
+                tau = (-A * B + r * sqrt(A * A + Q2 * (B * B - r * r))) / (B * B - r * r);
+            }
+            vec3 m = tau * side * nl - q;  // the far side m.(x - a) >= 0 holds the occluder
+            clip_to_separating_plane(-m, -dot(m, a), V, n, o, d, span);
+        }
+    }
+    return span;
+}
+
+// The spans of the candidates cand[0..count) of light l on the lit segment seg (candidate_span)
+// into span[], and their hull: the part of seg that any of them can shadow (t0 >= t1: none).
+// airlight.glsl skips a candidate at the nodes outside its span (candidates_at) and cuts its node
+// pieces at the hull's far end: a ray that leaves a wall's shadow there has a kink or a step of
+// the in-scatter that the light's own cuts do not see.
+vec2 shadow_spans(int l, vec3 o, vec3 d, vec2 seg, int cand[SHADOW_CANDIDATES], int count,
+                  out vec2 span[SHADOW_CANDIDATES]) {
     vec2 hull = vec2(seg.y, seg.x);
     for (int s = 0; s < SHADOW_CANDIDATES; ++s) {
-        if (s >= count) break;
-        int id = cand[s];
-        vec2 span = seg;
-        int type = id >= MAX_OBJECTS ? OCC_LIGHT : object_type(id), io = id >= MAX_OBJECTS ? 0 : id;
-        vec4 p0 = u_obj[io * 5 + 1], p1 = u_obj[io * 5 + 2], p2 = u_obj[io * 5 + 3], p3 = u_obj[io * 5 + 4];
-        if (type == OCC_LIGHT || type == OBJ_PLANE || type == OBJ_RECT) {
-            vec4 pl = type == OCC_LIGHT ? u_light_normal[id - MAX_OBJECTS] : p0;
-            if (type == OBJ_RECT) { pl.xyz = normalize(cross(p1.xyz, p2.xyz)); pl.w = dot(pl.xyz, p0.xyz); }
-            clip_to_separating_plane(pl.xyz, pl.w, V, n, o, d, span);
-            clip_to_separating_plane(-pl.xyz, -pl.w, V, n, o, d, span);
-        } else if (type == OBJ_SPHERE) {
-            vec3 m = normalize(cl - p0.xyz);
-            clip_to_separating_plane(m, dot(m, p0.xyz) + p0.w, V, n, o, d, span);
-        } else {
-            vec3 ax[3] = vec3[3](p1.xyz, p2.xyz, p3.xyz);
-            for (int i = 0; i < 3; ++i) {
-                float e = length(ax[i]);
-                vec3 m = ax[i] / e;
-                clip_to_separating_plane(m, dot(m, p0.xyz) + e, V, n, o, d, span);
-                clip_to_separating_plane(-m, e - dot(m, p0.xyz), V, n, o, d, span);
-            }
-        }
-        if (type != OBJ_PLANE) {
-            vec3 Y[8];
-            int ny = type == OBJ_SPHERE ? 0 : occluder_corners(id, Y);
-            float hmin = 1e30, hmax = -1e30;
-            for (int k = 0; k < 8; ++k) if (k < ny) { float h = dot(nl, Y[k] - V[0]); hmin = min(hmin, h); hmax = max(hmax, h); }
-            float hc = dot(nl, p0.xyz - V[0]);
-            if (type == OBJ_SPHERE) { hmin = hc - p0.w; hmax = hc + p0.w; }
-            float side = hmin > 0.0 ? 1.0 : (hmax < 0.0 ? -1.0 : 0.0);  // 0: the occluder straddles the plane
-            for (int i = 0; i < POLY_MAX; ++i) {
-                if (i >= n || side == 0.0) break;
-                vec3 a = V[i], q = cross(nl, V[i + 1 < n ? i + 1 : 0] - a);
-                float tau = -1e30;
-                for (int k = 0; k < 8; ++k) if (k < ny) tau = max(tau, dot(q, Y[k] - a) / (side * dot(nl, Y[k] - a)));
-                if (type == OBJ_SPHERE) {
-                    // the plane's tangent: A + tau B = r |m|, |m|^2 = tau^2 + Q^2, the larger root
-                    float A = -dot(q, p0.xyz - a), B = side * hc, r = p0.w, Q2 = dot(q, q);
-                    tau = (-A * B + r * sqrt(A * A + Q2 * (B * B - r * r))) / (B * B - r * r);
-                }
-                vec3 m = tau * side * nl - q;  // the far side m.(x - a) >= 0 holds the occluder
-                clip_to_separating_plane(-m, -dot(m, a), V, n, o, d, span);
-            }
-        }
-        if (span.x < span.y) hull = vec2(min(hull.x, span.x), max(hull.y, span.y));
+        span[s] = vec2(seg.y, seg.x);
+        if (s >= count) continue;
+        span[s] = candidate_span(l, cand[s], o, d, seg);
+        if (span[s].x < span[s].y) hull = vec2(min(hull.x, span[s].x), max(hull.y, span[s].y));
     }
     return hull;
+}
+
+// The candidates cand[0..count) whose spans hold t, compacted into near[0..returned): the only
+// ones that can shadow the node x(t), so the only ones whose cones it builds and classifies.
+int candidates_at(float t, int cand[SHADOW_CANDIDATES], vec2 span[SHADOW_CANDIDATES], int count,
+                  out int near[SHADOW_CANDIDATES]) {
+    int m = 0;
+    for (int s = 0; s < SHADOW_CANDIDATES; ++s) {
+        near[s] = -1;
+        if (s < count && t >= span[s].x && t <= span[s].y) { near[m] = cand[s]; m++; }
+    }
+    return m;
 }
 
 // The cone of candidate id seen from x, for light l, and how it meets the light P[0..n) (relative

@@ -2,7 +2,8 @@
 
 Per pixel and light, the candidates (objects, and other lights: a light is opaque from both
 sides) that can shadow some point of the ray's lit segment, or one surface point; per point,
-their cones (ltsd.maths.visibility); per ray, the part of it that they can shadow (shadow_span).
+their cones (ltsd.maths.visibility); per ray, the part of it that each can shadow
+(candidate_span, shadow_spans) and per node the candidates whose parts hold it (candidates_at).
 Candidate ids: object indices, and MAX_OBJECTS + j for light j.
 """
 
@@ -81,7 +82,7 @@ def occluder_corners(scene, cid: int) -> np.ndarray:
 
 
 def separating_planes(scene, cid: int, l: int) -> list[tuple[np.ndarray, float]]:
-    """The planes (m, off) that shadow_span tries for candidate cid of light l (shadows.glsl): a
+    """The planes (m, off) that candidate_span tries for candidate cid of light l (shadows.glsl): a
     box's faces, a sphere's tangent plane facing the light's centre, a flat occluder's own plane
     both ways, and per light edge the plane through it that touches the occluder (its corners, or
     a sphere's tangent)."""
@@ -132,19 +133,32 @@ def separating_planes(scene, cid: int, l: int) -> list[tuple[np.ndarray, float]]
     return out
 
 
-def shadow_span(scene, l: int, o, d, seg, cand) -> tuple[float, float]:
-    """The part of the ray segment seg that the candidates cand of light l can shadow, or a
-    superset (t0 >= t1: none): the hull over the candidates of the part beyond all of each one's
-    separating planes (shadows.glsl's shadow_span)."""
+def candidate_span(scene, l: int, cid: int, o, d, seg) -> tuple[float, float]:
+    """The part of the ray segment seg that candidate cid of light l can shadow, or a superset
+    (t0 >= t1: none): the part beyond all of its separating planes (shadows.glsl's
+    candidate_span)."""
     V = scene.lights[l].vertices
+    span = tuple(seg)
+    for m, off in separating_planes(scene, cid, l):
+        span = clip_to_separating_plane(m, off, V, o, d, span)
+    return span
+
+
+def shadow_spans(scene, l: int, o, d, seg, cand) -> tuple[list[tuple[float, float]], tuple[float, float]]:
+    """The spans of the candidates cand of light l on seg (candidate_span) and their hull, the part
+    of seg that any of them can shadow (t0 >= t1: none; shadows.glsl's shadow_spans)."""
+    spans = [candidate_span(scene, l, cid, o, d, seg) for cid in cand]
     hull = (seg[1], seg[0])
-    for cid in cand:
-        span = tuple(seg)
-        for m, off in separating_planes(scene, cid, l):
-            span = clip_to_separating_plane(m, off, V, o, d, span)
+    for span in spans:
         if span[0] < span[1]:
             hull = (min(hull[0], span[0]), max(hull[1], span[1]))
-    return hull
+    return spans, hull
+
+
+def candidates_at(t: float, cand, span) -> list[int]:
+    """The candidates whose spans hold t: the only ones that can shadow the node x(t)
+    (shadows.glsl's candidates_at)."""
+    return [cid for cid, (t0, t1) in zip(cand, span) if t0 <= t <= t1]
 
 
 def scene_occluder(scene, cid: int, l: int, x) -> vz.Occluder:

@@ -1,5 +1,6 @@
-"""The gauss rule's cut at shadow_span's far end (airlight.glsl, GAUSS_CUTS): does it beat the
-uncut rule everywhere? (issue 23; the guide: a new rule must win on every scene and N)
+"""The gauss rule's cut at the far end of the candidates' spans (shadow_spans; airlight.glsl,
+GAUSS_CUTS): does it beat the uncut rule everywhere? (issue 23; the guide: a new rule must win
+on every scene and N)
 
 Two renders per scene and N, with analytic shadows: GAUSS_CUTS = 1 (what the renderer uses) and
 GAUSS_CUTS = 0 (the pieces of issue 21 only), the air-light's rel. RMSE of each against

@@ -132,7 +132,7 @@ def test_cuts_resolve_a_shadow_edge_along_the_ray():
     """A ray that leaves an occluder's shadow: the in-scatter (1 / distance^2 to the light, times
     the light's visible fraction, a ramp from 0.1 to 1 between t = 3 and 5 and 1 after it) has
     kinks at both ends of the ramp. With cuts there (cut_piece, as analytic shadows cut at the
-    ends of shadow_span), the gauss rule is within 1e-3 of scipy's quad from N = 8 and better than
+    ends of the candidates' spans), the gauss rule is within 1e-3 of scipy's quad from N = 8 and better than
     without them at N = 8, 16, 32; cutting a smooth integrand costs little (within 1e-4)."""
     o, d = np.zeros(3), np.array([0.0, 0.0, 1.0])
     c, radius, seg = np.array([0.0, 0.6, 7.0]), 0.5, (0.0, 12.0)

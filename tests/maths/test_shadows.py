@@ -4,6 +4,8 @@ point the occluders whose cones meet the light (the per-node cull and cone_overl
 scenes with boxes, spheres, rectangles, planes and several lights. The visible measures that
 those occluders feed are tested against sampled lights in tests/maths/test_visibility.py."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -14,6 +16,8 @@ from ltsd.maths import shadows as sh
 from ltsd.maths.polygon import polygon_normal
 from ltsd.maths.tables import load_peak
 from ltsd.reference.quadrature import light_rule, visible
+from ltsd.scene.limits import MAX_OBJECTS
+from ltsd.scene.model import scenes_dir
 from ltsd.scene.pack import pack_scene_block
 
 KERNEL = """
@@ -41,11 +45,21 @@ void kernel(uint i) {
         }
         for (int c = 0; c < 3; ++c) OUT(y, i, 2 + SHADOW_CANDIDATES + 3 * s + c) = acc[c];
     }
-    // the part of the segment its candidates can shadow (t along the unit direction from p0)
+    // the part of the segment that each candidate and any can shadow (t along the unit direction
+    // from p0), and the candidates whose parts hold the segment's middle
     float len = length(p1 - p0);
-    vec2 sp = shadow_span(l, p0, (p1 - p0) / len, vec2(0.0, len), cand, count);
+    vec2 span[SHADOW_CANDIDATES];
+    vec2 sp = shadow_spans(l, p0, (p1 - p0) / len, vec2(0.0, len), cand, count, span);
     OUT(y, i, 2 + 4 * SHADOW_CANDIDATES) = sp.x;
     OUT(y, i, 3 + 4 * SHADOW_CANDIDATES) = sp.y;
+    for (int s = 0; s < SHADOW_CANDIDATES; ++s) {
+        OUT(y, i, 4 + 4 * SHADOW_CANDIDATES + 2 * s) = s < count ? span[s].x : 0.0;
+        OUT(y, i, 5 + 4 * SHADOW_CANDIDATES + 2 * s) = s < count ? span[s].y : 0.0;
+    }
+    int near[SHADOW_CANDIDATES];
+    int m = candidates_at(0.5 * len, cand, span, count, near);
+    OUT(y, i, 4 + 6 * SHADOW_CANDIDATES) = float(m);
+    for (int s = 0; s < SHADOW_CANDIDATES; ++s) OUT(y, i, 5 + 6 * SHADOW_CANDIDATES + s) = float(near[s]);
 }
 """
 
@@ -73,10 +87,16 @@ def _queries(scene, rng, count):
     return np.array(rows)
 
 
+def _width(slots):
+    """The kernel's outputs per query: count, candidates, occluder count, cones, hull, spans,
+    the middle's count and candidates."""
+    return 5 + 7 * slots
+
+
 def _twin(scene, row, slots):
     l, p0, p1, x = int(row[0]), row[1:4], row[4:7], row[7:10]
     cand = sh.shadow_candidates(scene, l, p0, p1)
-    out = np.full(4 + 4 * slots, 0.0)
+    out = np.full(_width(slots), 0.0)
     out[0] = len(cand)
     out[1:1 + slots] = -1
     out[1:1 + len(cand)] = cand
@@ -89,7 +109,14 @@ def _twin(scene, row, slots):
         N = N[np.linalg.norm(N, axis=1) > 0]
         out[2 + slots + 3 * s: 5 + slots + 3 * s] = (N / np.linalg.norm(N, axis=1, keepdims=True)).sum(0)
     length = np.linalg.norm(p1 - p0)
-    out[2 + 4 * slots:] = sh.shadow_span(scene, l, p0, (p1 - p0) / length, (0.0, length), cand)
+    spans, hull = sh.shadow_spans(scene, l, p0, (p1 - p0) / length, (0.0, length), cand)
+    out[2 + 4 * slots:4 + 4 * slots] = hull
+    for s, span in enumerate(spans):
+        out[4 + 4 * slots + 2 * s:6 + 4 * slots + 2 * s] = span
+    near = sh.candidates_at(0.5 * length, cand, spans)
+    out[4 + 6 * slots] = len(near)
+    out[5 + 6 * slots:] = -1
+    out[5 + 6 * slots:5 + 6 * slots + len(near)] = near
     return out
 
 
@@ -99,56 +126,77 @@ def test_shadows_twin(ctx, name):
     defines = pass_defines(scene, load_peak())
     slots = defines["SHADOW_CANDIDATES"]
     rows = _queries(scene, np.random.default_rng(11), 500).astype(np.float32)
-    out = run_kernel(ctx, KERNEL, inputs={"q": rows}, outputs={"y": 4 + 4 * slots}, includes=["shadows.glsl"],
+    out = run_kernel(ctx, KERNEL, inputs={"q": rows}, outputs={"y": _width(slots)}, includes=["shadows.glsl"],
                      defines=defines, blocks={"SceneBlock": pack_scene_block(scene)})["y"]
     ref = np.array([_twin(scene, r.astype(np.float64), slots) for r in rows])
     cand_differ = np.any(out[:, :1 + slots] != ref[:, :1 + slots], axis=1)
     k_out, k_ref = out[:, 1 + slots], ref[:, 1 + slots]
     cones = np.abs(out[:, 2 + slots:2 + 4 * slots] - ref[:, 2 + slots:2 + 4 * slots]).max(axis=1)
     length = np.linalg.norm(rows[:, 4:7] - rows[:, 1:4], axis=1)
-    span_out, span_ref = out[:, 2 + 4 * slots:], ref[:, 2 + 4 * slots:]
-    some = span_ref[:, 0] < span_ref[:, 1]
-    span_err = np.abs(np.clip(span_out, 0.0, length[:, None]) - np.clip(span_ref, 0.0, length[:, None])).max(1) / length
+    # the hull and each candidate's span, as (t0, t1) pairs, clipped to the segment
+    span_out = out[:, 2 + 4 * slots:4 + 6 * slots].reshape(len(rows), -1, 2)
+    span_ref = ref[:, 2 + 4 * slots:4 + 6 * slots].reshape(len(rows), -1, 2)
+    real = np.arange(1 + slots)[None, :] <= ref[:, :1]  # the hull and the candidates there are
+    some = (span_ref[..., 0] < span_ref[..., 1]) & real
+    span_err = (np.abs(np.clip(span_out, 0.0, length[:, None, None]) - np.clip(span_ref, 0.0, length[:, None, None])).max(2)
+                * real / length[:, None]).max(1)
+    near_differ = np.any(out[:, 4 + 6 * slots:] != ref[:, 4 + 6 * slots:], axis=1)
     print(f"\n{name}: candidates differ on {cand_differ.sum()} of {len(rows)}, occluder counts on "
           f"{np.sum(k_out != k_ref)}; per-pixel candidates {ref[:, 0].mean():.2f}, at the points: covered "
           f"{np.mean(k_ref < 0):.0%}, cut by some cone {np.mean(k_ref > 0):.0%}; worst cone difference "
-          f"{cones[k_out == k_ref].max():.1e}; shadow spans: {some.sum()} not empty, {np.sum(some & (span_ref[:, 1] - span_ref[:, 0] < 0.99 * length))} "
-          f"narrower than the segment, worst difference {span_err.max():.1e} of its length")
+          f"{cones[k_out == k_ref].max():.1e}; shadow spans (hulls): {some[:, 0].sum()} not empty, "
+          f"{np.sum(some[:, 0] & (span_ref[:, 0, 1] - span_ref[:, 0, 0] < 0.99 * length))} narrower than the segment; "
+          f"candidates' spans: {some[:, 1:].sum()} not empty; worst difference {span_err.max():.1e} of its length; "
+          f"candidates at the middle differ on {near_differ.sum()}, {np.mean(ref[:, 4 + 6 * slots]):.2f} on average")
     assert not cand_differ.any() and np.array_equal(k_out, k_ref)
     assert cones[k_out == k_ref].max() < 1e-4
-    assert np.array_equal(some, span_out[:, 0] < span_out[:, 1]) and span_err.max() < 1e-4
+    assert np.array_equal(some, (span_out[..., 0] < span_out[..., 1]) & real) and span_err.max() < 1e-4
+    assert not near_differ.any()
     # the queries meet occluders: segments with candidates, points covered and points cut by a cone
     assert np.sum(ref[:, 0] > 0) >= 50 and np.sum(k_ref < 0) >= 5 and np.sum(k_ref > 0) >= 5
 
 
-@pytest.mark.parametrize("name", ["shafts", "default", "coloured_lights", "shadow_float", "shadow_overlap", "shadow_plate"])
-def test_shadow_span_holds_every_shadowed_point(name):
-    """shadow_span is where a segment's candidates can shadow, or more: every point of the segment
-    outside it sees all of the light (shadow rays from the point to ~300 points of the light and
-    its rim, ltsd.reference.quadrature.visible, which tests every object and light, not only the
-    candidates). Not vacuous: many points fall outside a span that is narrower than the segment,
-    and points inside spans are shadowed."""
-    scene = ltsd.load_scene(name).with_overrides(shadows="analytic")
-    rows = _queries(scene, np.random.default_rng(5), 300)
+def _alone(scene, l, cid):
+    """The scene with candidate cid of light l as its only occluder (light l kept, as the target)."""
+    if cid >= MAX_OBJECTS:
+        return replace(scene, objects=(), lights=(scene.lights[l], scene.lights[cid - MAX_OBJECTS]))
+    return replace(scene, objects=(scene.objects[cid],), lights=(scene.lights[l],))
+
+
+@pytest.mark.parametrize("name", ["shafts", "default", "coloured_lights", "shadow_float", "shadow_overlap", "shadow_plate",
+                                  *(f"shadow_stress/{p.stem}" for p in sorted((scenes_dir() / "shadow_stress").glob("*.toml")))])
+def test_candidate_span_holds_every_point_it_shadows(name):
+    """candidate_span is where a segment's candidate can shadow, or more: every point of the
+    segment outside it sees as much of the light with that candidate as without it (shadow rays
+    from the point to ~300 points of the light and its rim, ltsd.reference.quadrature.visible, in
+    the scene with that candidate as the only occluder and with none: the light itself stops a
+    few grazing rays to an octagon whose vertices are rounded off its plane). Not vacuous: many points fall outside spans narrower
+    than the segment, and points inside spans are shadowed. On the shipped scenes and the stress
+    scenes (an occluder touching its light, a gap between two, lights of 3 and 8 vertices)."""
+    scene = ltsd.load_scene(scenes_dir() / f"{name}.toml").with_overrides(shadows="analytic")
+    rows = _queries(scene, np.random.default_rng(5), 150)
     outside = inside = shadowed_inside = 0
     for row in rows:
         l, p0, p1 = int(row[0]), row[1:4], row[4:7]
         light = scene.lights[l]
-        cand = sh.shadow_candidates(scene, l, p0, p1)
         length = float(np.linalg.norm(p1 - p0))
         d = (p1 - p0) / length
-        span = sh.shadow_span(scene, l, p0, d, (0.0, length), cand)
         Y = np.concatenate([light_rule(light, 4)[0], light.centroid + 0.999 * (light.vertices - light.centroid)])
-        for t in np.linspace(0.0, length, 24):
-            x = p0 + t * d
-            if not light.two_sided and light.normal @ x - light.normal @ light.vertices[0] <= 1e-6:
-                continue  # behind a one-sided light: not part of a lit segment
-            seen = visible(scene, x, Y)
-            if span[0] <= t <= span[1]:
-                inside += 1
-                shadowed_inside += int(not seen.all())
-            else:
-                outside += 1
-                assert seen.all(), (name, row, t, span)
-    print(f"\n{name}: {outside} points outside the spans (all unshadowed), {inside} inside, {shadowed_inside} of them shadowed")
-    assert outside >= 200 and shadowed_inside >= 50
+        bare = replace(scene, objects=(), lights=(light,))
+        for cid in sh.shadow_candidates(scene, l, p0, p1):
+            alone = _alone(scene, l, cid)
+            span = sh.candidate_span(scene, l, cid, p0, d, (0.0, length))
+            for t in np.linspace(0.0, length, 16):
+                x = p0 + t * d
+                if not light.two_sided and light.normal @ x - light.normal @ light.vertices[0] <= 1e-6:
+                    continue  # behind a one-sided light: not part of a lit segment
+                shadowed = visible(bare, x, Y) & ~visible(alone, x, Y)
+                if span[0] <= t <= span[1]:
+                    inside += 1
+                    shadowed_inside += int(shadowed.any())
+                else:
+                    outside += 1
+                    assert not shadowed.any(), (name, row, cid, t, span)
+    print(f"\n{name}: {outside} (point, candidate) pairs outside the candidate's span (none shadowed by it), "
+          f"{inside} inside, {shadowed_inside} of them shadowed")
+    assert outside >= 100 and shadowed_inside >= 50
