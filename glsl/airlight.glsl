@@ -37,11 +37,13 @@
 
 // The in-scatter of light l at x(t) = o + t d, T(0,t) T(A) integral_A p (T(A) = 1 unless with_TA):
 // P0 = the light relative to o in the frame F, nL its normal there, h0 its plane's signed distance
-// from o. With SHADOWS, the integral is over the part of the light that x sees behind the
-// candidates cand[0..n_occ) (shadows.glsl); T(A) stays the whole light's.
+// from o. With SHADOWS, the integral is over the part of the light that x sees past the k
+// occluders that node_occluders (shadows.glsl) stored (k = 0: all of it, k = -1: none); T(A)
+// stays the whole light's. The occluders are found by the caller, only where shadows are wanted:
+// each call of a GLSL function is inlined, and the gauss rule's share estimates (k = 0) then
+// carry none of that code.
 vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POLY_MAX], vec3 nL, float h0, mat3 F,
-                     vec3 upper, vec3 lower, vec3 upper2, vec3 lower2, float gc, bool with_TA,
-                     int cand[SHADOW_CANDIDATES], vec2 span[SHADOW_CANDIDATES], int n_occ) {
+                     vec3 upper, vec3 lower, vec3 upper2, vec3 lower2, float gc, bool with_TA, int k) {
     vec3 x = o + t * d;
     if (!light_reaches(l, x)) return vec3(0.0);
     // the light relative to x(t): shifted by +t along local z (wo = -d)
@@ -50,16 +52,6 @@ vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POL
     for (int k = 0; k < POLY_MAX; ++k) { P[k] = P0[k] + vec3(0.0, 0.0, t); lP[k] = length(P[k]); }
     float h = h0 - t * dot(u_light_normal[l].xyz, d);
     float sgn = h > 0.0 ? 1.0 : -1.0;
-    int k = 0;
-#if SHADOWS
-    // the occluders whose cones meet the light here, among the candidates whose spans hold t;
-    // -1: one of them hides all of it
-    int near[SHADOW_CANDIDATES];
-    int n_near = candidates_at(t, cand, span, n_occ, near);
-    vec3 Pw[POLY_MAX];
-    light_polygon(l, x, Pw);
-    k = scene_occluders(l, x, F, near, n_near, Pw, n, sgn);
-#endif
     vec3 L = vec3(0.0);
     // a plain block, not ONLY_IF(k >= 0): as a loop it made the unshadowed frame 0.73-0.89x as
     // fast and the shadowed one 0.88x (default), though nodes in an umbra now evaluate it too
@@ -138,7 +130,7 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
                     wt[j] = 0.0;
                     if (j >= gp.pieces) continue;
                     vec2 tw = gauss_piece_map(gp, j, vec2(0.5, 1.0));
-                    vec3 fm = in_scatter_node(l, n, o, d, iv, tw.x, P0, nL, h0, F, upper, lower, upper2, lower2, gc, false, cand, span, 0);
+                    vec3 fm = in_scatter_node(l, n, o, d, iv, tw.x, P0, nL, h0, F, upper, lower, upper2, lower2, gc, false, 0);
                     wt[j] = pow(max(tw.y * (fm.r + fm.g + fm.b), 0.0), GAUSS_SHARE_POW);
                 }
                 gauss_share(gp, wt, N);
@@ -162,7 +154,11 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
                 vec2 tw = gauss_pieces_node(gp, s);
                 t = tw.x; w = tw.y;
     #endif
-                sum += w * in_scatter_node(l, n, o, d, iv, t, P0, nL, h0, F, upper, lower, upper2, lower2, gc, true, cand, span, n_occ);
+                int k = 0;
+    #if SHADOWS
+                k = node_occluders(l, n, o, d, t, F, cand, span, n_occ);
+    #endif
+                sum += w * in_scatter_node(l, n, o, d, iv, t, P0, nL, h0, F, upper, lower, upper2, lower2, gc, true, k);
             }
     return u_light_radiance[l].rgb * sum;
 }

@@ -2,8 +2,8 @@
 // and other lights that can shadow some point of the ray's lit segment (or one surface point); per
 // point, their cones (visibility.glsl); per ray, the part of it that each can shadow
 // (candidate_span, shadow_spans: a node skips the candidates whose part does not hold it,
-// candidates_at, and the gauss rule cuts its pieces at the end of their hull). Reads scene.glsl's
-// block; numpy twin: app/maths/shadows.py.
+// candidates_at, node_occluders, and the gauss rule cuts its pieces at the end of their hull).
+// Reads scene.glsl's block; numpy twin: app/maths/shadows.py.
 //
 // Candidate ids: 0 .. objects - 1 the objects, MAX_OBJECTS + j light j (a light is opaque from
 // both sides, as in the MC). SHADOW_CANDIDATES (Renderer.ltsd_defines) is the most that any light
@@ -260,4 +260,19 @@ int scene_occluders(int l, vec3 x, mat3 F, int cand[SHADOW_CANDIDATES], int coun
         ONLY_IF(overlap == VIS_PARTIAL) { store_occluder(m, o, F); m++; }
     }
     return m;
+}
+
+// The occluders of light l (n vertices) at the air-light node x(t) = o + t d, stored for the
+// boundary walk: among the ray's candidates cand[0..count), those whose spans hold t
+// (candidates_at) and whose cones meet the light (scene_occluders; F the ray's frame). Returns
+// their count; -1: one of them hides all of the light.
+int node_occluders(int l, int n, vec3 o, vec3 d, float t, mat3 F, int cand[SHADOW_CANDIDATES],
+                   vec2 span[SHADOW_CANDIDATES], int count) {
+    vec3 x = o + t * d;
+    float sgn = dot(u_light_normal[l].xyz, x) - u_light_normal[l].w < 0.0 ? 1.0 : -1.0;
+    int near[SHADOW_CANDIDATES];
+    int n_near = candidates_at(t, cand, span, count, near);
+    vec3 P[POLY_MAX];
+    light_polygon(l, x, P);
+    return scene_occluders(l, x, F, near, n_near, P, n, sgn);
 }

@@ -205,3 +205,13 @@ def scene_occluders(scene, l: int, x, F, cand, P, sgn):
         if overlap == vz.VIS_PARTIAL:
             out.append(occ)
     return out
+
+
+def node_occluders(scene, l: int, o, d, t: float, F, cand, span):
+    """The occluders of light l at the air-light node x(t) = o + t d, rotated into the frame F:
+    among the ray's candidates cand, those whose spans hold t (candidates_at) and whose cones meet
+    the light; None if one of them covers it (shadows.glsl's node_occluders)."""
+    V, nl, wl, _ = _light_plane(scene.lights[l])
+    x = np.asarray(o, np.float64) + t * np.asarray(d, np.float64)
+    sgn = 1.0 if np.dot(nl, x) - wl < 0.0 else -1.0
+    return scene_occluders(scene, l, x, F, candidates_at(t, cand, span), (V - x) @ np.asarray(F).T, sgn)

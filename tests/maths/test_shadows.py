@@ -60,6 +60,8 @@ void kernel(uint i) {
     int m = candidates_at(0.5 * len, cand, span, count, near);
     OUT(y, i, 4 + 6 * SHADOW_CANDIDATES) = float(m);
     for (int s = 0; s < SHADOW_CANDIDATES; ++s) OUT(y, i, 5 + 6 * SHADOW_CANDIDATES + s) = float(near[s]);
+    // the occluders of the node there (the segment as a ray from p0, in world orientation)
+    OUT(y, i, 5 + 7 * SHADOW_CANDIDATES) = float(node_occluders(l, n, p0, (p1 - p0) / len, 0.5 * len, mat3(1.0), cand, span, count));
 }
 """
 
@@ -89,8 +91,8 @@ def _queries(scene, rng, count):
 
 def _width(slots):
     """The kernel's outputs per query: count, candidates, occluder count, cones, hull, spans,
-    the middle's count and candidates."""
-    return 5 + 7 * slots
+    the middle's count and candidates, the middle's occluder count."""
+    return 6 + 7 * slots
 
 
 def _twin(scene, row, slots):
@@ -117,6 +119,8 @@ def _twin(scene, row, slots):
     out[4 + 6 * slots] = len(near)
     out[5 + 6 * slots:] = -1
     out[5 + 6 * slots:5 + 6 * slots + len(near)] = near
+    node = sh.node_occluders(scene, l, p0, (p1 - p0) / length, 0.5 * length, np.eye(3), cand, spans)
+    out[5 + 7 * slots] = -1 if node is None else len(node)
     return out
 
 
@@ -140,18 +144,21 @@ def test_shadows_twin(ctx, name):
     some = (span_ref[..., 0] < span_ref[..., 1]) & real
     span_err = (np.abs(np.clip(span_out, 0.0, length[:, None, None]) - np.clip(span_ref, 0.0, length[:, None, None])).max(2)
                 * real / length[:, None]).max(1)
-    near_differ = np.any(out[:, 4 + 6 * slots:] != ref[:, 4 + 6 * slots:], axis=1)
+    near_differ = np.any(out[:, 4 + 6 * slots:5 + 7 * slots] != ref[:, 4 + 6 * slots:5 + 7 * slots], axis=1)
+    k_node_out, k_node_ref = out[:, 5 + 7 * slots], ref[:, 5 + 7 * slots]
     print(f"\n{name}: candidates differ on {cand_differ.sum()} of {len(rows)}, occluder counts on "
           f"{np.sum(k_out != k_ref)}; per-pixel candidates {ref[:, 0].mean():.2f}, at the points: covered "
           f"{np.mean(k_ref < 0):.0%}, cut by some cone {np.mean(k_ref > 0):.0%}; worst cone difference "
           f"{cones[k_out == k_ref].max():.1e}; shadow spans (hulls): {some[:, 0].sum()} not empty, "
           f"{np.sum(some[:, 0] & (span_ref[:, 0, 1] - span_ref[:, 0, 0] < 0.99 * length))} narrower than the segment; "
           f"candidates' spans: {some[:, 1:].sum()} not empty; worst difference {span_err.max():.1e} of its length; "
-          f"candidates at the middle differ on {near_differ.sum()}, {np.mean(ref[:, 4 + 6 * slots]):.2f} on average")
+          f"candidates at the middle differ on {near_differ.sum()}, {np.mean(ref[:, 4 + 6 * slots]):.2f} on average; "
+          f"its occluders: covered {np.mean(k_node_ref < 0):.0%}, cut {np.mean(k_node_ref > 0):.0%}, counts differ on "
+          f"{np.sum(k_node_out != k_node_ref)}")
     assert not cand_differ.any() and np.array_equal(k_out, k_ref)
     assert cones[k_out == k_ref].max() < 1e-4
     assert np.array_equal(some, (span_out[..., 0] < span_out[..., 1]) & real) and span_err.max() < 1e-4
-    assert not near_differ.any()
+    assert not near_differ.any() and np.array_equal(k_node_out, k_node_ref)
     # the queries meet occluders: segments with candidates, points covered and points cut by a cone
     assert np.sum(ref[:, 0] > 0) >= 50 and np.sum(k_ref < 0) >= 5 and np.sum(k_ref > 0) >= 5
 
