@@ -114,8 +114,8 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
             for (int s = 0; s < SHADOW_CANDIDATES; ++s) { cand[s] = -1; span[s] = vec2(0.0); }
     #endif
     #if LTSD_NODES == 3 && SHADOWS && GAUSS_CUTS > 0
-            // cut the pieces where the ray leaves the part that the candidates can shadow
-            // (the far end of the candidates' spans' hull), when that part starts before the lit segment does: a ray
+            // cut the pieces where the ray leaves the part that the candidates can shadow (the far
+            // end of their spans' hull), when that part starts before the lit segment does: a ray
             // out through a window leaves the wall's shadow there, steeply (shafts' air-light at
             // N = 16: 3.38 % -> 0.89 %). Not where the ray enters it: the piece beyond would hold
             // the shadow with the few nodes its unshadowed estimate earns (default: 0.32 % -> 0.33 %).

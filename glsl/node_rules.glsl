@@ -284,8 +284,8 @@ GaussPieces gauss_setup(vec3 o, vec3 d, vec2 seg, vec3 c, float radius, vec3 V[P
 // Cut r's piece that holds t there (t not within 1 % of its span of either end: no sliver), in
 // the piece's variable; a graded piece keeps its grading scale on the part at its graded end, the
 // other part is plain. The counts are stale: gauss_share them again. Used where the ray leaves
-// the part that occluders can shadow (the hull of shadows.glsl's shadow_spans; airlight.glsl), where the
-// in-scatter has a kink or a step that the light's own cuts do not know.
+// the part that occluders can shadow (the hull of shadows.glsl's shadow_spans; airlight.glsl),
+// where the in-scatter has a kink or a step that the light's own cuts do not know.
 void cut_piece(inout GaussPieces r, float t) {
     if (r.pieces >= GAUSS_PIECES) return;
     int at = -1;
