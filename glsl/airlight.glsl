@@ -89,13 +89,14 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
             vec3 P0[POLY_MAX];
             light_polygon(l, o, P0);
             vec3 c = u_light_centroid[l].xyz;
+            // the part of the ray that the light shines on (the gauss rule's segment, the shadows' culling)
+            vec2 lit = lit_segment(o, d, iv, u_light_normal[l], light_two_sided(l));
     #if LTSD_NODES == 1
             vec4 eq = equiangular_setup(o, d, iv, c, u_light_info[l].x);
     #elif LTSD_NODES == 3
-            vec2 seg = lit_segment(o, d, iv, u_light_normal[l], light_two_sided(l));
-            if (seg.y <= seg.x) return vec3(0.0);  // the light shines on none of the ray
+            if (lit.y <= lit.x) return vec3(0.0);  // the light shines on none of the ray
             // (the polygon relative to o in world space, before it goes into the frame)
-            GaussPieces gp = gauss_setup(o, d, seg, c, u_light_info[l].x, P0, n, u_light_normal[l], light_two_sided(l), N);
+            GaussPieces gp = gauss_setup(o, d, lit, c, u_light_info[l].x, P0, n, u_light_normal[l], light_two_sided(l), N);
     #endif
             for (int k = 0; k < POLY_MAX; ++k) P0[k] = to_local(P0[k], F);
             vec3 nL = to_local(u_light_normal[l].xyz, F);
@@ -106,7 +107,6 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
     #if SHADOWS
             // the occluders that can shadow some node: those meeting the hull of the light and the
             // part of the ray it lights (SPEC §10)
-            vec2 lit = lit_segment(o, d, iv, u_light_normal[l], light_two_sided(l));
             n_occ = lit.y > lit.x ? shadow_candidates(l, o + lit.x * d, o + lit.y * d, -1, cand) : 0;
             // the part of the ray that each can shadow: a node skips the others
             vec2 sp = shadow_spans(l, o, d, lit, cand, n_occ, span);

@@ -122,10 +122,9 @@ int occluder_corners(int id, out vec3 Y[8]) {
 // box's faces, a sphere's tangent plane facing the light's centre, a flat occluder's own plane, and
 // per light edge the plane through it that touches the occluder (its outer penumbra):
 // m = -q + tau n with q the edge's inward normal in the light's plane, tau = max over the corners y
-// of q.(y - a) / n.(y - a), or a sphere's tangent. t0 >= t1: none of it.
-vec2 candidate_span(int l, int id, vec3 o, vec3 d, vec2 seg) {
-    vec3 V[POLY_MAX];
-    int n = light_polygon(l, vec3(0.0), V);
+// of q.(y - a) / n.(y - a), or a sphere's tangent. t0 >= t1: none of it. V[0..n): the light's
+// vertices (world).
+vec2 candidate_span(int l, int id, vec3 V[POLY_MAX], int n, vec3 o, vec3 d, vec2 seg) {
     vec3 nl = u_light_normal[l].xyz;
     vec2 span = seg;
     int type = id >= MAX_OBJECTS ? OCC_LIGHT : object_type(id), io = id >= MAX_OBJECTS ? 0 : id;
@@ -179,11 +178,13 @@ vec2 candidate_span(int l, int id, vec3 o, vec3 d, vec2 seg) {
 // the in-scatter that the light's own cuts do not see.
 vec2 shadow_spans(int l, vec3 o, vec3 d, vec2 seg, int cand[SHADOW_CANDIDATES], int count,
                   out vec2 span[SHADOW_CANDIDATES]) {
+    vec3 V[POLY_MAX];
+    int n = light_polygon(l, vec3(0.0), V);  // once per pixel and light, for every candidate
     vec2 hull = vec2(seg.y, seg.x);
     for (int s = 0; s < SHADOW_CANDIDATES; ++s) {
         span[s] = vec2(seg.y, seg.x);
         if (s >= count) continue;
-        span[s] = candidate_span(l, cand[s], o, d, seg);
+        span[s] = candidate_span(l, cand[s], V, n, o, d, seg);
         if (span[s].x < span[s].y) hull = vec2(min(hull.x, span[s].x), max(hull.y, span[s].y));
     }
     return hull;

@@ -133,11 +133,10 @@ def separating_planes(scene, cid: int, l: int) -> list[tuple[np.ndarray, float]]
     return out
 
 
-def candidate_span(scene, l: int, cid: int, o, d, seg) -> tuple[float, float]:
-    """The part of the ray segment seg that candidate cid of light l can shadow, or a superset
-    (t0 >= t1: none): the part beyond all of its separating planes (shadows.glsl's
+def candidate_span(scene, l: int, cid: int, V, o, d, seg) -> tuple[float, float]:
+    """The part of the ray segment seg that candidate cid of light l (vertices V) can shadow, or a
+    superset (t0 >= t1: none): the part beyond all of its separating planes (shadows.glsl's
     candidate_span)."""
-    V = scene.lights[l].vertices
     span = tuple(seg)
     for m, off in separating_planes(scene, cid, l):
         span = clip_to_separating_plane(m, off, V, o, d, span)
@@ -147,7 +146,8 @@ def candidate_span(scene, l: int, cid: int, o, d, seg) -> tuple[float, float]:
 def shadow_spans(scene, l: int, o, d, seg, cand) -> tuple[list[tuple[float, float]], tuple[float, float]]:
     """The spans of the candidates cand of light l on seg (candidate_span) and their hull, the part
     of seg that any of them can shadow (t0 >= t1: none; shadows.glsl's shadow_spans)."""
-    spans = [candidate_span(scene, l, cid, o, d, seg) for cid in cand]
+    V = scene.lights[l].vertices
+    spans = [candidate_span(scene, l, cid, V, o, d, seg) for cid in cand]
     hull = (seg[1], seg[0])
     for span in spans:
         if span[0] < span[1]:

@@ -192,7 +192,7 @@ def test_candidate_span_holds_every_point_it_shadows(name):
         bare = replace(scene, objects=(), lights=(light,))
         for cid in sh.shadow_candidates(scene, l, p0, p1):
             alone = _alone(scene, l, cid)
-            span = sh.candidate_span(scene, l, cid, p0, d, (0.0, length))
+            span = sh.candidate_span(scene, l, cid, light.vertices, p0, d, (0.0, length))
             for t in np.linspace(0.0, length, 16):
                 x = p0 + t * d
                 if not light.two_sided and light.normal @ x - light.normal @ light.vertices[0] <= 1e-6:
