@@ -108,22 +108,28 @@ def test_no_module_over_500_lines():
 
 def test_renderer_makes_its_context_current():
     """A second standalone context becomes current when it is created; the renderer's next
-    render must still be its own (the same image as before)."""
+    render must still be its own (the same image as before), and so must the first render of a
+    renderer made before that context: its program, tables and target are made then, and were
+    once made in the other context (a finite, wrong image)."""
     import moderngl
 
-    from ltsd.gpu.renderer import default_renderer
+    from ltsd.gpu.renderer import Renderer, default_renderer
     from ltsd.scene import load_scene
 
     r = default_renderer()
     scene = load_scene("default").with_overrides(width=32, height=18, N=4)
     before = r.render(scene)
+    unused = Renderer()  # a context of its own, current now; nothing made in it yet
     other = moderngl.create_standalone_context(backend="egl", require=430)
     try:
         after = r.render(scene)
+        first = unused.render(scene)
     finally:
         other.release()
+        unused.ctx.release()
         r.make_current()
     assert np.array_equal(before, after)
+    assert np.array_equal(before, first)
 
 
 def test_every_path_a_glsl_header_names_exists():

@@ -43,6 +43,7 @@ class Renderer:
     def program(self, frag_name: str, defines: dict | None = None):
         key = (frag_name, tuple(sorted((defines or {}).items())))
         if key not in self._programs:
+            self.make_current()  # GL objects belong to the context current when they are made
             d = {"MAX_LIGHTS": MAX_LIGHTS, "MAX_OBJECTS": MAX_OBJECTS, **(defines or {})}
             vert = Source(compose(read_glsl("fullscreen.vert"), main_name="fullscreen.vert").text, ["fullscreen.vert"])
             frag = compose(read_glsl(frag_name), defines=d, main_name=frag_name)
@@ -52,6 +53,7 @@ class Renderer:
     def table_textures(self, form: str) -> tuple[dict, dict]:
         """(sampler name -> texture, other uniforms) for the LTSD table of `form` and the LTC tables."""
         if form not in self._textures:
+            self.make_current()
             t, ltc, pk = load_ltsd(form), load_ltc(), load_peak()  # pk: the two-lobe peak table (issue 10)
             self._textures[form] = (table_textures(self.ctx, {**t.texture_arrays(), **ltc.texture_arrays(), **pk.texture_arrays()}),
                                     {**t.uniforms(), **ltc.uniforms(), "u_ltsd_peak_grid": (float(pk.g[0]), float(pk.g[-1]))}, pk)
@@ -65,6 +67,7 @@ class Renderer:
     def target(self, width: int, height: int):
         key = (width, height)
         if key not in self._targets:
+            self.make_current()
             old = [self._targets.pop(k) for k in list(self._targets)]  # keep one target: images are large
             tex = self.ctx.texture((width, height), 4, dtype="f4")
             fbo = self.ctx.framebuffer(color_attachments=[tex])
@@ -80,6 +83,7 @@ class Renderer:
         air-light; one per purpose, reallocated when the size changes."""
         old = self._mrts.get(purpose)
         if old is None or old[1][0].size != (width, height):
+            self.make_current()
             texs = [self.ctx.texture((width, height), 4, dtype="f4") for _ in range(2)]
             fbo = self.ctx.framebuffer(color_attachments=texs)
             fbo.use()
@@ -156,7 +160,8 @@ class Renderer:
     def make_current(self) -> None:
         """Make this renderer's GL context current: another context created in the process (a
         second standalone context, a window) becomes current on creation, and draws would then
-        run against its state."""
+        run against its state, and programs, textures and targets made then would belong to it.
+        Called before each of those is made and before each band."""
         self.ctx.__enter__()
 
     def read(self, fbo, width: int, height: int) -> np.ndarray:
