@@ -79,6 +79,20 @@ vec3 in_scatter_node(int l, int n, vec3 o, vec3 d, vec2 iv, float t, vec3 P0[POL
     return k >= 0 ? L : vec3(0.0);  // k < 0: an occluder hides the whole light
 }
 
+// Node s of N of light l on the ray: (t, weight) by the rule LTSD_NODES (the setups of the
+// rules that need one: eq, gp); node s of quadrature_nodes in the twin.
+vec2 quadrature_node(int s, int N, int l, vec3 o, vec3 d, vec2 iv, vec3 c, float dt, vec4 eq, GaussPieces gp) {
+#if LTSD_NODES == 0
+    return vec2(iv.x + float(s) * dt, ((s == 0 || s == N) ? 0.5 : 1.0) * dt);  // trapezoid weights (Eq. 15)
+#elif LTSD_NODES == 1
+    return equiangular_node(eq, s, N);
+#elif LTSD_NODES == 2
+    return mis_node(o, d, iv, c, u_light_info[l].x, s, N);
+#else
+    return gauss_pieces_node(gp, s);
+#endif
+}
+
 // Light l's share of the air-light, Le sum_nodes w T(0,t) T(A) integral_A p; n = its vertex count
 // (a compile-time constant at each call of airlight: AIRLIGHT_LIGHTS).
 vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 upper, vec3 lower,
@@ -91,12 +105,14 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
             vec3 c = u_light_centroid[l].xyz;
             // the part of the ray that the light shines on (the gauss rule's segment, the shadows' culling)
             vec2 lit = lit_segment(o, d, iv, u_light_normal[l], light_two_sided(l));
+            vec4 eq = vec4(0.0);
+            GaussPieces gp;  // set by the gauss rule only
     #if LTSD_NODES == 1
-            vec4 eq = equiangular_setup(o, d, iv, c, u_light_info[l].x);
+            eq = equiangular_setup(o, d, iv, c, u_light_info[l].x);
     #elif LTSD_NODES == 3
             if (lit.y <= lit.x) return vec3(0.0);  // the light shines on none of the ray
             // (the polygon relative to o in world space, before it goes into the frame)
-            GaussPieces gp = gauss_setup(o, d, lit, c, u_light_info[l].x, P0, n, u_light_normal[l], light_two_sided(l), N);
+            gp = gauss_setup(o, d, lit, c, u_light_info[l].x, P0, n, u_light_normal[l], light_two_sided(l), N);
     #endif
             for (int k = 0; k < POLY_MAX; ++k) P0[k] = to_local(P0[k], F);
             vec3 nL = to_local(u_light_normal[l].xyz, F);
@@ -138,28 +154,37 @@ vec3 airlight_light(int l, int n, vec3 o, vec3 d, vec2 iv, int N, mat3 F, vec3 u
     #endif
             vec3 sum = vec3(0.0);
             int count = LTSD_NODES == 0 ? N + 1 : N;
+            // With SHADOWS, the nodes s_first..s_last hold every node that some candidate's span
+            // holds: they get a loop of their own, with the occluders, and the others one without.
+            // A block runs on all the lanes of a SIMD group, masked, wanted or not, and a loop for
+            // the most trips that any lane makes (llvmpipe: ltsd.studies.branch_costs; a diverging
+            // GPU warp alike): in one loop, every node of every pixel paid for the occluder code.
+            int s_first = count, s_last = -1, skip = 0;
+    #if SHADOWS
+            int near[SHADOW_CANDIDATES];
             for (int s = 0; s <= N; ++s) {
                 if (s >= count) break;
-                float t, w;
-    #if LTSD_NODES == 0
-                t = iv.x + float(s) * dt;
-                w = ((s == 0 || s == N) ? 0.5 : 1.0) * dt;  // trapezoid weights (Eq. 15)
-    #elif LTSD_NODES == 1
-                vec2 tw = equiangular_node(eq, s, N);
-                t = tw.x; w = tw.y;
-    #elif LTSD_NODES == 2
-                vec2 tw = mis_node(o, d, iv, c, u_light_info[l].x, s, N);
-                t = tw.x; w = tw.y;
-    #else
-                vec2 tw = gauss_pieces_node(gp, s);
-                t = tw.x; w = tw.y;
-    #endif
-                int k = 0;
-    #if SHADOWS
-                k = node_occluders(l, n, o, d, t, F, cand, span, n_occ);
-    #endif
-                sum += w * in_scatter_node(l, n, o, d, iv, t, P0, nL, h0, F, upper, lower, upper2, lower2, gc, true, k);
+                if (candidates_at(quadrature_node(s, N, l, o, d, iv, c, dt, eq, gp).x, cand, span, n_occ, near) > 0) {
+                    s_first = min(s_first, s);
+                    s_last = s;
+                }
             }
+            skip = max(s_last - s_first + 1, 0);
+    #endif
+            for (int j = 0; j <= N; ++j) {
+                if (j >= count - skip) break;
+                vec2 tw = quadrature_node(j < s_first ? j : j + skip, N, l, o, d, iv, c, dt, eq, gp);
+                sum += tw.y * in_scatter_node(l, n, o, d, iv, tw.x, P0, nL, h0, F, upper, lower, upper2, lower2, gc, true, 0);
+            }
+    #if SHADOWS
+            if (skip > 0) {
+                for (int s = s_first; s <= s_last; ++s) {
+                    vec2 tw = quadrature_node(s, N, l, o, d, iv, c, dt, eq, gp);
+                    int k = node_occluders(l, n, o, d, tw.x, F, cand, span, n_occ);
+                    sum += tw.y * in_scatter_node(l, n, o, d, iv, tw.x, P0, nL, h0, F, upper, lower, upper2, lower2, gc, true, k);
+                }
+            }
+    #endif
     return u_light_radiance[l].rgb * sum;
 }
 

@@ -32,8 +32,8 @@
 #ifndef SHADOW_CANDIDATES
 #define SHADOW_CANDIDATES 8  // occluders per light and pixel, at most (objects and other lights)
 #endif
-// A block of 0 or 1 trips: llvmpipe runs both sides of an if (masked) but leaves a loop that no
-// lane is in, so work that most points skip goes in one (SPEC §9); a GPU branches either way.
+// A block of 0 or 1 trips. On llvmpipe it costs what an if does: both run, masked, whether or not
+// a lane takes them (ltsd.studies.branch_costs); a GPU branches around either where no lane does.
 #define ONLY_IF(c) for (int only_if_ = 0; only_if_ < ((c) ? 1 : 0); ++only_if_)
 #define OCC_VERTS 8            // vertices of a polygon occluder (a rectangle, a light), at most
 const float VIS_EMPTY = 2.0;  // an empty coverage interval, past the end of every edge (u <= 1)
