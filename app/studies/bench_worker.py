@@ -55,7 +55,14 @@ def calibration_ns(ctx, runs: int = 3) -> float:
     cs = ctx.compute_shader(CALIBRATION_KERNEL)
     cs["u_V"].write(quad.tobytes())
     cs["u_iters"] = CALIBRATION_ITERS
-    groups = CALIBRATION_INVOCATIONS // 64
+    best = best_run_s(ctx, cs, CALIBRATION_INVOCATIONS // 64, runs)
+    cs.release()
+    buf.release()
+    return best / (CALIBRATION_INVOCATIONS * CALIBRATION_ITERS) * 1e9
+
+
+def best_run_s(ctx, cs, groups: int, runs: int) -> float:
+    """Seconds of the best of `runs` dispatches of compute shader `cs` (after one warm-up)."""
     cs.run(groups)
     ctx.finish()
     best = float("inf")
@@ -64,9 +71,7 @@ def calibration_ns(ctx, runs: int = 3) -> float:
         cs.run(groups)
         ctx.finish()
         best = min(best, time.perf_counter() - t)
-    cs.release()
-    buf.release()
-    return best / (CALIBRATION_INVOCATIONS * CALIBRATION_ITERS) * 1e9
+    return best
 
 
 def _median_ms(fn, frames: int) -> float:

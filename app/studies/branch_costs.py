@@ -15,11 +15,10 @@ not in the loop over every node.
 
 from __future__ import annotations
 
-import time
-
 import moderngl
 
 from ltsd.gpu.context import create_context
+from ltsd.studies.bench_worker import best_run_s, calibration_ns
 
 WORK = " ".join(f"acc += atan(sin(acc + {k}.0), cos(1.1 * acc + {k}.0));" for k in range(32))  # straight-line
 NEVER = "int(gl_GlobalInvocationID.x) < u_zero"  # false on every lane; u_zero = 0 at run time
@@ -56,31 +55,27 @@ def case_ms(ctx: moderngl.Context, body: str, rounds: int = 3) -> float:
     cs = ctx.compute_shader(SOURCE.replace("BODY", body))
     if "u_zero" in cs:
         cs["u_zero"] = 0
-    groups = 2 ** 18 // 64
-    cs.run(groups)
-    ctx.finish()
-    best = float("inf")
-    for _ in range(rounds):
-        t = time.perf_counter()
-        cs.run(groups)
-        ctx.finish()
-        best = min(best, 1000 * (time.perf_counter() - t))
+    best = best_run_s(ctx, cs, 2 ** 18 // 64, rounds)
     cs.release()
-    return best
+    return 1000 * best
 
 
 def main() -> int:
     ctx = create_context()
-    buf = ctx.buffer(reserve=4 * 2 ** 18)
+    unit = calibration_ns(ctx)  # SPEC §9's kernel unit, in this process
+    print(f"{ctx.info['GL_RENDERER']}; each block: 32 x atan(sin, cos) per invocation, 2^18 invocations; "
+          f"kernel unit {unit:.2f} ns")
+    buf = ctx.buffer(reserve=4 * 2 ** 18)  # after calibration_ns, which binds its own buffer to 0
     buf.bind_to_storage_buffer(0)
-    print(f"{ctx.info['GL_RENDERER']}; each block: 32 x atan(sin, cos) per invocation, 2^18 invocations")
     ms = {name: case_ms(ctx, body) for name, (body, _) in CASES.items()}
     block = ms["the block, always"]
     base = ms[f"{OUTER} trips, no block"]
     for name, (_, times) in CASES.items():
         extra = ms[name] - (base if f"{OUTER} trips" in name else 0.0)
         runs = extra / block
-        print(f"  {name:32s} {ms[name]:9.1f} ms   the block ran {runs:6.2f} times of {times}")
+        units = ms[name] * 1e6 / (unit * 2 ** 18)  # per invocation
+        print(f"  {name:32s} {ms[name]:9.1f} ms = {units:7.1f} units per invocation; "
+              f"the block ran {runs:6.2f} times of {times}")
     return 0
 
 
