@@ -10,7 +10,9 @@ sources can later be built for GLSL ES 3.00 (WebGL2).
 
 from __future__ import annotations
 
+import pathlib
 import re
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from importlib import resources
 
@@ -29,8 +31,22 @@ class ShaderError(RuntimeError):
     """A shader failed to preprocess, compile or link; the message names real files and lines."""
 
 
+_SOURCES_OVERRIDE: list = []  # glsl_sources: a directory to read instead of ltsd/glsl while set
+
+
 def glsl_dir():
-    return resources.files("ltsd.glsl")
+    return _SOURCES_OVERRIDE[-1] if _SOURCES_OVERRIDE else resources.files("ltsd.glsl")
+
+
+@contextmanager
+def glsl_sources(path):
+    """Read the GLSL files from directory `path` instead of ltsd/glsl while inside (a study of
+    variants of the pass: ltsd.studies.shadow_breakdown). A Renderer keeps the programs it built."""
+    _SOURCES_OVERRIDE.append(pathlib.Path(path))
+    try:
+        yield
+    finally:
+        _SOURCES_OVERRIDE.pop()
 
 
 def read_glsl(name: str) -> str:

@@ -2,7 +2,7 @@
 
 import pytest
 
-from ltsd.gpu.shaders import ShaderError, build_program, compose, glsl_dir
+from ltsd.gpu.shaders import ShaderError, build_program, compose, glsl_dir, glsl_sources
 
 
 def test_includes_each_file_once_and_maps_lines():
@@ -32,3 +32,12 @@ def test_every_shipped_glsl_file_has_a_header():
         if f.name.endswith(".glsl"):
             first = f.read_text().splitlines()[0]
             assert first.startswith("// " + f.name), f"{f.name} lacks its header line"
+
+
+def test_glsl_sources_reads_a_variant_directory_while_set(tmp_path):
+    (tmp_path / "polygon.glsl").write_text("// polygon.glsl — a variant\nfloat variant_only() { return 1.0; }\n")
+    with glsl_sources(tmp_path):
+        inside = compose('#include "polygon.glsl"\n').text
+    after = compose('#include "polygon.glsl"\n').text
+    assert "variant_only" in inside and "variant_only" not in after
+    assert "float solid_angle(" in after
