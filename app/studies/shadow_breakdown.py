@@ -22,7 +22,7 @@ import numpy as np
 
 from ltsd.gpu.renderer import Renderer
 from ltsd.gpu.shaders import glsl_sources
-from ltsd.scene import MODES, load_scene
+from ltsd.scene import MODES, SceneError, load_scene
 from ltsd.studies.performance import pass_ms
 
 # (what the stage takes out, [(file, text, replacement)]), cumulative
@@ -64,9 +64,9 @@ def stage_sources(root: Path) -> list[Path]:
     return dirs
 
 
-def breakdown(name: str, mode: str, rounds: int, width: int, height: int, N: int) -> list[float]:
-    """Median ms of each stage's pass and the unshadowed pass, interleaved over `rounds`."""
-    shadowed = load_scene(name).with_overrides(width=width, height=height, N=N, shadows="analytic", mode=mode)
+def breakdown(shadowed, rounds: int) -> list[float]:
+    """Median ms of each stage's pass for the scene `shadowed` (render.shadows = "analytic") and of
+    its unshadowed pass, interleaved over `rounds`."""
     plain = shadowed.with_overrides(shadows="none")
     with tempfile.TemporaryDirectory() as tmp:
         dirs = stage_sources(Path(tmp))
@@ -93,8 +93,15 @@ def main(argv=None) -> int:
     ap.add_argument("--height", type=int, default=180)
     ap.add_argument("--N", type=int, default=16)
     a = ap.parse_args(argv)
-    for name in a.scenes:
-        ms = breakdown(name, a.mode, a.rounds, a.width, a.height, a.N)
+    if a.rounds < 1:
+        ap.error(f"--rounds {a.rounds}: at least 1")
+    try:  # every scene checked before the first one is timed
+        scenes = [load_scene(name).with_overrides(width=a.width, height=a.height, N=a.N, shadows="analytic",
+                                                  mode=a.mode) for name in a.scenes]
+    except SceneError as exc:
+        ap.error(str(exc))
+    for name, scene in zip(a.scenes, scenes):
+        ms = breakdown(scene, a.rounds)
         full = ms[0]
         print(f"{name} ({a.mode} pass, {a.width}x{a.height}, N = {a.N}, median of {a.rounds} interleaved rounds): "
               f"{full:.0f} ms shadowed, {ms[-1]:.0f} ms unshadowed ({full / ms[-1]:.2f}x)")
