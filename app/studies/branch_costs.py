@@ -15,6 +15,8 @@ not in the loop over every node.
 
 from __future__ import annotations
 
+import argparse
+
 import moderngl
 
 from ltsd.gpu.context import create_context
@@ -60,7 +62,8 @@ def case_ms(ctx: moderngl.Context, body: str, rounds: int = 3) -> float:
     return 1000 * best
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    argparse.ArgumentParser(prog="python -m ltsd.studies.branch_costs", description=__doc__.split("\n")[0]).parse_args(argv)
     ctx = create_context()
     unit = calibration_ns(ctx)  # SPEC §9's kernel unit, in this process
     print(f"{ctx.info['GL_RENDERER']}; each block: 32 x atan(sin, cos) per invocation, 2^18 invocations; "

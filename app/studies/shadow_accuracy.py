@@ -11,6 +11,9 @@ and the error of the shadows alone: ||(LTSD - LTSD_unshadowed) - (ref - ref_unsh
 
 from __future__ import annotations
 
+import argparse
+import sys
+
 import numpy as np
 
 from ltsd.gpu.renderer import default_renderer
@@ -61,11 +64,16 @@ def shadow_accuracy_markdown(rows) -> str:
 def main(argv=None) -> int:
     """python -m ltsd.studies.shadow_accuracy [SCENE ...]: the table for the scenes (default: every
     scene with a shadowed reference) whose shadowed references have been written."""
-    import sys
-
-    names = (sys.argv[1:] if argv is None else argv) or list(SHADOWED_SCENES)
-    rows = [shadow_accuracy(default_renderer(), n) for n in names
-            if reference_path(DEFAULT_SHADOWED_REF_DIR, n).is_file()]
+    ap = argparse.ArgumentParser(prog="python -m ltsd.studies.shadow_accuracy", description=main.__doc__.split(": ", 1)[1])
+    ap.add_argument("scenes", nargs="*", metavar="SCENE", help=f"of {', '.join(SHADOWED_SCENES)} (default: all)")
+    names = ap.parse_args(argv).scenes or list(SHADOWED_SCENES)
+    unknown = [n for n in names if n not in SHADOWED_SCENES]
+    if unknown:
+        ap.error(f"{', '.join(unknown)}: no shadowed reference is made for it; the scenes are {', '.join(SHADOWED_SCENES)}")
+    missing = [n for n in names if not reference_path(DEFAULT_SHADOWED_REF_DIR, n).is_file()]
+    if missing:
+        print(f"not written yet (ltsd ground-truth --shadows), left out: {', '.join(missing)}", file=sys.stderr)
+    rows = [shadow_accuracy(default_renderer(), n) for n in names if n not in missing]
     print(shadow_accuracy_markdown(rows) if rows else "no shadowed reference written yet (ltsd ground-truth --shadows)")
     return 0
 

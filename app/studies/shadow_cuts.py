@@ -125,9 +125,13 @@ def main(argv=None) -> int:
     ap.add_argument("scenes", nargs="*", help="default: the shadowed shipped scenes and scenes/shadow_stress/")
     ap.add_argument("--check", action="store_true", help="also the stress references at the orders doubled (8 pixels)")
     args = ap.parse_args(argv)
+    known = [*SHADOWED_SCENES, *stress_scenes()]
+    unknown = [n for n in args.scenes if n not in known]
+    if unknown:
+        ap.error(f"{', '.join(unknown)}: not a scene of this study; the scenes are {', '.join(known)}")
     cut = Renderer()
     renderers = (cut, UncutRenderer(cut.ctx))
-    names = args.scenes or [*SHADOWED_SCENES, *stress_scenes()]
+    names = args.scenes or known
     rows = []
     for name in names:
         rows.append(compare(name, renderers, args.check))
