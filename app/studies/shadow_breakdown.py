@@ -4,10 +4,11 @@
 
 Each stage is glsl/ with the edits of every stage before it and its own (STAGES: exact text
 replacements in a copy of the sources; the images are wrong, only the times count), built by a
-Renderer of its own and timed against the others interleaved, round by round, at 320x180, N = 16.
-The last line is the unshadowed pass. A part's cost is the difference between the stage before
-its removal and the stage after. On llvmpipe no block is skipped (ltsd.studies.branch_costs), so
-removing code is the only way to see what it costs. docs/performance.md has a run.
+Renderer of its own and timed against the others interleaved, round by round (320x180, N = 16 by
+default). The last line is the unshadowed pass. A part's cost is the difference between the
+stage before its removal and the stage after. On llvmpipe no block is skipped
+(ltsd.studies.branch_costs), so removing code is the only way to see what it costs.
+docs/performance.md has a run.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ STAGES = [
     ("the pre-pass over the nodes (s_first, s_last)", [
         ("airlight.glsl", "            sum.x += 1e-30 * float(s_first + s_last);\n", "")]),
 ]
+# (in --mode full also the surface term's candidates and cones: the per-node stages are the air-light's)
 UNSHADOWED = "the rest: candidates, spans, the gauss cut (render.shadows = \"none\")"
 
 
