@@ -24,6 +24,7 @@ import numpy as np
 from ltsd.gpu.renderer import Renderer
 from ltsd.gpu.shaders import glsl_sources
 from ltsd.scene import MODES, SceneError, load_scene
+from ltsd.studies.bench_worker import calibration_ns
 from ltsd.studies.performance import pass_ms
 
 # (what the stage takes out, [(file, text, replacement)]), cumulative
@@ -102,14 +103,21 @@ def main(argv=None) -> int:
                                                   mode=a.mode) for name in a.scenes]
     except SceneError as exc:
         ap.error(str(exc))
+    unit = calibration_ns(Renderer().ctx)  # SPEC §9's kernel unit, in ns
+
+    def units(ms):  # kernel units per pixel
+        return ms * 1e6 / (a.width * a.height * unit)
+
     for name, scene in zip(a.scenes, scenes):
         ms = breakdown(scene, a.rounds)
         full = ms[0]
         print(f"{name} ({a.mode} pass, {a.width}x{a.height}, N = {a.N}, median of {a.rounds} interleaved rounds): "
-              f"{full:.0f} ms shadowed, {ms[-1]:.0f} ms unshadowed ({full / ms[-1]:.2f}x)")
+              f"{full:.0f} ms = {units(full):.0f} units per pixel shadowed, {ms[-1]:.0f} ms = {units(ms[-1]):.0f} "
+              f"unshadowed ({full / ms[-1]:.2f}x)")
         labels = [label for label, _ in STAGES[1:]] + [UNSHADOWED]
         for label, before, after in zip(labels, ms, ms[1:]):
-            print(f"  {label:72s} {before - after:7.0f} ms  {100 * (before - after) / full:5.1f} %")
+            print(f"  {label:72s} {before - after:7.0f} ms {units(before - after):7.0f} units  "
+                  f"{100 * (before - after) / full:5.1f} %")
     return 0
 
 
