@@ -9,7 +9,8 @@
 // Where they all vanish (a silhouette that no coarse neighbour shares), the neighbour of closest z;
 // pixels the surface pass refined (guide w = 2: it added their full-resolution air-light, see
 // ltsd_main.frag) are taken as they are.
-// Image rows bottom-up, as rendered; gl_FragCoord in full-resolution pixels.
+// Image rows bottom-up, as rendered; gl_FragCoord in full-resolution pixels. Alpha: 0 where the
+// surface pass or a coarse sample around the pixel lost loop trips (ltsd_main.frag), else 1.
 
 uniform sampler2D u_air;        // coarse air-light (rgb)
 uniform sampler2D u_air_guide;  // coarse guide (z, kind, id)
@@ -31,12 +32,14 @@ void main() {
     vec2 f = u - f0;
     ivec2 i0 = ivec2(f0);
     vec3 acc = vec3(0.0), nearest = vec3(0.0);
-    float wsum = 0.0, best = 1e30;
+    float wsum = 0.0, best = 1e30, held = 1.0;
     for (int k = 0; k < 4; ++k) {
         ivec2 o = ivec2(k & 1, k >> 1);
         ivec2 q = clamp(i0 + o, ivec2(0), size - 1);
         vec4 g = texelFetch(u_air_guide, q, 0);
-        vec3 a = texelFetch(u_air, q, 0).rgb;
+        vec4 a4 = texelFetch(u_air, q, 0);
+        vec3 a = a4.rgb;
+        held = min(held, a4.a);
         float wb = (o.x == 1 ? f.x : 1.0 - f.x) * (o.y == 1 ? f.y : 1.0 - f.y);
         float dz = (G.x - g.x) / (SIGMA_Z * max(G.x, 1e-6));
         float w = (g.y == G.y && g.z == G.z) ? wb * exp(-dz * dz) : 0.0;
@@ -46,6 +49,6 @@ void main() {
         if (dist < best) { best = dist; nearest = a; }
     }
     vec3 air = wsum > MIN_WEIGHT ? acc / wsum : nearest;
-    vec3 S = texelFetch(u_surface, p, 0).rgb;  // refined: air-light + surface term
-    frag_color = vec4(G.w > 1.5 ? S : air + S, 1.0);
+    vec4 S = texelFetch(u_surface, p, 0);  // refined: air-light + surface term
+    frag_color = vec4(G.w > 1.5 ? S.rgb : air + S.rgb, min(held, S.a));
 }

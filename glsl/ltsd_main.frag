@@ -7,6 +7,8 @@
 // AIRLIGHT_REFINE (the full-resolution surface pass of a reduced-resolution air-light): where a
 // pixel's guide differs from any of its 2 x 2 coarse neighbours' (another surface or light, or a
 // depth step), the air-light is computed here at full resolution, added, and flagged (guide w = 2).
+// Alpha is 1, or 0 where the loop budget ran out (loop_budget_held): the renderer refuses such
+// an image (ltsd.gpu.renderer.LoopBudgetError).
 
 #include "camera.glsl"
 #include "airlight.glsl"
@@ -35,6 +37,16 @@ bool coarse_guide_agrees(vec2 frag_xy, vec3 G) {
 layout(location = 0) out vec4 frag_color;
 layout(location = 1) out vec4 frag_guide;
 
+// Did this invocation's loops run to their ends? Mesa's llvmpipe gives an invocation 65,535 loop
+// iterations in all (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop) and then ends each loop
+// after one more trip, silently: a loop of `trips` >= 2 trips (a uniform: not unrolled) then runs
+// one. Called last. A GPU has no such budget: always true there.
+bool loop_budget_held(int trips) {
+    int ran = 0;
+    for (int i = 0; i < trips; ++i) ran++;
+    return ran == trips;
+}
+
 void main() {
     vec3 o, d;
     camera_ray(gl_FragCoord.xy * u_pixel_scale, o, d);
@@ -57,6 +69,6 @@ void main() {
         else if (light_reaches(h.id, o)) Ls = u_light_radiance[h.id].rgb;  // emitting face seen
         L += transmittance_ray(iv, h.t) * Ls;
     }
-    frag_color = vec4(L, 1.0);
+    frag_color = vec4(L, loop_budget_held(u_N + 1) ? 1.0 : 0.0);
     frag_guide = vec4(iv.y, float(h.kind), float(h.id), refined);
 }

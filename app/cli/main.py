@@ -20,6 +20,7 @@ import ltsd.fit_tables.fit_ltc
 import ltsd.fit_tables.fit_ltsd
 from ltsd.errors import UserError  # noqa: F401  (re-exported: subcommand modules raise it)
 from ltsd.gpu.context import GLContextError
+from ltsd.gpu.renderer import LoopBudgetError
 from ltsd.maths.tables import TableError
 from ltsd.scene import SceneError
 from ltsd import __version__
@@ -89,7 +90,7 @@ def main(argv=None) -> int:
         if isinstance(exc, (UserError, SceneError, TableError)):  # bad input: exit 2
             print(f"ltsd: error: {exc}", file=sys.stderr)
             return 2
-        if isinstance(exc, GLContextError):
+        if isinstance(exc, (GLContextError, LoopBudgetError)):  # the GL driver's limits, not a bug
             print(f"ltsd: error: {exc}", file=sys.stderr)
             return 1
         print(f"ltsd: internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)",

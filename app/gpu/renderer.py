@@ -29,6 +29,26 @@ class RenderError(RuntimeError):
     """The GPU produced an unusable image (e.g. non-finite pixels)."""
 
 
+class LoopBudgetError(RenderError):
+    """The driver ended the pass's loops early in some pixels (Mesa llvmpipe's loop budget,
+    ltsd_main.frag's loop_budget_held): the image would be silently wrong there."""
+
+
+def budget_ran_out(rgba: np.ndarray) -> int:
+    """Pixels of an LTSD image (H, W, 4, as read back) whose loops were cut short: alpha 0."""
+    return int(np.count_nonzero(rgba[..., 3] == 0.0))
+
+
+def check_loop_budget(rgba: np.ndarray, scene: Scene) -> None:
+    """LoopBudgetError naming the scene's N if any pixel of the LTSD image `rgba` lost work."""
+    bad = budget_ran_out(rgba)
+    if bad:
+        raise LoopBudgetError(
+            f"the driver cut the pass's loops short in {bad} of {rgba.shape[0] * rgba.shape[1]} pixels at N = {scene.N}"
+            f" (shadows {scene.shadows}): Mesa llvmpipe stops every loop of a pixel after 65,535 iterations in all, "
+            f"so those pixels would be wrong; lower N (or render on a GPU, which has no such limit)")
+
+
 class Renderer:
     def __init__(self, ctx=None):
         self.ctx = ctx or create_context()
@@ -164,10 +184,19 @@ class Renderer:
         Called before each of those is made and before each band."""
         self.ctx.__enter__()
 
-    def read(self, fbo, width: int, height: int) -> np.ndarray:
+    def read_rgba(self, fbo, width: int, height: int) -> np.ndarray:
+        """(H, W, 4) float32 of the target, top row first."""
         self.make_current()
         data = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
-        img = data.reshape(height, width, 4)[::-1, :, :3].copy()  # GL rows are bottom-up
+        return data.reshape(height, width, 4)[::-1].copy()  # GL rows are bottom-up
+
+    def read(self, fbo, width: int, height: int) -> np.ndarray:
+        """(H, W, 3) float32 of the target, top row first; RenderError if any pixel is not finite."""
+        return self.finite_rgb(self.read_rgba(fbo, width, height))
+
+    @staticmethod
+    def finite_rgb(rgba: np.ndarray) -> np.ndarray:
+        img = np.ascontiguousarray(rgba[..., :3])
         if not np.all(np.isfinite(img)):
             bad = int(np.count_nonzero(~np.isfinite(img).all(axis=2)))
             raise RenderError(f"{bad} pixels came out non-finite; this is a bug — please report the scene")
@@ -203,7 +232,9 @@ class Renderer:
         "mean-direction" | "fan-rule"), peak ("one" | "two" lobes on the peak side): the
         accuracy switches of airlight.glsl (issue 10); each defaults to the scene's
         render.nodes / render.light_T / render.peak."""
-        return self.read(self.draw_ltsd(scene, **options), scene.width, scene.height)
+        rgba = self.read_rgba(self.draw_ltsd(scene, **options), scene.width, scene.height)
+        check_loop_budget(rgba, scene)
+        return self.finite_rgb(rgba)
 
     def draw_ltsd(self, scene: Scene, **options):
         """The LTSD image of `scene` drawn into the float target (no read-back; the viewer

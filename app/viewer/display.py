@@ -24,7 +24,7 @@ class Blit:
         frag = compose(read_glsl("viewer_blit.frag"), main_name="viewer_blit.frag")
         self.prog = build_program(ctx, vertex=vert, fragment=frag)
         self.vao = ctx.vertex_array(self.prog, [])
-        self._black = ctx.texture((1, 1), 4, np.zeros(4, np.float32).tobytes(), dtype="f4")
+        self._black = ctx.texture((1, 1), 4, np.array([0, 0, 0, 1], np.float32).tobytes(), dtype="f4")
         self._filter = (moderngl.LINEAR, moderngl.LINEAR)
         self._park_tex = ctx.texture((1, 1), 4)
         self._park = ctx.framebuffer(color_attachments=[self._park_tex])  # a framebuffer to leave bound
@@ -32,7 +32,8 @@ class Blit:
     def draw(self, fbo, rect, left, right=None, split: float = 1.0, exposure: float = 0.0, curve: str = "aces",
              scissor=None):
         """rect: (x, y, w, h) in fbo pixels (y from the bottom). left/right: RGBA32F textures
-        with rows bottom-up (as the renderer draws them); right shown for x > split * w.
+        with rows bottom-up (as the renderer draws them); right shown for x > split * w. Left's
+        pixels of alpha < 0.5 (the LTSD pass's lost loop trips) are drawn magenta.
         scissor: only this part of the rect is drawn (the refinement's finished bands)."""
         x, y, w, h = (int(v) for v in rect)
         fbo.use()

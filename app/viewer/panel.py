@@ -71,6 +71,11 @@ class ViewerPanel:
         if self.refined:
             imgui.text(f"on screen: {sc['size'][0]}x{sc['size'][1]}, N {sc['N']} (full"
                        + (f", {r.ms:.0f} ms)" if r is not None else ")"))
+            if r is not None and r.lost_pixels:
+                imgui.push_style_color(imgui.Col_.text, imgui.ImVec4(1.0, 0.45, 0.4, 1.0))
+                imgui.text_wrapped(f"magenta: {r.lost_pixels} pixels lost loop trips (the driver's loop budget, "
+                                   f"Mesa llvmpipe); lower N")
+                imgui.pop_style_color()
         elif r is not None:
             imgui.progress_bar(r.fraction, imgui.ImVec2(185, 0), f"refining {100 * r.fraction:.0f}%")
             imgui.same_line()

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 
-from ltsd.gpu.renderer import BandProgress, Renderer
+from ltsd.gpu.renderer import BandProgress, Renderer, budget_ran_out
 from ltsd.scene import Scene
 
 
@@ -32,6 +32,7 @@ class Refinement:
         self.done = False
         self.ms = 0.0        # drawing time so far (the full frame's time once done)
         self.bands = 0
+        self.lost_pixels = None  # once done: pixels whose loops the driver cut short (shown magenta)
         self._ms_per_row = None
 
     @property
@@ -62,6 +63,8 @@ class Refinement:
             self._ms_per_row = ms / max(1, p.rows - (self.progress.rows if same_pass else 0))
             self.progress, self.ms, self.bands, first = p, self.ms + ms, self.bands + 1, False
             self.done = p.index == p.passes - 1 and p.rows == p.height
+        if self.done and self.lost_pixels is None:  # read once
+            self.lost_pixels = budget_ran_out(self.renderer.read_rgba(self.fbo, *self.size))
 
     def release(self) -> None:
         self._bands.close()

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ltsd.errors import UserError
-from ltsd.gpu.renderer import Renderer
+from ltsd.gpu.renderer import LoopBudgetError, Renderer
 from ltsd.image import atomic_write, save_image
 from ltsd.reference.mc import render_mc
 from ltsd.reference.progress import MCProgress, ShadowProgress
@@ -257,7 +257,7 @@ class Viewer(ViewerInput, ViewerPanel, ViewerRefinement):
             self._pending_shot = None
             try:
                 self.screenshot(paths)
-            except UserError as exc:
+            except (UserError, LoopBudgetError) as exc:  # the latter: Renderer.render refused the image
                 self.status = str(exc)
                 print(f"ltsd view: {exc}", file=sys.stderr, flush=True)
 
