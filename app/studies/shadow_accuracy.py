@@ -83,7 +83,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m ltsd.studies.shadow_accuracy", description=main.__doc__.split(": ", 1)[1])
     ap.add_argument("scenes", nargs="*", metavar="SCENE", help=f"of {', '.join(SHADOWED_SCENES)} (default: all)")
     ap.add_argument("--N", nargs="+", type=int, default=[8, 16, 32], metavar="N",
-                    help=f"sample counts, 1 to {N_MAX} (default: 8 16 32; on llvmpipe keep N <= 128, docs/accuracy.md)")
+                    help=f"sample counts, 1 to {N_MAX} (default: 8 16 32; llvmpipe's loop budget refuses coloured_lights from 128, docs/accuracy.md)")
     args = ap.parse_args(argv)
     names = args.scenes or list(SHADOWED_SCENES)
     bad = [N for N in args.N if not 1 <= N <= N_MAX]
