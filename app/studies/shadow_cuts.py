@@ -12,7 +12,7 @@ GAUSS_CUTS = 0 (the pieces of issue 21 only), the air-light's rel. RMSE of each 
     where the two renders differ most at N = 16 and 48 at random (seed 0), written once to
     docs/accuracy_refs/shadow_stress/<scene>.npz (SHADOW_ORDERS; --check adds 8 of the
     pixels at the orders doubled, to show the reference's own error).
-Beside it, each rule's node error: its rel. RMSE against its own render at N = 128 (N_SETTLED),
+Beside it, each rule's node error: its rel. RMSE against its own render at N = 96 (N_SETTLED),
 the part of the error that the node rule controls. The converged LTSD has errors of its own (the
 fits, T(A)), which a rule's node error can cancel in part: judge a rule by its node error, and
 read the error against the reference for what a user gets.
@@ -35,7 +35,7 @@ from ltsd.studies.reference_accuracy import (DEFAULT_SHADOWED_REF_DIR, SHADOWED_
                                              reference_scene, rel_rmse)
 
 CUT_NS = (8, 16, 32)
-N_SETTLED = 128  # llvmpipe runs all of its loops only up to N = 128 with analytic shadows (README)
+N_SETTLED = 96  # llvmpipe keeps its loop budget to N = 96 with analytic shadows on every scene here (docs/accuracy.md)
 STRESS_DIR = scenes_dir() / "shadow_stress"
 STRESS_REF_DIR = DEFAULT_SHADOWED_REF_DIR.parent / "shadow_stress"
 PIXELS_WORST, PIXELS_RANDOM, PIXELS_CHECK = 48, 48, 8
