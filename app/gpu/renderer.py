@@ -190,12 +190,12 @@ class Renderer:
         data = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
         return data.reshape(height, width, 4)[::-1].copy()  # GL rows are bottom-up
 
-    def read(self, fbo, width: int, height: int) -> np.ndarray:
-        """(H, W, 3) float32 of the target, top row first; RenderError if any pixel is not finite."""
-        return self.finite_rgb(self.read_rgba(fbo, width, height))
-
-    @staticmethod
-    def finite_rgb(rgba: np.ndarray) -> np.ndarray:
+    def read(self, fbo, width: int, height: int, ltsd_scene: Scene | None = None) -> np.ndarray:
+        """(H, W, 3) float32 of the target, top row first; RenderError if any pixel is not finite.
+        For an LTSD image (ltsd_scene: its scene), LoopBudgetError if any pixel lost loop trips."""
+        rgba = self.read_rgba(fbo, width, height)
+        if ltsd_scene is not None:
+            check_loop_budget(rgba, ltsd_scene)
         img = np.ascontiguousarray(rgba[..., :3])
         if not np.all(np.isfinite(img)):
             bad = int(np.count_nonzero(~np.isfinite(img).all(axis=2)))
@@ -232,9 +232,7 @@ class Renderer:
         "mean-direction" | "fan-rule"), peak ("one" | "two" lobes on the peak side): the
         accuracy switches of airlight.glsl (issue 10); each defaults to the scene's
         render.nodes / render.light_T / render.peak."""
-        rgba = self.read_rgba(self.draw_ltsd(scene, **options), scene.width, scene.height)
-        check_loop_budget(rgba, scene)
-        return self.finite_rgb(rgba)
+        return self.read(self.draw_ltsd(scene, **options), scene.width, scene.height, ltsd_scene=scene)
 
     def draw_ltsd(self, scene: Scene, **options):
         """The LTSD image of `scene` drawn into the float target (no read-back; the viewer

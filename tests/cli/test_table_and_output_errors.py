@@ -143,7 +143,7 @@ def test_renderer_failing_midway_leaves_no_file(ext, tmp_path, monkeypatch, caps
 
     calls = []
 
-    def failing_read(self, fbo, width, height):  # the draw ran; the read-back fails (e.g. NaN pixels)
+    def failing_read(self, fbo, width, height, ltsd_scene=None):  # the draw ran; the read-back fails (e.g. NaN pixels)
         calls.append(1)
         raise RenderError("3 pixels came out non-finite (injected)")
 
