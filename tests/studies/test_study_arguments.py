@@ -10,6 +10,7 @@ from ltsd.studies import branch_costs, shadow_accuracy, shadow_cuts
     (branch_costs.main, ["nosuch"], "unrecognized arguments: nosuch"),
     (shadow_accuracy.main, ["nosuch"], "nosuch: no shadowed reference is made for it"),
     (shadow_accuracy.main, ["--bogus"], "unrecognized arguments: --bogus"),
+    (shadow_accuracy.main, ["shafts", "--N", "16", "0"], "--N 0: N is from 1 to 1024"),
     (shadow_cuts.main, ["shafts", "nosuch"], "nosuch: not a scene of this study"),
 ])
 def test_bad_arguments_stop_the_study_with_one_message(main, argv, words, capsys):
